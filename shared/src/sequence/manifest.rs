@@ -1,0 +1,345 @@
+//! The sequence manifest (`sequence.toml`): which views a sequence has, where their frames,
+//! calibrations and annotations are, its frame rate and range, and the pedestrian radius.
+//!
+//! ```toml
+//! name = "PETS09-S2L1"
+//! fps = 7.0
+//! first_frame = 1            # MOTChallenge numbering
+//! last_frame = 795
+//! pedestrian_radius_m = 0.5  # optional, default 0.5
+//! ground_truth = "ground_truth.csv"   # optional: frame,id,x,y (metres) or MOT15 CSV with metres
+//!
+//! [[views]]
+//! name = "View_001"
+//! frames = "View_001/img"             # relative paths are relative to this file
+//! pattern = "{frame:06}.jpg"          # file of frame N; {frame} or {frame:0W}
+//! calibration = "View_001.xml"        # PETS 2009 Tsai XML
+//! annotations = "View_001/gt.txt"     # optional: PETS XML or MOTChallenge CSV, image boxes
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use thiserror::Error;
+
+/// Default pedestrian radius on the ground plane, metres: with the seed paper's Eq. 15 a
+/// match is allowed while the distance is under 2 r, which makes 0.5 m the usual 1 m gate.
+pub const DEFAULT_PEDESTRIAN_RADIUS_M: f64 = 0.5;
+
+/// Why a manifest could not be used; names the file and, for syntax and type errors, the
+/// line and field.
+#[derive(Debug, Error)]
+pub enum ManifestError {
+    #[error("{path}: cannot read manifest")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}:{line}:{column}: {message}")]
+    Syntax {
+        path: PathBuf,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+    #[error("{path}: {field}: {message}")]
+    Invalid {
+        path: PathBuf,
+        field: String,
+        message: String,
+    },
+}
+
+/// A sequence manifest, with every path resolved against the manifest's folder.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SequenceManifest {
+    pub name: String,
+    /// Frames per second of the recording.
+    pub fps: f64,
+    /// First frame number (MOTChallenge numbering, usually 1).
+    pub first_frame: u32,
+    /// Last frame number, inclusive.
+    pub last_frame: u32,
+    /// Radius of a pedestrian on the ground plane, metres (crowd simulator, Eq. 15).
+    #[serde(default = "default_radius")]
+    pub pedestrian_radius_m: f64,
+    /// Ground-plane ground truth: `frame,id,x,y` CSV in metres, or MOTChallenge CSV with
+    /// metres in its world columns.
+    #[serde(default)]
+    pub ground_truth: Option<PathBuf>,
+    pub views: Vec<ViewSpec>,
+}
+
+/// One camera of a sequence.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ViewSpec {
+    pub name: String,
+    /// Folder holding the view's frames.
+    pub frames: PathBuf,
+    /// File name of each frame, with `{frame}` or `{frame:0W}` for its number.
+    pub pattern: FramePattern,
+    /// PETS 2009 Tsai calibration XML.
+    pub calibration: PathBuf,
+    /// Image-plane annotations: PETS XML or MOTChallenge CSV.
+    #[serde(default)]
+    pub annotations: Option<PathBuf>,
+}
+
+fn default_radius() -> f64 {
+    DEFAULT_PEDESTRIAN_RADIUS_M
+}
+
+impl SequenceManifest {
+    /// Reads and checks a manifest; relative paths become relative to its folder.
+    pub fn load(path: impl AsRef<Path>) -> Result<SequenceManifest, ManifestError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| ManifestError::Io {
+            path: path.into(),
+            source,
+        })?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses manifest text; `path` names it in errors and anchors its relative paths.
+    pub fn parse(text: &str, path: &Path) -> Result<SequenceManifest, ManifestError> {
+        let mut manifest: SequenceManifest = toml::from_str(text).map_err(|e| {
+            let (line, column) = e
+                .span()
+                .map(|s| line_column(text, s.start))
+                .unwrap_or((0, 0));
+            ManifestError::Syntax {
+                path: path.into(),
+                line,
+                column,
+                message: e.message().to_string(),
+            }
+        })?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        manifest.ground_truth = manifest.ground_truth.map(|p| base.join(p));
+        for v in &mut manifest.views {
+            v.frames = base.join(&v.frames);
+            v.calibration = base.join(&v.calibration);
+            v.annotations = v.annotations.as_ref().map(|p| base.join(p));
+        }
+        manifest.validate(path)?;
+        Ok(manifest)
+    }
+
+    fn validate(&self, path: &Path) -> Result<(), ManifestError> {
+        let invalid = |field: &str, message: String| ManifestError::Invalid {
+            path: path.into(),
+            field: field.into(),
+            message,
+        };
+        if !(self.fps.is_finite() && self.fps > 0.0) {
+            return Err(invalid(
+                "fps",
+                format!("{} is not a positive frame rate", self.fps),
+            ));
+        }
+        if self.first_frame < 1 {
+            return Err(invalid("first_frame", "frames are numbered from 1".into()));
+        }
+        if self.last_frame < self.first_frame {
+            return Err(invalid(
+                "last_frame",
+                format!(
+                    "{} is before first_frame {}",
+                    self.last_frame, self.first_frame
+                ),
+            ));
+        }
+        if !(self.pedestrian_radius_m.is_finite() && self.pedestrian_radius_m > 0.0) {
+            return Err(invalid(
+                "pedestrian_radius_m",
+                format!("{} is not a positive radius", self.pedestrian_radius_m),
+            ));
+        }
+        if self.views.is_empty() {
+            return Err(invalid(
+                "views",
+                "a sequence needs at least one [[views]] entry".into(),
+            ));
+        }
+        for (i, v) in self.views.iter().enumerate() {
+            if v.name.is_empty() || self.views[..i].iter().any(|w| w.name == v.name) {
+                return Err(invalid(
+                    &format!("views[{i}].name"),
+                    format!("`{}` is empty or not unique", v.name),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Number of frames in the range.
+    pub fn num_frames(&self) -> u32 {
+        self.last_frame - self.first_frame + 1
+    }
+
+    /// Frame numbers of the range, in order.
+    pub fn frame_numbers(&self) -> std::ops::RangeInclusive<u32> {
+        self.first_frame..=self.last_frame
+    }
+
+    /// The view called `name`.
+    pub fn view(&self, name: &str) -> Option<&ViewSpec> {
+        self.views.iter().find(|v| v.name == name)
+    }
+}
+
+impl ViewSpec {
+    /// Path of the file holding frame `frame`.
+    pub fn frame_path(&self, frame: u32) -> PathBuf {
+        self.frames.join(self.pattern.file_name(frame))
+    }
+}
+
+/// A frame file-name pattern: literal text around one `{frame}` or `{frame:0W}` placeholder.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FramePattern {
+    prefix: String,
+    width: usize,
+    suffix: String,
+}
+
+impl FramePattern {
+    /// Parses a pattern such as `{frame:06}.jpg` or `frame_{frame}.png`.
+    pub fn parse(pattern: &str) -> Result<FramePattern, String> {
+        let start = pattern
+            .find("{frame")
+            .ok_or_else(|| format!("`{pattern}` has no {{frame}} placeholder"))?;
+        let end = start
+            + pattern[start..]
+                .find('}')
+                .ok_or_else(|| format!("`{pattern}` has an unclosed placeholder"))?;
+        let spec = &pattern[start + "{frame".len()..end];
+        let width = match spec {
+            "" => 0,
+            s if s.starts_with(":0") && s.len() > 2 => s[2..]
+                .parse()
+                .map_err(|_| format!("`{pattern}`: width `{}` is not a number", &s[2..]))?,
+            s => {
+                return Err(format!(
+                    "`{pattern}`: unsupported format `{s}`, use {{frame}} or {{frame:0W}}"
+                ));
+            }
+        };
+        let suffix = pattern[end + 1..].to_string();
+        if suffix.contains("{frame") {
+            return Err(format!("`{pattern}` has more than one placeholder"));
+        }
+        Ok(FramePattern {
+            prefix: pattern[..start].to_string(),
+            width,
+            suffix,
+        })
+    }
+
+    /// The file name of frame `frame`.
+    pub fn file_name(&self, frame: u32) -> String {
+        format!(
+            "{}{:0width$}{}",
+            self.prefix,
+            frame,
+            self.suffix,
+            width = self.width
+        )
+    }
+}
+
+impl<'de> Deserialize<'de> for FramePattern {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        FramePattern::parse(&s).map_err(serde::de::Error::custom)
+    }
+}
+
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before
+        .rfind('\n')
+        .map_or(before.len(), |i| before.len() - i - 1)
+        + 1;
+    (line, column)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MANIFEST: &str = r#"
+name = "twin"
+fps = 7.0
+first_frame = 1
+last_frame = 10
+ground_truth = "ground_truth.csv"
+
+[[views]]
+name = "View_001"
+frames = "View_001/img"
+pattern = "{frame:06}.jpg"
+calibration = "/data/View_001.xml"
+annotations = "View_001/gt.txt"
+"#;
+
+    fn parse(text: &str) -> Result<SequenceManifest, ManifestError> {
+        SequenceManifest::parse(text, Path::new("/seq/sequence.toml"))
+    }
+
+    #[test]
+    fn resolves_paths_and_patterns() {
+        let m = parse(MANIFEST).unwrap();
+        assert_eq!(m.pedestrian_radius_m, DEFAULT_PEDESTRIAN_RADIUS_M);
+        assert_eq!(m.num_frames(), 10);
+        assert_eq!(
+            m.ground_truth.as_deref(),
+            Some(Path::new("/seq/ground_truth.csv"))
+        );
+        let v = m.view("View_001").unwrap();
+        assert_eq!(v.frame_path(7), Path::new("/seq/View_001/img/000007.jpg"));
+        assert_eq!(v.calibration, Path::new("/data/View_001.xml"));
+        assert_eq!(
+            FramePattern::parse("f_{frame}.png").unwrap().file_name(12),
+            "f_12.png"
+        );
+    }
+
+    #[test]
+    fn errors_name_line_and_field() {
+        let e = |s: &str| parse(s).unwrap_err().to_string();
+        let typo = MANIFEST.replace("fps = 7.0", "fps = \"fast\"");
+        assert!(
+            e(&typo).starts_with("/seq/sequence.toml:3:7: invalid type"),
+            "{}",
+            e(&typo)
+        );
+        let unknown = MANIFEST.replace("fps = 7.0", "fps = 7.0\nframerate = 7");
+        assert!(
+            e(&unknown).starts_with("/seq/sequence.toml:4:1: unknown field `framerate`"),
+            "{}",
+            e(&unknown)
+        );
+        let pattern = MANIFEST.replace("{frame:06}", "{index}");
+        assert!(
+            e(&pattern).contains(":11:") && e(&pattern).contains("no {frame} placeholder"),
+            "{}",
+            e(&pattern)
+        );
+        let range = MANIFEST.replace("last_frame = 10", "last_frame = 0");
+        assert_eq!(
+            e(&range),
+            "/seq/sequence.toml: last_frame: 0 is before first_frame 1"
+        );
+        let dup = format!(
+            "{MANIFEST}\n[[views]]\nname = \"View_001\"\nframes = \"a\"\npattern = \"{{frame}}.png\"\ncalibration = \"c.xml\"\n"
+        );
+        assert_eq!(
+            e(&dup),
+            "/seq/sequence.toml: views[1].name: `View_001` is empty or not unique"
+        );
+    }
+}

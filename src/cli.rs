@@ -1,0 +1,111 @@
+//! Command-line interface definition.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+/// Multi-camera pedestrian tracking with crowd simulation (after Jin & Bhanu).
+#[derive(Debug, Parser)]
+#[command(name = "crowdtrack", version, about, after_help = EXAMPLES)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+const EXAMPLES: &str = "\
+Examples:
+  crowdtrack eval --gt ../shared/data/motmetrics/TUD-Campus/gt.txt \\
+                  --hyp ../shared/data/motmetrics/TUD-Campus/test.txt --iou 0.5
+  crowdtrack ground-truth --annotations ../shared/data/pets2009/annotations/PETS2009-S2L2.xml \\
+                  --calibration ../shared/data/pets2009/calibration/View_001.xml --out s2l2-ground.csv";
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// CLEAR-MOT and identity metrics of tracks against ground truth (equal to py-motmetrics).
+    #[command(after_help = EVAL_EXAMPLES)]
+    Eval(EvalArgs),
+    /// Ground-plane ground truth (frame,id,x,y in metres) from a view's box annotations.
+    #[command(name = "ground-truth", after_help = GROUND_TRUTH_EXAMPLES)]
+    GroundTruth(GroundTruthArgs),
+}
+
+const EVAL_EXAMPLES: &str = "\
+Examples:
+  # Image boxes, IoU >= 0.5 (MOTChallenge's 2-D protocol)
+  crowdtrack eval --gt gt.txt --hyp results.txt --iou 0.5
+  # Ground-plane tracks against PETS 2009 XML boxes projected through View_001
+  crowdtrack eval --gt PETS2009-S2L2.xml --calibration View_001.xml --hyp tracks.csv --dist 1.0
+  # The seed paper's protocol: Eq. 15 distance with r = 0.5 m, plus Eq. 14 feet-area accuracy
+  crowdtrack eval --gt PETS2009-S2L2.xml --calibration View_001.xml --hyp tracks.csv \\
+                  --paper-radius 0.5 --feet-area --json
+
+Files: PETS 2009 XML, MOTChallenge CSV (frame,id,x,y,w,h,conf[,wx,wy,wz]) or ground-plane
+CSV (frame,id,x,y in metres), detected from the content. Frames are 1-based; PETS XML frame
+n is frame n+1.";
+
+const GROUND_TRUTH_EXAMPLES: &str = "\
+Examples:
+  crowdtrack ground-truth --annotations PETS2009-S2L2.xml --calibration View_001.xml \\
+                          --out s2l2-ground.csv --compare PETS09-S2L2/gt/gt.txt";
+
+/// How ground truth and hypotheses are matched; one of them (default: --dist 1.0).
+#[derive(Debug, Args)]
+#[group(multiple = false)]
+pub struct MeasureArgs {
+    /// Match image boxes while IoU >= T; MOTP is the mean 1 - IoU.
+    #[arg(long, value_name = "T")]
+    pub iou: Option<f64>,
+    /// Match ground-plane points within M metres; MOTP is the mean distance in metres.
+    #[arg(long, value_name = "M")]
+    pub dist: Option<f64>,
+    /// The seed paper's Eq. 15 with pedestrian radius R metres: match while d < 2R, MOTP
+    /// reported as 1 - mean(max(0, d/R - 1)).
+    #[arg(long, value_name = "R")]
+    pub paper_radius: Option<f64>,
+}
+
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// Ground truth (PETS XML, MOTChallenge gt.txt or ground-plane CSV).
+    #[arg(long, value_name = "FILE")]
+    pub gt: PathBuf,
+    /// Hypothesis tracks (MOTChallenge results or ground-plane CSV).
+    #[arg(long, value_name = "FILE")]
+    pub hyp: PathBuf,
+    #[command(flatten)]
+    pub measure: MeasureArgs,
+    /// PETS 2009 calibration of the view the boxes are in: boxes without ground positions are
+    /// placed on the ground at their feet, and --feet-area projects tracks into this view.
+    #[arg(long, value_name = "XML")]
+    pub calibration: Option<PathBuf>,
+    /// Also report the seed paper's Eq. 14 accuracy: ground-plane tracks projected into the
+    /// view must fall in the feet area of the same id's box (needs --calibration).
+    #[arg(long, requires = "calibration")]
+    pub feet_area: bool,
+    /// Ground-truth rows with a confidence below this are ignored (py-motmetrics uses 1).
+    #[arg(long, value_name = "C", default_value_t = 1.0)]
+    pub min_gt_confidence: f64,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct GroundTruthArgs {
+    /// Box annotations of one view (PETS XML or MOTChallenge gt.txt).
+    #[arg(long, value_name = "FILE")]
+    pub annotations: PathBuf,
+    /// That view's PETS 2009 calibration.
+    #[arg(long, value_name = "XML")]
+    pub calibration: PathBuf,
+    /// Where to write frame,id,x,y (metres).
+    #[arg(long, value_name = "CSV")]
+    pub out: PathBuf,
+    /// A table with ground positions for the same ids (e.g. MOT15 gt.txt with world columns)
+    /// to compare with.
+    #[arg(long, value_name = "FILE")]
+    pub compare: Option<PathBuf>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}

@@ -1,0 +1,179 @@
+//! `crowdtrack eval`: CLEAR-MOT metrics of tracks against ground truth.
+
+use anyhow::{Context, bail};
+use crowdtrack_shared::annotations::{TrackFormat, TrackTable, feet_on_ground, read_tracks};
+use crowdtrack_shared::eval::{
+    EvalOptions, FeetAccuracy, Measure, MotMetrics, evaluate, feet_accuracy,
+};
+use crowdtrack_shared::geometry::TsaiCamera;
+use serde::Serialize;
+
+use crate::cli::{EvalArgs, MeasureArgs};
+use crate::report;
+
+#[derive(Serialize)]
+struct EvalReport<'a> {
+    gt: String,
+    hyp: String,
+    measure: String,
+    motp_definition: &'a str,
+    /// Rows whose feet could not be placed on the ground (above the horizon).
+    dropped_rows: usize,
+    /// py-motmetrics' keys at the top level (`mota`, `motp`, `idf1`, ...).
+    #[serde(flatten)]
+    metrics: MotMetrics,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    feet_area: Option<FeetAccuracy>,
+}
+
+pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
+    let measure = measure(&args.measure)?;
+    let camera = args
+        .calibration
+        .as_ref()
+        .map(|p| TsaiCamera::from_xml_file(p).context("calibration (--calibration)"))
+        .transpose()?;
+    let (gt, gt_format) = read_tracks(&args.gt).context("ground truth (--gt)")?;
+    let (hyp, _) = read_tracks(&args.hyp).context("hypothesis (--hyp)")?;
+    if gt_format == TrackFormat::GroundCsv && measure.uses_boxes() {
+        bail!(
+            "{} holds ground-plane points; --iou needs image boxes (use --dist or --paper-radius)",
+            args.gt.display()
+        );
+    }
+    let mut dropped_rows = 0;
+    let (gt_eval, hyp_eval) = if measure.uses_boxes() {
+        (gt.clone(), hyp.clone())
+    } else {
+        let (g, dg) = on_ground(&gt, camera.as_ref(), &args.gt)?;
+        let (h, dh) = on_ground(&hyp, camera.as_ref(), &args.hyp)?;
+        dropped_rows = dg + dh;
+        (g, h)
+    };
+    let options = EvalOptions {
+        gt_min_confidence: args.min_gt_confidence,
+    };
+    let metrics = evaluate(&gt_eval, &hyp_eval, &measure, &options).with_context(|| {
+        format!(
+            "evaluating {} against {}",
+            args.hyp.display(),
+            args.gt.display()
+        )
+    })?;
+    let feet_area = match (&camera, args.feet_area) {
+        (Some(cam), true) => {
+            if !gt.has_boxes() {
+                bail!(
+                    "--feet-area needs image boxes in the ground truth; {} has none",
+                    args.gt.display()
+                );
+            }
+            Some(feet_accuracy(&gt, &hyp_eval, cam))
+        }
+        _ => None,
+    };
+    let report = EvalReport {
+        gt: args.gt.display().to_string(),
+        hyp: args.hyp.display().to_string(),
+        measure: measure.describe(),
+        motp_definition: measure.motp_definition(),
+        dropped_rows,
+        metrics,
+        feet_area,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print_table(&report);
+    }
+    Ok(())
+}
+
+fn measure(args: &MeasureArgs) -> anyhow::Result<Measure> {
+    let positive = |name: &str, v: f64| -> anyhow::Result<f64> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            bail!("--{name} must be a positive number, got {v}")
+        }
+    };
+    Ok(match (args.iou, args.dist, args.paper_radius) {
+        (Some(t), _, _) if t > 1.0 => bail!("--iou must be in (0, 1], got {t}"),
+        (Some(t), _, _) => Measure::Iou {
+            min_iou: positive("iou", t)?,
+        },
+        (_, Some(m), _) => Measure::Euclidean {
+            max_m: positive("dist", m)?,
+        },
+        (_, _, Some(r)) => Measure::PaperRadius {
+            radius_m: positive("paper-radius", r)?,
+        },
+        _ => Measure::Euclidean { max_m: 1.0 },
+    })
+}
+
+/// The table with every row placed on the ground: as it is if it already has ground
+/// positions, else its boxes' feet through the calibration.
+fn on_ground(
+    table: &TrackTable,
+    camera: Option<&TsaiCamera>,
+    path: &std::path::Path,
+) -> anyhow::Result<(TrackTable, usize)> {
+    if table.has_ground() {
+        return Ok((table.clone(), 0));
+    }
+    match camera {
+        Some(cam) if table.has_boxes() => Ok(feet_on_ground(table, cam)),
+        _ => bail!(
+            "{} has no ground-plane positions; give --calibration to place its boxes on the ground, or use --iou",
+            path.display()
+        ),
+    }
+}
+
+fn print_table(r: &EvalReport) {
+    let m = &r.metrics;
+    let mut rows = vec![
+        ("MOTA", report::percent(m.mota)),
+        ("MOTP", format!("{:.4}  ({})", m.motp, r.motp_definition)),
+        ("IDF1", report::percent(m.idf1)),
+        ("precision", report::percent(m.precision)),
+        ("recall", report::percent(m.recall)),
+        ("false positives", m.num_false_positives.to_string()),
+        ("misses", m.num_misses.to_string()),
+        ("identity switches", m.num_switches.to_string()),
+        ("fragmentations", m.num_fragmentations.to_string()),
+        (
+            "mostly tracked / partially / lost",
+            format!(
+                "{} / {} / {}",
+                m.mostly_tracked, m.partially_tracked, m.mostly_lost
+            ),
+        ),
+        (
+            "objects / predictions / frames",
+            format!(
+                "{} / {} / {}",
+                m.num_objects, m.num_predictions, m.num_frames
+            ),
+        ),
+    ];
+    if r.dropped_rows > 0 {
+        rows.push((
+            "rows not on the ground (dropped)",
+            r.dropped_rows.to_string(),
+        ));
+    }
+    if let Some(f) = &r.feet_area {
+        rows.push((
+            "feet-area accuracy (Eq. 14, pooled)",
+            report::percent(f.pooled),
+        ));
+        rows.push((
+            "feet-area accuracy (mean per person)",
+            report::percent(f.mean_per_person),
+        ));
+    }
+    println!("{} vs {} ({})", r.hyp, r.gt, r.measure);
+    println!("{}", report::two_columns(&rows));
+}

@@ -1,0 +1,18 @@
+//! `crowdtrack`: the launcher and tools of the crowdtrack multi-camera pedestrian tracker.
+
+mod cli;
+mod commands;
+mod report;
+
+use clap::Parser;
+
+fn main() -> std::process::ExitCode {
+    let cli = cli::Cli::parse();
+    match commands::run(cli) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
