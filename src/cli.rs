@@ -27,6 +27,42 @@ pub enum Command {
     /// Ground-plane ground truth (frame,id,x,y in metres) from a view's box annotations.
     #[command(name = "ground-truth", after_help = GROUND_TRUTH_EXAMPLES)]
     GroundTruth(GroundTruthArgs),
+    /// Runs a pipeline over a recorded sequence: stages as processes over shared memory.
+    #[command(after_help = RUN_EXAMPLES)]
+    Run(RunArgs),
+    /// Reference stage programs the launcher starts (replayed detections, baselines).
+    #[command(subcommand)]
+    Stage(crate::stages::StageCommand),
+}
+
+const RUN_EXAMPLES: &str = "\
+Examples:
+  crowdtrack run pipelines/replay.toml --sequence ~/.cache/crowdtrack/pets2009-s2l1/sequence.toml --out runs/s2l1
+  crowdtrack run pipelines/replay.toml --out runs/paced --fps 7 --json
+
+Writes DIR/tracks.csv (frame,id,x,y in metres), DIR/latency.json, DIR/trace.json (open it in
+https://ui.perfetto.dev), DIR/run.json and DIR/logs/<stage>.log. Exit status is non-zero when a
+stage fails, stalls or never becomes ready; the run's shared memory is removed in every case.";
+
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The pipeline file (TOML): sequence, views and the command line of each stage.
+    pub pipeline: PathBuf,
+    /// Output folder.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Play at this many frames per second instead of as fast as the pipeline allows.
+    #[arg(long)]
+    pub fps: Option<f64>,
+    /// Play this sequence manifest instead of the pipeline file's `sequence`.
+    #[arg(long, value_name = "TOML")]
+    pub sequence: Option<PathBuf>,
+    /// Service prefix for this run (default: unique per run).
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// Print the run summary as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 const EVAL_EXAMPLES: &str = "\

@@ -2,7 +2,9 @@
 
 mod cli;
 mod commands;
+mod launcher;
 mod report;
+mod stages;
 
 use clap::Parser;
 

@@ -8,4 +8,6 @@ pub mod annotations;
 pub mod data_paths;
 pub mod eval;
 pub mod geometry;
+pub mod messages;
 pub mod sequence;
+pub mod transport;

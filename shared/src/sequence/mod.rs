@@ -5,4 +5,4 @@ mod frames;
 mod manifest;
 
 pub use frames::{FrameError, FrameInfo, decode_frame_into, frame_dimensions};
-pub use manifest::{FramePattern, ManifestError, SequenceManifest, ViewSpec};
+pub use manifest::{FramePattern, ManifestError, SequenceManifest, ViewSpec, line_column};

@@ -1,0 +1,182 @@
+//! The streams of the pipeline and the record and header types each carries.
+
+use std::fmt::Debug;
+
+use iceoryx2::prelude::ZeroCopySend;
+
+use crate::messages::{
+    ConfidenceMapHeader, Detection, Feedback, FrameHeader, GroundSample, Particle, ParticlesHeader,
+    SamplesHeader, StreamHeader, TimingRecord, Track,
+};
+
+/// Which stream a service carries.
+#[repr(u16)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum StreamKind {
+    /// Decoded frames of one view (launcher -> detector, frame-tracker).
+    Frames = 1,
+    /// Detected boxes of one view (detector -> frame-tracker).
+    Detections = 2,
+    /// The detector's confidence map of one view (detector -> frame-tracker).
+    Confidence = 3,
+    /// Every tracker's particle set in one view (frame-tracker -> fuser).
+    Particles = 4,
+    /// Fused positions projected into one view (fuser -> frame-tracker).
+    Feedback = 5,
+    /// The simulator's possible positions for every pedestrian (crowd-sim -> fuser).
+    Samples = 6,
+    /// Fused ground-plane tracks (fuser -> launcher, crowd-sim).
+    Tracks = 7,
+    /// Timing and status records (every stage -> launcher).
+    Timing = 8,
+}
+
+impl StreamKind {
+    /// All streams, in wire order.
+    pub const ALL: [StreamKind; 8] = [
+        StreamKind::Frames,
+        StreamKind::Detections,
+        StreamKind::Confidence,
+        StreamKind::Particles,
+        StreamKind::Feedback,
+        StreamKind::Samples,
+        StreamKind::Tracks,
+        StreamKind::Timing,
+    ];
+
+    /// The name used in service names and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            StreamKind::Frames => "frames",
+            StreamKind::Detections => "detections",
+            StreamKind::Confidence => "confidence",
+            StreamKind::Particles => "particles",
+            StreamKind::Feedback => "feedback",
+            StreamKind::Samples => "samples",
+            StreamKind::Tracks => "tracks",
+            StreamKind::Timing => "timing",
+        }
+    }
+
+    /// Whether the stream exists once per view.
+    pub fn per_view(self) -> bool {
+        matches!(
+            self,
+            StreamKind::Frames
+                | StreamKind::Detections
+                | StreamKind::Confidence
+                | StreamKind::Particles
+                | StreamKind::Feedback
+        )
+    }
+
+    /// The stream with this wire value.
+    pub fn from_u16(v: u16) -> Option<StreamKind> {
+        StreamKind::ALL.into_iter().find(|k| *k as u16 == v)
+    }
+}
+
+/// A user header that starts with the common [`StreamHeader`].
+pub trait Header: Debug + Default + Copy + ZeroCopySend + 'static {
+    fn stream(&self) -> &StreamHeader;
+    fn stream_mut(&mut self) -> &mut StreamHeader;
+}
+
+impl Header for StreamHeader {
+    fn stream(&self) -> &StreamHeader {
+        self
+    }
+    fn stream_mut(&mut self) -> &mut StreamHeader {
+        self
+    }
+}
+
+macro_rules! header_with_stream {
+    ($($t:ty),*) => {$(
+        impl Header for $t {
+            fn stream(&self) -> &StreamHeader { &self.stream }
+            fn stream_mut(&mut self) -> &mut StreamHeader { &mut self.stream }
+        }
+    )*};
+}
+header_with_stream!(
+    FrameHeader,
+    ConfidenceMapHeader,
+    ParticlesHeader,
+    SamplesHeader
+);
+
+/// A stream's static description: its kind, record type and header type.
+pub trait Stream: 'static {
+    const KIND: StreamKind;
+    type Record: Debug + Default + Copy + ZeroCopySend + 'static;
+    type Header: Header;
+}
+
+macro_rules! stream {
+    ($name:ident, $kind:ident, $record:ty, $header:ty, $doc:literal) => {
+        #[doc = $doc]
+        pub struct $name;
+        impl Stream for $name {
+            const KIND: StreamKind = StreamKind::$kind;
+            type Record = $record;
+            type Header = $header;
+        }
+    };
+}
+stream!(
+    FramesStream,
+    Frames,
+    u8,
+    FrameHeader,
+    "Frame bytes with a [`FrameHeader`]."
+);
+stream!(
+    DetectionsStream,
+    Detections,
+    Detection,
+    StreamHeader,
+    "[`Detection`] records of one frame."
+);
+stream!(
+    ConfidenceStream,
+    Confidence,
+    f32,
+    ConfidenceMapHeader,
+    "Confidence map cells of one frame."
+);
+stream!(
+    ParticlesStream,
+    Particles,
+    Particle,
+    ParticlesHeader,
+    "[`Particle`] records of one frame."
+);
+stream!(
+    FeedbackStream,
+    Feedback,
+    Feedback,
+    StreamHeader,
+    "[`Feedback`] records of one frame."
+);
+stream!(
+    SamplesStream,
+    Samples,
+    GroundSample,
+    SamplesHeader,
+    "[`GroundSample`] records of one frame."
+);
+stream!(
+    TracksStream,
+    Tracks,
+    Track,
+    StreamHeader,
+    "[`Track`] records of one frame."
+);
+stream!(
+    TimingStream,
+    Timing,
+    TimingRecord,
+    StreamHeader,
+    "[`TimingRecord`]s of one stage."
+);

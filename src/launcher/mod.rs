@@ -1,0 +1,9 @@
+//! The launcher: pipeline files, stage processes, the run loop, cleanup and the latency report.
+
+mod children;
+pub mod cleanup;
+mod latency;
+mod pipeline;
+mod run;
+
+pub use run::{RunOptions, run};

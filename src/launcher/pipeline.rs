@@ -1,0 +1,348 @@
+//! The pipeline file: which sequence to play, which views, and the command line of every stage.
+//!
+//! ```toml
+//! sequence = "sequence.toml"        # relative to this file
+//! views = ["View_001", "View_002"]  # optional: default every view of the sequence
+//! max_in_flight = 2                 # frames published ahead of the slowest stage
+//! ready_timeout_s = 20              # stages must report ready within this
+//! stall_timeout_s = 30              # a frame not finished by every stage within this is a stall
+//!
+//! [[stage]]
+//! name = "detector"
+//! per_view = true                   # one process per view
+//! command = "{bin} stage replay-detector {common}"
+//! skip_frames = false               # may this stage miss frames under load? (default false)
+//! ```
+//!
+//! Placeholders in `command`: `{bin}` (this crowdtrack executable), `{prefix}`, `{stage}`,
+//! `{stage_index}`, `{view}` (name), `{view_index}`, `{views}` (comma list), `{manifest}`,
+//! `{out}`, `{pipeline_dir}`, and `{common}` = `--prefix {prefix} --stage-index {stage_index}
+//! --stage-name {stage} --views {views} --manifest {manifest}` plus `--view {view_index}` for
+//! per-view stages.
+
+use std::path::{Path, PathBuf};
+
+use crowdtrack_shared::sequence::line_column;
+use serde::Deserialize;
+use thiserror::Error;
+
+/// Why a pipeline file cannot be used; names file, line and field.
+#[derive(Debug, Error)]
+pub enum PipelineError {
+    #[error("{path}: cannot read pipeline file")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}:{line}:{column}: {message}")]
+    Syntax {
+        path: PathBuf,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+    #[error("{path}: {field}: {message}")]
+    Invalid {
+        path: PathBuf,
+        field: String,
+        message: String,
+    },
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PipelineToml {
+    sequence: PathBuf,
+    #[serde(default)]
+    views: Option<Vec<String>>,
+    #[serde(default = "default_in_flight")]
+    max_in_flight: usize,
+    #[serde(default = "default_ready_timeout")]
+    ready_timeout_s: f64,
+    #[serde(default = "default_stall_timeout")]
+    stall_timeout_s: f64,
+    #[serde(default)]
+    stage: Vec<StageToml>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StageToml {
+    name: String,
+    command: String,
+    #[serde(default)]
+    per_view: bool,
+    #[serde(default)]
+    skip_frames: bool,
+}
+
+fn default_in_flight() -> usize {
+    2
+}
+fn default_ready_timeout() -> f64 {
+    20.0
+}
+fn default_stall_timeout() -> f64 {
+    30.0
+}
+
+/// One stage as written in the file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StageSpec {
+    pub name: String,
+    pub command: String,
+    pub per_view: bool,
+    pub skip_frames: bool,
+}
+
+/// A checked pipeline file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pipeline {
+    pub path: PathBuf,
+    pub sequence: PathBuf,
+    pub views: Option<Vec<String>>,
+    pub max_in_flight: usize,
+    pub ready_timeout_s: f64,
+    pub stall_timeout_s: f64,
+    pub stages: Vec<StageSpec>,
+}
+
+impl Pipeline {
+    pub fn load(path: &Path) -> Result<Pipeline, PipelineError> {
+        let text = std::fs::read_to_string(path).map_err(|source| PipelineError::Io {
+            path: path.into(),
+            source,
+        })?;
+        Self::parse(&text, path)
+    }
+
+    pub fn parse(text: &str, path: &Path) -> Result<Pipeline, PipelineError> {
+        let raw: PipelineToml = toml::from_str(text).map_err(|e| {
+            let (line, column) = e
+                .span()
+                .map(|s| line_column(text, s.start))
+                .unwrap_or((0, 0));
+            PipelineError::Syntax {
+                path: path.into(),
+                line,
+                column,
+                message: e.message().to_string(),
+            }
+        })?;
+        let invalid = |field: String, message: String| PipelineError::Invalid {
+            path: path.into(),
+            field,
+            message,
+        };
+        if raw.max_in_flight == 0 {
+            return Err(invalid("max_in_flight".into(), "must be at least 1".into()));
+        }
+        for (field, v) in [
+            ("ready_timeout_s", raw.ready_timeout_s),
+            ("stall_timeout_s", raw.stall_timeout_s),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(invalid(
+                    field.into(),
+                    format!("{v} is not a positive number of seconds"),
+                ));
+            }
+        }
+        if raw.stage.is_empty() {
+            return Err(invalid(
+                "stage".into(),
+                "a pipeline needs at least one [[stage]]".into(),
+            ));
+        }
+        for (i, s) in raw.stage.iter().enumerate() {
+            if s.name.is_empty()
+                || !s
+                    .name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+            {
+                return Err(invalid(
+                    format!("stage[{i}].name"),
+                    format!("`{}` must be letters, digits, - or _", s.name),
+                ));
+            }
+            if raw.stage[..i].iter().any(|o| o.name == s.name) {
+                return Err(invalid(
+                    format!("stage[{i}].name"),
+                    format!("`{}` is used twice", s.name),
+                ));
+            }
+            if shlex::split(&s.command).is_none_or(|w| w.is_empty()) {
+                return Err(invalid(
+                    format!("stage[{i}].command"),
+                    "empty or unbalanced quotes".into(),
+                ));
+            }
+        }
+        let base = path.parent().unwrap_or(Path::new("."));
+        Ok(Pipeline {
+            path: path.into(),
+            sequence: base.join(raw.sequence),
+            views: raw.views,
+            max_in_flight: raw.max_in_flight,
+            ready_timeout_s: raw.ready_timeout_s,
+            stall_timeout_s: raw.stall_timeout_s,
+            stages: raw
+                .stage
+                .into_iter()
+                .map(|s| StageSpec {
+                    name: s.name,
+                    command: s.command,
+                    per_view: s.per_view,
+                    skip_frames: s.skip_frames,
+                })
+                .collect(),
+        })
+    }
+}
+
+/// Values for the placeholders of one stage instance.
+pub struct Placeholders<'a> {
+    pub bin: &'a str,
+    pub prefix: &'a str,
+    pub stage: &'a str,
+    pub stage_index: usize,
+    pub view: Option<(&'a str, usize)>,
+    pub views: &'a str,
+    pub manifest: &'a str,
+    pub out: &'a str,
+    pub pipeline_dir: &'a str,
+}
+
+/// Expands the placeholders of `command` and splits it into words (shell quoting rules).
+pub fn expand_command(command: &str, p: &Placeholders) -> Result<Vec<String>, String> {
+    let quote = |s: &str| {
+        shlex::try_quote(s)
+            .map(|q| q.into_owned())
+            .unwrap_or_else(|_| s.to_string())
+    };
+    let mut common = format!(
+        "--prefix {} --stage-index {} --stage-name {} --views {} --manifest {}",
+        quote(p.prefix),
+        p.stage_index,
+        quote(p.stage),
+        quote(p.views),
+        quote(p.manifest)
+    );
+    if let Some((_, index)) = p.view {
+        common.push_str(&format!(" --view {index}"));
+    }
+    let mut s = command.replace("{common}", &common);
+    for (key, value) in [
+        ("{bin}", quote(p.bin)),
+        ("{prefix}", quote(p.prefix)),
+        ("{stage}", quote(p.stage)),
+        ("{stage_index}", p.stage_index.to_string()),
+        ("{views}", quote(p.views)),
+        ("{manifest}", quote(p.manifest)),
+        ("{out}", quote(p.out)),
+        ("{pipeline_dir}", quote(p.pipeline_dir)),
+    ] {
+        s = s.replace(key, &value);
+    }
+    match p.view {
+        Some((name, index)) => {
+            s = s
+                .replace("{view}", &quote(name))
+                .replace("{view_index}", &index.to_string())
+        }
+        None if s.contains("{view}") || s.contains("{view_index}") => {
+            return Err("{view} used in a stage that is not per_view".into());
+        }
+        None => {}
+    }
+    if let Some(start) = s.find('{').filter(|&i| s[i..].contains('}')) {
+        let end = start + s[start..].find('}').unwrap();
+        return Err(format!("unknown placeholder {}", &s[start..=end]));
+    }
+    shlex::split(&s)
+        .filter(|w| !w.is_empty())
+        .ok_or_else(|| "empty or unbalanced quotes".into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str = r#"
+sequence = "seq/sequence.toml"
+max_in_flight = 3
+
+[[stage]]
+name = "detector"
+per_view = true
+command = "{bin} stage replay-detector {common} --detections '{pipeline_dir}/d e.csv'"
+"#;
+
+    #[test]
+    fn parses_and_expands_commands() {
+        let p = Pipeline::parse(GOOD, Path::new("/p/pipe.toml")).unwrap();
+        assert_eq!(p.sequence, PathBuf::from("/p/seq/sequence.toml"));
+        assert_eq!(p.stages.len(), 1);
+        let words = expand_command(
+            &p.stages[0].command,
+            &Placeholders {
+                bin: "/b/crowdtrack",
+                prefix: "ct_1",
+                stage: "detector-View_001",
+                stage_index: 0,
+                view: Some(("View_001", 0)),
+                views: "View_001,View_002",
+                manifest: "/p/seq/sequence.toml",
+                out: "/o",
+                pipeline_dir: "/p",
+            },
+        )
+        .unwrap();
+        assert_eq!(words[0], "/b/crowdtrack");
+        assert!(
+            words.contains(&"--view".to_string()) && words.contains(&"/p/d e.csv".to_string()),
+            "{words:?}"
+        );
+    }
+
+    #[test]
+    fn errors_name_line_and_field() {
+        let e = Pipeline::parse(
+            &GOOD.replace("max_in_flight = 3", "max_in_flight = \"x\""),
+            Path::new("p.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("p.toml:3:"), "{e}");
+        let e = Pipeline::parse(&GOOD.replace("per_view", "per_vew"), Path::new("p.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("p.toml:7:") && e.contains("per_vew"), "{e}");
+        let e = Pipeline::parse(
+            &GOOD.replace("name = \"detector\"", "name = \"a b\""),
+            Path::new("p.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("p.toml: stage[0].name"), "{e}");
+        let p = Pipeline::parse(GOOD, Path::new("p.toml")).unwrap();
+        let ph = Placeholders {
+            bin: "b",
+            prefix: "p",
+            stage: "s",
+            stage_index: 0,
+            view: None,
+            views: "",
+            manifest: "m",
+            out: "o",
+            pipeline_dir: "d",
+        };
+        assert!(expand_command(&p.stages[0].command, &ph).is_err());
+        assert!(
+            expand_command("x {nope}", &ph)
+                .unwrap_err()
+                .contains("{nope}")
+        );
+    }
+}

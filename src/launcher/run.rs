@@ -1,0 +1,687 @@
+//! `crowdtrack run`: creates the run's services, starts the stages, plays the sequence into
+//! shared memory, collects tracks and timing, and shuts everything down cleanly, also when a
+//! stage dies or the user presses Ctrl-C.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, anyhow, bail};
+use crowdtrack_shared::annotations::{TrackRow, write_ground_csv};
+use crowdtrack_shared::geometry::GroundPoint;
+use crowdtrack_shared::messages::{FrameHeader, PixelFormat, Stamps, TimingKind, monotonic_ns};
+use crowdtrack_shared::sequence::{SequenceManifest, decode_frame_into, frame_dimensions};
+use crowdtrack_shared::transport::{
+    ConfidenceStream, DetectionsStream, FeedbackStream, FramesStream, Header, Inbox, Outbox,
+    ParticlesStream, RunPrefix, SamplesStream, ServiceSettings, StreamKind, StreamServices,
+    TimingStream, TracksStream, TransportPlan, open_node,
+};
+use iceoryx2::prelude::*;
+use iceoryx2::waitset::WaitSetRunResult;
+use serde::Serialize;
+
+use super::children::{StageProcess, describe_exit, stop_all};
+use super::cleanup::remove_run_files;
+use super::latency::{InstanceInfo, LatencyCollector, LatencyReport, table};
+use super::pipeline::{Pipeline, Placeholders, expand_command};
+
+/// What `crowdtrack run` was asked to do.
+pub struct RunOptions {
+    pub pipeline: PathBuf,
+    pub out: PathBuf,
+    pub fps: Option<f64>,
+    /// Overrides the pipeline file's `sequence`.
+    pub sequence: Option<PathBuf>,
+    pub prefix: Option<String>,
+    pub json: bool,
+}
+
+/// What the run did, printed at the end and written as `DIR/run.json`.
+#[derive(Serialize)]
+pub struct RunSummary {
+    pub prefix: String,
+    pub views: Vec<String>,
+    pub frames: u64,
+    pub track_rows: usize,
+    pub tracks: PathBuf,
+    pub latency: LatencyReport,
+    /// Files of the run left in /dev/shm or iceoryx2's folders and removed at the end.
+    pub leftover_files_removed: usize,
+}
+
+struct Instance {
+    name: String,
+    view: Option<usize>,
+    /// Whether its Work records gate frame completion (stages that may skip frames do not).
+    gates: bool,
+}
+
+/// Runs a pipeline to its end. Errors name the stage, file or field at fault; the run's
+/// processes and shared memory are gone when this returns, whatever happened.
+pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
+    iceoryx2::prelude::set_log_level(LogLevel::Error);
+    let mut pipeline = Pipeline::load(&opts.pipeline)?;
+    if let Some(seq) = &opts.sequence {
+        pipeline.sequence = seq.clone();
+    }
+    let manifest = SequenceManifest::load(&pipeline.sequence)
+        .with_context(|| format!("sequence of {}", opts.pipeline.display()))?;
+    let views: Vec<String> = match &pipeline.views {
+        Some(v) => v.clone(),
+        None => manifest.views.iter().map(|v| v.name.clone()).collect(),
+    };
+    for v in &views {
+        if manifest.view(v).is_none() {
+            bail!(
+                "{}: views: `{v}` is not a view of {}",
+                opts.pipeline.display(),
+                pipeline.sequence.display()
+            );
+        }
+    }
+    let prefix = match &opts.prefix {
+        Some(p) => RunPrefix::new(p)?,
+        None => RunPrefix::unique(),
+    };
+    std::fs::create_dir_all(opts.out.join("logs"))
+        .with_context(|| format!("creating {}", opts.out.display()))?;
+
+    // Every instance, in pipeline order.
+    let mut instances = Vec::new();
+    for s in &pipeline.stages {
+        if s.per_view {
+            for (i, v) in views.iter().enumerate() {
+                instances.push(Instance {
+                    name: format!("{}-{}", s.name, v),
+                    view: Some(i),
+                    gates: !s.skip_frames,
+                });
+            }
+        } else {
+            instances.push(Instance {
+                name: s.name.clone(),
+                view: None,
+                gates: !s.skip_frames,
+            });
+        }
+    }
+    let sizes = views
+        .iter()
+        .map(|v| {
+            let path = manifest.view(v).unwrap().frame_path(manifest.first_frame);
+            frame_dimensions(&path).with_context(|| format!("first frame of view {v}"))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let result = (|| {
+        let node = open_node(&prefix, "launcher")?;
+        let services = create_services(&node, &prefix, &pipeline, &sizes, instances.len())?;
+        let timing = Inbox::<TimingStream>::open(&node, &prefix, None)?;
+        let tracks = Inbox::<TracksStream>::open(&node, &prefix, None)?;
+        let mut r = Run::start(
+            opts, &pipeline, &manifest, &views, &sizes, &prefix, &instances, &node, &timing,
+            &tracks,
+        )?;
+        let outcome = r.play(opts.fps);
+        let summary = r.shutdown(outcome);
+        drop((tracks, timing, services));
+        summary
+    })();
+    let removed = remove_run_files(&prefix);
+    let mut summary = result?;
+    summary.leftover_files_removed = removed;
+    std::fs::write(
+        opts.out.join("run.json"),
+        serde_json::to_string_pretty(&summary)?,
+    )?;
+    Ok(summary)
+}
+
+struct Run<'a> {
+    opts: &'a RunOptions,
+    manifest: &'a SequenceManifest,
+    views: &'a [String],
+    sizes: &'a [(u32, u32)],
+    prefix: RunPrefix,
+    instances: &'a [Instance],
+    max_in_flight: usize,
+    stall_timeout: Duration,
+    node: &'a Node<ipc::Service>,
+    frames: Vec<Outbox<FramesStream>>,
+    timing: &'a Inbox<TimingStream>,
+    tracks: &'a Inbox<TracksStream>,
+    processes: Vec<StageProcess>,
+    latency: LatencyCollector,
+    track_rows: Vec<TrackRow>,
+    /// Per frame (from the first), which instances reported work on it.
+    done: Vec<Vec<bool>>,
+    ready: Vec<bool>,
+    finished: Vec<bool>,
+    failed: Vec<bool>,
+    started: Instant,
+}
+
+/// Creates every service of the run with the settings of [`ServiceSettings::of`].
+fn create_services(
+    node: &Node<ipc::Service>,
+    prefix: &RunPrefix,
+    pipeline: &Pipeline,
+    sizes: &[(u32, u32)],
+    stages: usize,
+) -> anyhow::Result<Vec<StreamServices>> {
+    let skip = pipeline.stages.iter().any(|s| s.skip_frames);
+    let plan_for = |bytes: usize| TransportPlan {
+        stages,
+        max_in_flight: pipeline.max_in_flight,
+        frame_bytes: bytes,
+        frames_may_be_skipped: skip,
+    };
+    let mut services = Vec::new();
+    for (v, &(w, h)) in sizes.iter().enumerate() {
+        let plan = plan_for(w as usize * h as usize * 3);
+        let view = Some(v as u16);
+        services.push(StreamServices::create::<FramesStream>(
+            node,
+            prefix,
+            view,
+            &ServiceSettings::of(StreamKind::Frames, &plan),
+        )?);
+        services.push(StreamServices::create::<DetectionsStream>(
+            node,
+            prefix,
+            view,
+            &ServiceSettings::of(StreamKind::Detections, &plan),
+        )?);
+        services.push(StreamServices::create::<ConfidenceStream>(
+            node,
+            prefix,
+            view,
+            &ServiceSettings::of(StreamKind::Confidence, &plan),
+        )?);
+        services.push(StreamServices::create::<ParticlesStream>(
+            node,
+            prefix,
+            view,
+            &ServiceSettings::of(StreamKind::Particles, &plan),
+        )?);
+        services.push(StreamServices::create::<FeedbackStream>(
+            node,
+            prefix,
+            view,
+            &ServiceSettings::of(StreamKind::Feedback, &plan),
+        )?);
+    }
+    let plan = plan_for(0);
+    services.push(StreamServices::create::<SamplesStream>(
+        node,
+        prefix,
+        None,
+        &ServiceSettings::of(StreamKind::Samples, &plan),
+    )?);
+    services.push(StreamServices::create::<TracksStream>(
+        node,
+        prefix,
+        None,
+        &ServiceSettings::of(StreamKind::Tracks, &plan),
+    )?);
+    services.push(StreamServices::create::<TimingStream>(
+        node,
+        prefix,
+        None,
+        &ServiceSettings::of(StreamKind::Timing, &plan),
+    )?);
+    Ok(services)
+}
+
+impl<'a> Run<'a> {
+    #[allow(clippy::too_many_arguments)]
+    fn start(
+        opts: &'a RunOptions,
+        pipeline: &Pipeline,
+        manifest: &'a SequenceManifest,
+        views: &'a [String],
+        sizes: &'a [(u32, u32)],
+        prefix: &RunPrefix,
+        instances: &'a [Instance],
+        node: &'a Node<ipc::Service>,
+        timing: &'a Inbox<TimingStream>,
+        tracks: &'a Inbox<TracksStream>,
+    ) -> anyhow::Result<Run<'a>> {
+        let stall_timeout = Duration::from_secs_f64(pipeline.stall_timeout_s);
+        let frames = sizes
+            .iter()
+            .enumerate()
+            .map(|(v, &(w, h))| {
+                Outbox::<FramesStream>::open(
+                    node,
+                    prefix,
+                    Some(v as u16),
+                    w as usize * h as usize * 3,
+                    false,
+                    stall_timeout,
+                )
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let info = instances
+            .iter()
+            .map(|i| InstanceInfo {
+                name: i.name.clone(),
+                view: i.view.map(|v| views[v].clone()),
+            })
+            .collect();
+        let mut run = Run {
+            opts,
+            manifest,
+            views,
+            sizes,
+            prefix: prefix.clone(),
+            instances,
+            max_in_flight: pipeline.max_in_flight,
+            stall_timeout,
+            node,
+            frames,
+            timing,
+            tracks,
+            processes: Vec::new(),
+            latency: LatencyCollector::new(info, monotonic_ns()),
+            track_rows: Vec::new(),
+            done: vec![vec![false; instances.len()]; manifest.num_frames() as usize],
+            ready: vec![false; instances.len()],
+            finished: vec![false; instances.len()],
+            failed: vec![false; instances.len()],
+            started: Instant::now(),
+        };
+        if let Err(e) = run
+            .spawn_all(pipeline)
+            .and_then(|()| run.wait_ready(Duration::from_secs_f64(pipeline.ready_timeout_s)))
+        {
+            stop_all(&mut run.processes, Duration::from_secs(1), true);
+            return Err(e);
+        }
+        Ok(run)
+    }
+
+    fn spawn_all(&mut self, pipeline: &Pipeline) -> anyhow::Result<()> {
+        let bin = std::env::current_exe().context("locating the crowdtrack executable")?;
+        let views = self.views.join(",");
+        let manifest = pipeline
+            .sequence
+            .canonicalize()
+            .unwrap_or(pipeline.sequence.clone());
+        let pipeline_dir = pipeline
+            .path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default();
+        let mut index = 0;
+        for spec in &pipeline.stages {
+            let views_of: Vec<Option<usize>> = if spec.per_view {
+                (0..self.views.len()).map(Some).collect()
+            } else {
+                vec![None]
+            };
+            for view in views_of {
+                let inst = &self.instances[index];
+                let argv = expand_command(
+                    &spec.command,
+                    &Placeholders {
+                        bin: &bin.to_string_lossy(),
+                        prefix: self.prefix.as_str(),
+                        stage: &inst.name,
+                        stage_index: index,
+                        view: view.map(|v| (self.views[v].as_str(), v)),
+                        views: &views,
+                        manifest: &manifest.to_string_lossy(),
+                        out: &self.opts.out.to_string_lossy(),
+                        pipeline_dir: &pipeline_dir.to_string_lossy(),
+                    },
+                )
+                .map_err(|e| {
+                    anyhow!(
+                        "{}: stage `{}`: command: {e}",
+                        pipeline.path.display(),
+                        spec.name
+                    )
+                })?;
+                let log = self
+                    .opts
+                    .out
+                    .join("logs")
+                    .join(format!("{}.log", inst.name));
+                self.processes
+                    .push(StageProcess::spawn(&inst.name, &argv, &log)?);
+                index += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// Drains timing and track messages.
+    fn drain(&mut self) -> anyhow::Result<()> {
+        while let Some(msg) = self.timing.receive()? {
+            for rec in msg.records() {
+                let stage = rec.stage as usize;
+                if stage >= self.instances.len() {
+                    continue;
+                }
+                match TimingKind::from_u16(rec.kind) {
+                    Some(TimingKind::Ready) => self.ready[stage] = true,
+                    Some(TimingKind::Work) => {
+                        self.latency.work(stage, rec.frame, rec.t0_ns, rec.t1_ns);
+                        if let Some(row) = rec
+                            .frame
+                            .checked_sub(self.manifest.first_frame)
+                            .and_then(|i| self.done.get_mut(i as usize))
+                        {
+                            row[stage] = true;
+                        }
+                    }
+                    Some(TimingKind::Edge) => {
+                        let stream = StreamKind::from_u16(rec.stream).map_or("?", |k| k.name());
+                        let label = match self.views.get(rec.view as usize) {
+                            Some(v) => format!("{stream}[{v}]"),
+                            None => stream.to_string(),
+                        };
+                        self.latency.edge(label, stage, rec.t0_ns, rec.t1_ns);
+                    }
+                    Some(TimingKind::Finished) => {
+                        self.finished[stage] = true;
+                        self.latency.finished(stage, rec.dropped);
+                    }
+                    Some(TimingKind::Failed) => self.failed[stage] = true,
+                    None => {}
+                }
+            }
+        }
+        while let Some(msg) = self.tracks.receive()? {
+            if msg.is_end() {
+                continue;
+            }
+            let h = msg.header().stream();
+            self.latency.end_to_end(h.stamps.source_ns, msg.received_ns);
+            for t in msg.records() {
+                self.track_rows.push(TrackRow::with_ground(
+                    h.frame,
+                    t.id as i64,
+                    GroundPoint::new(t.x, t.y),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// A stage that exited or failed before finishing, as an error naming it.
+    fn check_processes(&mut self) -> anyhow::Result<()> {
+        // A stage's Finished record is sent before it exits: after seeing an exit, read the
+        // records that may have arrived since the last drain before judging it.
+        if self
+            .processes
+            .iter_mut()
+            .map(|p| p.poll().is_some())
+            .fold(false, |a, b| a | b)
+        {
+            self.drain()?;
+        }
+        for (i, p) in self.processes.iter_mut().enumerate() {
+            if let Some(status) = p.exit.filter(|_| !p.reported)
+                && !(status.success() && self.finished[i])
+            {
+                p.reported = true;
+                return Err(anyhow!(
+                    "stage `{}` (pid {}) {} before finishing; last lines of {}:\n{}",
+                    p.name,
+                    p.pid(),
+                    describe_exit(&status),
+                    p.log.display(),
+                    p.log_tail(8)
+                ));
+            }
+            if self.failed[i] && p.exit.is_none() {
+                // It reported failure; wait for its exit status to report it.
+                let start = Instant::now();
+                while p.poll().is_none() && start.elapsed() < Duration::from_secs(2) {
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+                let status = p
+                    .exit
+                    .map(|s| describe_exit(&s))
+                    .unwrap_or_else(|| "did not exit".into());
+                return Err(anyhow!(
+                    "stage `{}` failed ({status}); last lines of {}:\n{}",
+                    p.name,
+                    p.log.display(),
+                    p.log_tail(8)
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Waits on the timing and track listeners with a short tick; `Err` on Ctrl-C/SIGTERM.
+    fn wait(&self, waitset: &WaitSet<ipc::Service>) -> anyhow::Result<()> {
+        let result = waitset.wait_and_process_once_with_timeout(
+            |_| CallbackProgression::Continue,
+            Duration::from_millis(10),
+        );
+        match result {
+            Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => {
+                Err(anyhow!(Interrupted))
+            }
+            Ok(_) => {
+                let _ = self.timing.listener().try_wait(|_| {});
+                let _ = self.tracks.listener().try_wait(|_| {});
+                Ok(())
+            }
+            Err(e) => Err(anyhow!("waiting for stages: {e:?}")),
+        }
+    }
+
+    fn waitset(&self) -> anyhow::Result<WaitSet<ipc::Service>> {
+        WaitSetBuilder::new()
+            .create::<ipc::Service>()
+            .map_err(|e| anyhow!("creating a WaitSet: {e:?}"))
+    }
+
+    fn wait_ready(&mut self, timeout: Duration) -> anyhow::Result<()> {
+        let waitset = self.waitset()?;
+        let timing = self.timing;
+        let _g1 = waitset
+            .attach_notification(timing.listener())
+            .map_err(|e| anyhow!("{e:?}"))?;
+        let start = Instant::now();
+        loop {
+            self.drain()?;
+            self.check_processes()?;
+            let missing: Vec<&str> = self
+                .instances
+                .iter()
+                .zip(&self.ready)
+                .filter(|(_, r)| !**r)
+                .map(|(i, _)| i.name.as_str())
+                .collect();
+            if missing.is_empty() {
+                return Ok(());
+            }
+            if start.elapsed() > timeout {
+                bail!(
+                    "stage(s) {} did not report ready within {:.0} s (see {}/logs)",
+                    missing.join(", "),
+                    timeout.as_secs_f64(),
+                    self.opts.out.display()
+                );
+            }
+            self.wait(&waitset)?;
+        }
+    }
+
+    fn frame_complete(&self, index: usize) -> bool {
+        self.done[index]
+            .iter()
+            .zip(self.instances)
+            .all(|(d, inst)| *d || !inst.gates)
+    }
+
+    fn play(&mut self, fps: Option<f64>) -> anyhow::Result<()> {
+        let waitset = self.waitset()?;
+        let (timing, tracks) = (self.timing, self.tracks);
+        let _g1 = waitset
+            .attach_notification(timing.listener())
+            .map_err(|e| anyhow!("{e:?}"))?;
+        let _g2 = waitset
+            .attach_notification(tracks.listener())
+            .map_err(|e| anyhow!("{e:?}"))?;
+        let total = self.manifest.num_frames() as usize;
+        let progress = indicatif::ProgressBar::new(total as u64).with_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} playing {pos}/{len} frames [{bar:30}] {per_sec} eta {eta}",
+            )
+            .unwrap()
+            .progress_chars("=> "),
+        );
+        self.started = Instant::now();
+        let (mut next, mut oldest) = (0usize, 0usize);
+        let mut last_progress = Instant::now();
+        let mut end_sent = false;
+        loop {
+            self.drain()?;
+            self.check_processes()?;
+            while oldest < next && self.frame_complete(oldest) {
+                oldest += 1;
+                last_progress = Instant::now();
+                progress.set_position(oldest as u64);
+            }
+            if oldest == total && end_sent && self.finished.iter().all(|f| *f) {
+                progress.finish_and_clear();
+                return Ok(());
+            }
+            let due = fps.is_none_or(|f| self.started.elapsed().as_secs_f64() * f >= next as f64);
+            if next < total && next - oldest < self.max_in_flight && due {
+                self.publish(next)?;
+                next += 1;
+                continue;
+            }
+            if next == total && !end_sent {
+                for f in &self.frames {
+                    f.send_end(self.manifest.last_frame)?;
+                }
+                end_sent = true;
+            }
+            if last_progress.elapsed() > self.stall_timeout {
+                let waiting: Vec<&str> = if oldest < total {
+                    self.instances
+                        .iter()
+                        .zip(&self.done[oldest])
+                        .filter(|(i, d)| i.gates && !**d)
+                        .map(|(i, _)| i.name.as_str())
+                        .collect()
+                } else {
+                    self.instances
+                        .iter()
+                        .zip(&self.finished)
+                        .filter(|(_, f)| !**f)
+                        .map(|(i, _)| i.name.as_str())
+                        .collect()
+                };
+                let what = if oldest < total {
+                    format!("frame {}", self.manifest.first_frame as usize + oldest)
+                } else {
+                    "the end of the stream".into()
+                };
+                bail!(
+                    "stall: {} did not finish {what} within {:.0} s",
+                    waiting.join(", "),
+                    self.stall_timeout.as_secs_f64()
+                );
+            }
+            self.wait(&waitset)?;
+        }
+    }
+
+    /// Decodes frame `index` of every view straight into a loaned shared-memory slice and sends it.
+    fn publish(&mut self, index: usize) -> anyhow::Result<()> {
+        let frame = self.manifest.first_frame + index as u32;
+        let start = monotonic_ns();
+        for (v, name) in self.views.iter().enumerate() {
+            let (w, h) = self.sizes[v];
+            let path = self.manifest.view(name).unwrap().frame_path(frame);
+            let decode_start = monotonic_ns();
+            let outcome = self.frames[v].send_filled(
+                frame,
+                w as usize * h as usize * 3,
+                Stamps {
+                    source_ns: start,
+                    work_start_ns: decode_start,
+                    ..Stamps::default()
+                },
+                |hdr: &mut FrameHeader, bytes| {
+                    decode_frame_into(&path, w, h, bytes).map(|_| {
+                        hdr.width = w;
+                        hdr.height = h;
+                        hdr.pixel_format = PixelFormat::Rgb8 as u32;
+                        hdr.stride = w * 3;
+                    })
+                },
+            )?;
+            outcome.with_context(|| format!("view {name}, frame {frame}"))?;
+        }
+        self.latency.published(frame, start, monotonic_ns());
+        Ok(())
+    }
+
+    /// Stops every stage, writes the outputs and reports.
+    fn shutdown(mut self, outcome: anyhow::Result<()>) -> anyhow::Result<RunSummary> {
+        let interrupted = outcome
+            .as_ref()
+            .err()
+            .is_some_and(|e| e.is::<Interrupted>());
+        let grace = if outcome.is_ok() {
+            Duration::from_secs(5)
+        } else {
+            Duration::from_millis(900)
+        };
+        stop_all(&mut self.processes, grace, outcome.is_err());
+        // Remove what dead stages left behind (their nodes, ports and segments).
+        self.node.try_cleanup_dead_nodes();
+        outcome.map_err(|e| {
+            if interrupted {
+                anyhow!(
+                    "interrupted: stopped {} stage(s) cleanly",
+                    self.processes.len()
+                )
+            } else {
+                e
+            }
+        })?;
+        let _ = self.drain();
+        let tracks = self.opts.out.join("tracks.csv");
+        let file = std::fs::File::create(&tracks)
+            .with_context(|| format!("creating {}", tracks.display()))?;
+        write_ground_csv(std::io::BufWriter::new(file), &self.track_rows)
+            .with_context(|| format!("writing {}", tracks.display()))?;
+        let wall = self.started.elapsed().as_secs_f64();
+        let latency = self.latency.report(self.manifest.num_frames() as u64, wall);
+        std::fs::write(
+            self.opts.out.join("latency.json"),
+            serde_json::to_string_pretty(&latency)?,
+        )?;
+        std::fs::write(
+            self.opts.out.join("trace.json"),
+            serde_json::to_string(&self.latency.trace())?,
+        )?;
+        if !self.opts.json {
+            eprintln!("{}", table(&latency));
+        }
+        Ok(RunSummary {
+            prefix: self.prefix.to_string(),
+            views: self.views.to_vec(),
+            frames: self.manifest.num_frames() as u64,
+            track_rows: self.track_rows.len(),
+            tracks,
+            latency,
+            leftover_files_removed: 0,
+        })
+    }
+}
+
+/// The run was stopped by SIGINT/SIGTERM.
+#[derive(Debug, thiserror::Error)]
+#[error("interrupted")]
+struct Interrupted;

@@ -1,0 +1,70 @@
+//! Reference stage programs, run by the launcher as separate processes: a detector that
+//! replays annotated or recorded boxes, a tracker that turns boxes into particle sets, a
+//! fuser that places feet on the ground and averages views, and a constant-velocity simulator.
+//! They exercise every stream of the pipeline with real data, serve as baselines and as
+//! stand-ins while the real stages are built, and each is swapped by editing one line.
+
+mod box_tracker;
+mod constant_velocity;
+mod feet_fuser;
+mod replay_detector;
+
+use clap::Subcommand;
+use crowdtrack_shared::messages::Stamps;
+use crowdtrack_shared::transport::{StageError, StageRuntime, StopReason};
+
+#[derive(Debug, Subcommand)]
+pub enum StageCommand {
+    /// Detector role: replays boxes of the view's annotations (or --detections) per frame.
+    ReplayDetector(replay_detector::Args),
+    /// Frame-tracker role: one particle set per replayed box, all particles at its feet.
+    BoxTracker(box_tracker::Args),
+    /// Fuser role: every tracker's weighted feet on the ground, averaged over views.
+    FeetFuser(feet_fuser::Args),
+    /// Crowd-sim role: each pedestrian's next position by constant velocity.
+    ConstantVelocity(constant_velocity::Args),
+}
+
+pub fn run(cmd: StageCommand) -> anyhow::Result<()> {
+    match cmd {
+        StageCommand::ReplayDetector(a) => replay_detector::run(a),
+        StageCommand::BoxTracker(a) => box_tracker::run(a),
+        StageCommand::FeetFuser(a) => feet_fuser::run(a),
+        StageCommand::ConstantVelocity(a) => constant_velocity::run(a),
+    }
+}
+
+/// Reports the outcome of a stage's run loop to the launcher: finished (with counts) or failed.
+fn conclude(
+    rt: &StageRuntime,
+    outcome: Result<StopReason, StageError>,
+    frames: u64,
+    dropped: u64,
+) -> anyhow::Result<()> {
+    match outcome {
+        Ok(StopReason::Finished) => Ok(rt.finish(frames, dropped)?),
+        Ok(StopReason::Terminated) => Ok(()),
+        Err(e) => {
+            rt.fail();
+            Err(anyhow::anyhow!("{}: {e}", rt.args().stage_name))
+        }
+    }
+}
+
+/// Stamps for an output derived from an input received at `received_ns`.
+fn stamps(source_ns: u64, received_ns: u64, work_start_ns: u64) -> Stamps {
+    Stamps {
+        source_ns,
+        received_ns,
+        work_start_ns,
+        work_end_ns: crowdtrack_shared::messages::monotonic_ns(),
+        sent_ns: 0,
+    }
+}
+
+/// Kills this process with SIGKILL (fault-injection for tests of the launcher).
+fn die_now() -> ! {
+    // SAFETY: kill/getpid have no memory preconditions.
+    unsafe { libc::kill(libc::getpid(), libc::SIGKILL) };
+    unreachable!("SIGKILL cannot be caught")
+}
