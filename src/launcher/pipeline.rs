@@ -338,7 +338,8 @@ command = "{bin} stage replay-detector {common} --detections '{pipeline_dir}/d e
             out: "o",
             pipeline_dir: "d",
         };
-        assert!(expand_command(&p.stages[0].command, &ph).is_err());
+        assert!(expand_command(&p.stages[0].command, &ph).is_ok());
+        assert!(expand_command("x {view}", &ph).unwrap_err().contains("not per_view"));
         assert!(
             expand_command("x {nope}", &ph)
                 .unwrap_err()

@@ -1,0 +1,184 @@
+//! Helpers for end-to-end tests: generated multi-view sequences on the real PETS 2009
+//! calibrations and S2.L2 motion, unique run prefixes, and leftover checks.
+
+#![allow(dead_code)]
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use crowdtrack_shared::annotations::read_mot_csv;
+use crowdtrack_shared::geometry::{GroundPoint, TsaiCamera};
+use nalgebra::Point3;
+
+pub fn shared_data(rel: &str) -> PathBuf {
+    let base = std::env::var_os("CROWDTRACK_SHARED")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared"));
+    base.join("data").join(rel)
+}
+
+pub fn crowdtrack(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_crowdtrack"))
+        .args(args)
+        .output()
+        .expect("crowdtrack runs")
+}
+
+/// A prefix no other test or run uses.
+pub fn unique_prefix(test: &str) -> String {
+    static N: AtomicUsize = AtomicUsize::new(0);
+    format!(
+        "cttest_{}_{}_{}",
+        test,
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    )
+}
+
+/// Files of the run `prefix` left in /dev/shm or under /tmp/iceoryx2.
+pub fn leftovers(prefix: &str) -> Vec<PathBuf> {
+    let start = format!("{prefix}_");
+    let mut found = Vec::new();
+    let mut dirs = vec![PathBuf::from("/dev/shm"), PathBuf::from("/tmp/iceoryx2")];
+    while let Some(dir) = dirs.pop() {
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            if e.file_type().is_ok_and(|t| t.is_dir()) && dir != Path::new("/dev/shm") {
+                dirs.push(e.path());
+            } else if e.file_name().to_string_lossy().starts_with(&start) {
+                found.push(e.path());
+            }
+        }
+    }
+    found
+}
+
+/// Processes whose command line mentions `prefix` (stages of that run still alive).
+pub fn processes_of(prefix: &str) -> Vec<String> {
+    let mut found = Vec::new();
+    for e in std::fs::read_dir("/proc").unwrap().flatten() {
+        if let Ok(cmd) = std::fs::read(e.path().join("cmdline")) {
+            let cmd = String::from_utf8_lossy(&cmd).replace('\0', " ");
+            if cmd.contains(prefix) && !cmd.contains("cargo") {
+                found.push(cmd);
+            }
+        }
+    }
+    found
+}
+
+/// The person boxes (MOT rows) and ground truth of a generated sequence.
+pub struct Generated {
+    pub manifest: PathBuf,
+    /// (frame, id, x, y) of every person visible in at least one view, sorted.
+    pub truth: Vec<(u32, i64, f64, f64)>,
+}
+
+pub const VIEWS: [&str; 3] = ["View_001", "View_002", "View_003"];
+
+/// Writes a sequence of `frames` frames for PETS views 1-3: 768x576 PNG frames, the real
+/// calibrations, and per-view MOT annotations made by projecting S2.L2's ground truth
+/// (people 1.75 m tall) through each view's camera.
+pub fn generate_sequence(dir: &Path, frames: u32) -> Generated {
+    let gt = read_mot_csv(shared_data("pets2009/mot/PETS09-S2L2/gt/gt.txt")).unwrap();
+    let mut manifest =
+        format!("name = \"test\"\nfps = 7.0\nfirst_frame = 1\nlast_frame = {frames}\n");
+    let mut visible = std::collections::BTreeMap::new();
+    for view in VIEWS {
+        let calibration = shared_data(&format!("pets2009/calibration/{view}.xml"));
+        let cam = TsaiCamera::from_xml_file(&calibration).unwrap();
+        let img_dir = dir.join(view).join("img");
+        std::fs::create_dir_all(&img_dir).unwrap();
+        let mut csv = String::new();
+        for f in 1..=frames {
+            let img = image::RgbImage::from_fn(768, 576, |x, y| {
+                image::Rgb([(x / 3) as u8, (y / 3) as u8, (f * 10) as u8])
+            });
+            img.save(img_dir.join(format!("{f:06}.png"))).unwrap();
+            for r in gt.frame(f) {
+                let g = r.ground.unwrap();
+                let foot = cam.world_to_pixel(&Point3::new(g.x * 1e3, g.y * 1e3, 0.0));
+                let head = cam.world_to_pixel(&Point3::new(g.x * 1e3, g.y * 1e3, 1750.0));
+                let (Some(foot), Some(head)) = (foot, head) else {
+                    continue;
+                };
+                if !cam.in_image(&foot) {
+                    continue;
+                }
+                let h = foot.y - head.y;
+                let (x, y, w) = (foot.x - 0.2 * h, head.y, 0.4 * h);
+                writeln!(csv, "{f},{},{x},{y},{w},{h},1,-1,-1,-1", r.id).unwrap();
+                visible.insert((f, r.id), (g.x, g.y));
+            }
+        }
+        std::fs::write(dir.join(view).join("gt.txt"), csv).unwrap();
+        write!(
+            manifest,
+            "\n[[views]]\nname = \"{view}\"\nframes = \"{view}/img\"\npattern = \"{{frame:06}}.png\"\ncalibration = \"{}\"\nannotations = \"{view}/gt.txt\"\n",
+            calibration.display()
+        )
+        .unwrap();
+    }
+    let path = dir.join("sequence.toml");
+    std::fs::write(&path, manifest).unwrap();
+    Generated {
+        manifest: path,
+        truth: visible
+            .into_iter()
+            .map(|((f, id), (x, y))| (f, id, x, y))
+            .collect(),
+    }
+}
+
+/// The reference pipeline over `sequence`, with `edit` applied to its text.
+pub fn write_pipeline(dir: &Path, sequence: &Path, extra: &str) -> PathBuf {
+    let text = format!(
+        r#"sequence = "{}"
+max_in_flight = 2
+ready_timeout_s = 20
+stall_timeout_s = 20
+{extra}
+[[stage]]
+name = "detector"
+per_view = true
+command = "{{bin}} stage replay-detector {{common}}"
+
+[[stage]]
+name = "tracker"
+per_view = true
+command = "{{bin}} stage box-tracker {{common}} --particles 16"
+
+[[stage]]
+name = "crowd-sim"
+command = "{{bin}} stage constant-velocity {{common}} --samples 2"
+
+[[stage]]
+name = "fuser"
+command = "{{bin}} stage feet-fuser {{common}}"
+"#,
+        sequence.display()
+    );
+    let path = dir.join("pipeline.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Reads `frame,id,x,y` rows.
+pub fn read_tracks(path: &Path) -> Vec<(u32, i64, f64, f64)> {
+    let table = crowdtrack_shared::annotations::read_ground_csv(path).unwrap();
+    let mut rows: Vec<_> = table
+        .rows()
+        .iter()
+        .map(|r| (r.frame, r.id, r.ground.unwrap().x, r.ground.unwrap().y))
+        .collect();
+    rows.sort_by_key(|r| (r.0, r.1));
+    rows
+}
+
+pub fn ground(x: f64, y: f64) -> GroundPoint {
+    GroundPoint::new(x, y)
+}

@@ -1,0 +1,346 @@
+//! `crowdtrack run` end to end: real stage processes over real shared memory, on a generated
+//! three-view sequence (real PETS calibrations, S2.L2 motion).
+
+mod common;
+
+use std::process::Command;
+use std::time::Duration;
+
+use common::*;
+use serde_json::Value;
+
+fn run(
+    pipeline: &std::path::Path,
+    out: &std::path::Path,
+    prefix: &str,
+    extra: &[&str],
+) -> std::process::Output {
+    let mut args = vec![
+        "run",
+        pipeline.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--prefix",
+        prefix,
+        "--json",
+    ];
+    args.extend_from_slice(extra);
+    crowdtrack(&args)
+}
+
+fn assert_clean(prefix: &str) {
+    assert_eq!(
+        leftovers(prefix),
+        Vec::<std::path::PathBuf>::new(),
+        "shared memory left behind"
+    );
+    assert_eq!(
+        processes_of(prefix),
+        Vec::<String>::new(),
+        "stage processes left running"
+    );
+}
+
+#[test]
+fn multi_view_run_delivers_every_frame_through_every_stage() {
+    let dir = tempfile::tempdir().unwrap();
+    let seq = generate_sequence(dir.path(), 12);
+    let pipeline = write_pipeline(dir.path(), &seq.manifest, "");
+    let out = dir.path().join("out");
+    let prefix = unique_prefix("multiview");
+    let o = run(&pipeline, &out, &prefix, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(summary["frames"], 12);
+    assert_eq!(summary["leftover_files_removed"], 0);
+
+    // Every person visible in some view comes out where S2.L2 has them (boxes and particles
+    // travel as f32, hence the millimetre tolerance).
+    let tracks = read_tracks(&out.join("tracks.csv"));
+    assert_eq!(tracks.len(), seq.truth.len());
+    for (t, g) in tracks.iter().zip(&seq.truth) {
+        assert_eq!((t.0, t.1), (g.0, g.1));
+        assert!(
+            ground(t.2, t.3).distance(&ground(g.2, g.3)) < 1e-3,
+            "{t:?} vs {g:?}"
+        );
+    }
+
+    // The latency report covers 3 detectors, 3 trackers, the simulator and the fuser, each
+    // having handled all 12 frames with nothing dropped, and every edge of the architecture.
+    let latency: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("latency.json")).unwrap()).unwrap();
+    let stages = latency["stages"].as_array().unwrap();
+    assert_eq!(stages.len(), 8);
+    for s in stages {
+        assert_eq!(s["frames"], 12, "{s}");
+        assert_eq!(s["dropped"], 0, "{s}");
+        assert!(s["work"]["p50_us"].as_f64().unwrap() > 0.0);
+    }
+    let edges: Vec<String> = latency["edges"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| {
+            format!(
+                "{} -> {}",
+                e["stream"].as_str().unwrap(),
+                e["to"].as_str().unwrap()
+            )
+        })
+        .collect();
+    for v in VIEWS {
+        for e in [
+            format!("frames[{v}] -> detector-{v}"),
+            format!("detections[{v}] -> tracker-{v}"),
+            format!("particles[{v}] -> fuser"),
+            format!("feedback[{v}] -> tracker-{v}"),
+        ] {
+            assert!(edges.contains(&e), "missing edge {e} in {edges:?}");
+        }
+    }
+    assert!(
+        edges.contains(&"tracks -> crowd-sim".to_string())
+            && edges.contains(&"samples -> fuser".to_string())
+    );
+    assert_eq!(latency["end_to_end"]["count"], 12);
+
+    // The trace names one track per stage instance plus the launcher, one slice per frame.
+    let trace: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("trace.json")).unwrap()).unwrap();
+    let events = trace["traceEvents"].as_array().unwrap();
+    let threads = events.iter().filter(|e| e["name"] == "thread_name").count();
+    let slices = events.iter().filter(|e| e["ph"] == "X").count();
+    assert_eq!((threads, slices), (9, 9 * 12));
+    assert_clean(&prefix);
+}
+
+#[test]
+fn a_stage_is_swapped_by_editing_its_command() {
+    let dir = tempfile::tempdir().unwrap();
+    let seq = generate_sequence(dir.path(), 6);
+    // Another detector: replays only the odd ids of each view's boxes from its own file.
+    for v in VIEWS {
+        let text = std::fs::read_to_string(dir.path().join(v).join("gt.txt")).unwrap();
+        let odd: String = text
+            .lines()
+            .filter(|l| l.split(',').nth(1).unwrap().parse::<i64>().unwrap() % 2 == 1)
+            .map(|l| format!("{l}\n"))
+            .collect();
+        std::fs::write(dir.path().join(format!("odd-{v}.csv")), odd).unwrap();
+    }
+    let pipeline = write_pipeline(dir.path(), &seq.manifest, "");
+    let text = std::fs::read_to_string(&pipeline).unwrap();
+    std::fs::write(
+        &pipeline,
+        text.replace(
+            "stage replay-detector {common}\"",
+            "stage replay-detector {common} --detections {pipeline_dir}/odd-{view}.csv\"",
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let prefix = unique_prefix("swap");
+    let o = run(&pipeline, &out, &prefix, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let tracks = read_tracks(&out.join("tracks.csv"));
+    let expected: Vec<_> = seq.truth.iter().filter(|t| t.1 % 2 == 1).collect();
+    assert!(!expected.is_empty());
+    assert_eq!(tracks.len(), expected.len());
+    assert!(tracks.iter().all(|t| t.1 % 2 == 1));
+    assert_clean(&prefix);
+}
+
+#[test]
+fn a_killed_stage_is_reported_by_name_and_everything_stops() {
+    let dir = tempfile::tempdir().unwrap();
+    let seq = generate_sequence(dir.path(), 20);
+    let pipeline = write_pipeline(dir.path(), &seq.manifest, "");
+    let text = std::fs::read_to_string(&pipeline).unwrap();
+    std::fs::write(
+        &pipeline,
+        text.replace("--particles 16\"", "--particles 16\"\n")
+            .replace(
+                "stage replay-detector {common}\"",
+                "stage replay-detector {common} --die-after 5\"",
+            ),
+    )
+    .unwrap();
+    let prefix = unique_prefix("kill");
+    let o = run(&pipeline, &dir.path().join("out"), &prefix, &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("stage `detector-View_00") && err.contains("killed by signal 9 (SIGKILL)"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    assert_clean(&prefix);
+}
+
+#[test]
+fn a_stage_that_never_becomes_ready_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let seq = generate_sequence(dir.path(), 2);
+    let pipeline = write_pipeline(dir.path(), &seq.manifest, "");
+    let text = std::fs::read_to_string(&pipeline)
+        .unwrap()
+        .replace("ready_timeout_s = 20", "ready_timeout_s = 1");
+    // A real program that never opens the run's services (its $0 names the run, so the test
+    // can see whether it was stopped).
+    let text = text.replace(
+        "command = \"{bin} stage constant-velocity {common} --samples 2\"",
+        "command = \"sh -c 'sleep 60' {prefix}\"",
+    );
+    std::fs::write(&pipeline, text).unwrap();
+    let prefix = unique_prefix("ready");
+    let o = run(&pipeline, &dir.path().join("out"), &prefix, &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("stage(s) crowd-sim did not report ready within 1 s"),
+        "{err}"
+    );
+    assert_clean(&prefix);
+}
+
+#[test]
+fn malformed_pipeline_files_name_line_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let seq = generate_sequence(dir.path(), 1);
+    let pipeline = write_pipeline(dir.path(), &seq.manifest, "");
+    let text = std::fs::read_to_string(&pipeline).unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(
+        &bad,
+        text.replace(
+            "per_view = true\ncommand = \"{bin} stage box",
+            "per_view = \"yes\"\ncommand = \"{bin} stage box",
+        ),
+    )
+    .unwrap();
+    let o = crowdtrack(&[
+        "run",
+        bad.to_str().unwrap(),
+        "--out",
+        dir.path().join("o").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success()
+            && err.contains(&format!("{}:13:", bad.display()))
+            && err.contains("boolean"),
+        "{err}"
+    );
+    std::fs::write(
+        &bad,
+        text.replace("{common} --samples", "{common} {nope} --samples"),
+    )
+    .unwrap();
+    let o = crowdtrack(&[
+        "run",
+        bad.to_str().unwrap(),
+        "--out",
+        dir.path().join("o").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success()
+            && err.contains("stage `crowd-sim`: command: unknown placeholder {nope}"),
+        "{err}"
+    );
+    std::fs::write(
+        &bad,
+        text.replace(
+            "max_in_flight = 2\n",
+            "max_in_flight = 2\nviews = [\"View_009\"]\n",
+        ),
+    )
+    .unwrap();
+    let o = crowdtrack(&[
+        "run",
+        bad.to_str().unwrap(),
+        "--out",
+        dir.path().join("o").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("views: `View_009` is not a view"),
+        "{err}"
+    );
+}
+
+#[test]
+fn parallel_runs_never_collide() {
+    let dir = tempfile::tempdir().unwrap();
+    let seq = generate_sequence(dir.path(), 8);
+    let pipeline = write_pipeline(dir.path(), &seq.manifest, "");
+    let prefixes: Vec<String> = (0..3).map(|_| unique_prefix("parallel")).collect();
+    let children: Vec<_> = prefixes
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let out = dir.path().join(format!("out{i}"));
+            Command::new(env!("CARGO_BIN_EXE_crowdtrack"))
+                .args([
+                    "run",
+                    pipeline.to_str().unwrap(),
+                    "--out",
+                    out.to_str().unwrap(),
+                    "--prefix",
+                    p,
+                    "--json",
+                ])
+                .output()
+        })
+        .collect();
+    for (i, c) in children.into_iter().enumerate() {
+        let o = c.unwrap();
+        assert!(
+            o.status.success(),
+            "run {i}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert_eq!(
+            read_tracks(&dir.path().join(format!("out{i}/tracks.csv"))).len(),
+            seq.truth.len()
+        );
+    }
+    prefixes.iter().for_each(|p| assert_clean(p));
+}
+
+#[test]
+fn ctrl_c_stops_every_stage_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let seq = generate_sequence(dir.path(), 40);
+    let pipeline = write_pipeline(dir.path(), &seq.manifest, "");
+    let prefix = unique_prefix("sigint");
+    let out = dir.path().join("out");
+    let child = Command::new(env!("CARGO_BIN_EXE_crowdtrack"))
+        .args([
+            "run",
+            pipeline.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--prefix",
+            &prefix,
+            "--fps",
+            "10",
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until frames flow (the trackers' logs exist and the run is playing), then Ctrl-C.
+    let start = std::time::Instant::now();
+    while processes_of(&prefix).len() < 8 && start.elapsed() < Duration::from_secs(20) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(800));
+    // SAFETY: signalling our own child.
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    assert_clean(&prefix);
+}
