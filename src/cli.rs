@@ -30,6 +30,9 @@ pub enum Command {
     /// Runs a pipeline over a recorded sequence: stages as processes over shared memory.
     #[command(after_help = RUN_EXAMPLES)]
     Run(RunArgs),
+    /// Measuring tools.
+    #[command(subcommand)]
+    Bench(BenchCommand),
     /// Reference stage programs the launcher starts (replayed detections, baselines).
     #[command(subcommand)]
     Stage(crate::stages::StageCommand),
@@ -144,4 +147,16 @@ pub struct GroundTruthArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// Cross-process latency of frames and small messages over shared memory vs a Unix socket.
+    #[command(
+        after_help = "Examples:\n  crowdtrack bench transport\n  crowdtrack bench transport --views 3 --frames 1000 --rate 30 --json\n  crowdtrack bench transport --width 1536 --height 1152 --frames 300"
+    )]
+    Transport(crate::bench::transport::TransportArgs),
+    /// The receiving side of `bench transport` (started by it).
+    #[command(hide = true)]
+    TransportReceiver(crate::bench::transport::ReceiverArgs),
 }

@@ -1,5 +1,6 @@
 //! `crowdtrack`: the launcher and tools of the crowdtrack multi-camera pedestrian tracker.
 
+mod bench;
 mod cli;
 mod commands;
 mod launcher;

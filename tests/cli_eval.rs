@@ -20,11 +20,7 @@ fn crowdtrack(args: &[&str]) -> Output {
 }
 
 fn json_of(out: &Output) -> Value {
-    assert!(
-        out.status.success(),
-        "failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "failed: {}", String::from_utf8_lossy(&out.stderr));
     serde_json::from_slice(&out.stdout).expect("stdout is JSON")
 }
 
@@ -147,11 +143,7 @@ fn ground_truth_from_s2l2_boxes_matches_the_metres_and_evaluates_perfectly() {
 fn bad_input_is_a_clear_error_naming_file_and_line() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.txt");
-    std::fs::write(
-        &bad,
-        "1,1,10,10,5,5,1,-1,-1,-1\n2,1,10,ten,5,5,1,-1,-1,-1\n",
-    )
-    .unwrap();
+    std::fs::write(&bad, "1,1,10,10,5,5,1,-1,-1,-1\n2,1,10,ten,5,5,1,-1,-1,-1\n").unwrap();
     let gt = shared_data("motmetrics/TUD-Campus/gt.txt");
     let out = crowdtrack(&["eval", "--gt", s(&gt), "--hyp", s(&bad), "--iou", "0.5"]);
     let err = String::from_utf8(out.stderr).unwrap();
@@ -170,10 +162,7 @@ fn bad_input_is_a_clear_error_naming_file_and_line() {
     // Boxes with no way onto the ground plane.
     let out = crowdtrack(&["eval", "--gt", s(&gt), "--hyp", s(&gt), "--dist", "1"]);
     let err = String::from_utf8(out.stderr).unwrap();
-    assert!(
-        !out.status.success() && err.contains("--calibration"),
-        "{err}"
-    );
+    assert!(!out.status.success() && err.contains("--calibration"), "{err}");
 
     let out = crowdtrack(&["eval", "--gt", s(&gt), "--hyp", s(&gt), "--iou", "1.5"]);
     assert!(!out.status.success());
@@ -181,16 +170,9 @@ fn bad_input_is_a_clear_error_naming_file_and_line() {
 
 #[test]
 fn help_shows_examples() {
-    for args in [
-        &["--help"][..],
-        &["eval", "--help"],
-        &["ground-truth", "--help"],
-    ] {
+    for args in [&["--help"][..], &["eval", "--help"], &["ground-truth", "--help"]] {
         let out = crowdtrack(args);
         let text = String::from_utf8(out.stdout).unwrap();
-        assert!(
-            out.status.success() && text.contains("Examples:"),
-            "{args:?}: {text}"
-        );
+        assert!(out.status.success() && text.contains("Examples:"), "{args:?}: {text}");
     }
 }

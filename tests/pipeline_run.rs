@@ -9,12 +9,7 @@ use std::time::Duration;
 use common::*;
 use serde_json::Value;
 
-fn run(
-    pipeline: &std::path::Path,
-    out: &std::path::Path,
-    prefix: &str,
-    extra: &[&str],
-) -> std::process::Output {
+fn run(pipeline: &std::path::Path, out: &std::path::Path, prefix: &str, extra: &[&str]) -> std::process::Output {
     let mut args = vec![
         "run",
         pipeline.to_str().unwrap(),
@@ -60,16 +55,12 @@ fn multi_view_run_delivers_every_frame_through_every_stage() {
     assert_eq!(tracks.len(), seq.truth.len());
     for (t, g) in tracks.iter().zip(&seq.truth) {
         assert_eq!((t.0, t.1), (g.0, g.1));
-        assert!(
-            ground(t.2, t.3).distance(&ground(g.2, g.3)) < 1e-3,
-            "{t:?} vs {g:?}"
-        );
+        assert!(ground(t.2, t.3).distance(&ground(g.2, g.3)) < 1e-3, "{t:?} vs {g:?}");
     }
 
     // The latency report covers 3 detectors, 3 trackers, the simulator and the fuser, each
     // having handled all 12 frames with nothing dropped, and every edge of the architecture.
-    let latency: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("latency.json")).unwrap()).unwrap();
+    let latency: Value = serde_json::from_str(&std::fs::read_to_string(out.join("latency.json")).unwrap()).unwrap();
     let stages = latency["stages"].as_array().unwrap();
     assert_eq!(stages.len(), 8);
     for s in stages {
@@ -81,13 +72,7 @@ fn multi_view_run_delivers_every_frame_through_every_stage() {
         .as_array()
         .unwrap()
         .iter()
-        .map(|e| {
-            format!(
-                "{} -> {}",
-                e["stream"].as_str().unwrap(),
-                e["to"].as_str().unwrap()
-            )
-        })
+        .map(|e| format!("{} -> {}", e["stream"].as_str().unwrap(), e["to"].as_str().unwrap()))
         .collect();
     for v in VIEWS {
         for e in [
@@ -99,15 +84,11 @@ fn multi_view_run_delivers_every_frame_through_every_stage() {
             assert!(edges.contains(&e), "missing edge {e} in {edges:?}");
         }
     }
-    assert!(
-        edges.contains(&"tracks -> crowd-sim".to_string())
-            && edges.contains(&"samples -> fuser".to_string())
-    );
+    assert!(edges.contains(&"tracks -> crowd-sim".to_string()) && edges.contains(&"samples -> fuser".to_string()));
     assert_eq!(latency["end_to_end"]["count"], 12);
 
     // The trace names one track per stage instance plus the launcher, one slice per frame.
-    let trace: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("trace.json")).unwrap()).unwrap();
+    let trace: Value = serde_json::from_str(&std::fs::read_to_string(out.join("trace.json")).unwrap()).unwrap();
     let events = trace["traceEvents"].as_array().unwrap();
     let threads = events.iter().filter(|e| e["name"] == "thread_name").count();
     let slices = events.iter().filter(|e| e["ph"] == "X").count();
@@ -159,11 +140,10 @@ fn a_killed_stage_is_reported_by_name_and_everything_stops() {
     let text = std::fs::read_to_string(&pipeline).unwrap();
     std::fs::write(
         &pipeline,
-        text.replace("--particles 16\"", "--particles 16\"\n")
-            .replace(
-                "stage replay-detector {common}\"",
-                "stage replay-detector {common} --die-after 5\"",
-            ),
+        text.replace("--particles 16\"", "--particles 16\"\n").replace(
+            "stage replay-detector {common}\"",
+            "stage replay-detector {common} --die-after 5\"",
+        ),
     )
     .unwrap();
     let prefix = unique_prefix("kill");
@@ -227,16 +207,10 @@ fn malformed_pipeline_files_name_line_and_field() {
     ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        !o.status.success()
-            && err.contains(&format!("{}:13:", bad.display()))
-            && err.contains("boolean"),
+        !o.status.success() && err.contains(&format!("{}:13:", bad.display())) && err.contains("boolean"),
         "{err}"
     );
-    std::fs::write(
-        &bad,
-        text.replace("{common} --samples", "{common} {nope} --samples"),
-    )
-    .unwrap();
+    std::fs::write(&bad, text.replace("{common} --samples", "{common} {nope} --samples")).unwrap();
     let o = crowdtrack(&[
         "run",
         bad.to_str().unwrap(),
@@ -245,16 +219,12 @@ fn malformed_pipeline_files_name_line_and_field() {
     ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        !o.status.success()
-            && err.contains("stage `crowd-sim`: command: unknown placeholder {nope}"),
+        !o.status.success() && err.contains("stage `crowd-sim`: command: unknown placeholder {nope}"),
         "{err}"
     );
     std::fs::write(
         &bad,
-        text.replace(
-            "max_in_flight = 2\n",
-            "max_in_flight = 2\nviews = [\"View_009\"]\n",
-        ),
+        text.replace("max_in_flight = 2\n", "max_in_flight = 2\nviews = [\"View_009\"]\n"),
     )
     .unwrap();
     let o = crowdtrack(&[
@@ -296,11 +266,7 @@ fn parallel_runs_never_collide() {
         .collect();
     for (i, c) in children.into_iter().enumerate() {
         let o = c.unwrap();
-        assert!(
-            o.status.success(),
-            "run {i}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        assert!(o.status.success(), "run {i}: {}", String::from_utf8_lossy(&o.stderr));
         assert_eq!(
             read_tracks(&dir.path().join(format!("out{i}/tracks.csv"))).len(),
             seq.truth.len()
@@ -343,4 +309,44 @@ fn ctrl_c_stops_every_stage_cleanly() {
     assert!(!o.status.success(), "{err}");
     assert!(err.contains("interrupted"), "{err}");
     assert_clean(&prefix);
+}
+
+#[test]
+fn stages_notice_a_dead_launcher_and_exit() {
+    let dir = tempfile::tempdir().unwrap();
+    let seq = generate_sequence(dir.path(), 40);
+    let pipeline = write_pipeline(dir.path(), &seq.manifest, "");
+    let prefix = unique_prefix("orphans");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_crowdtrack"))
+        .args([
+            "run",
+            pipeline.to_str().unwrap(),
+            "--out",
+            dir.path().join("out").to_str().unwrap(),
+            "--prefix",
+            &prefix,
+            "--fps",
+            "10",
+        ])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while processes_of(&prefix).len() < 8 && start.elapsed() < Duration::from_secs(20) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    child.kill().unwrap(); // SIGKILL: the launcher cannot clean up
+    child.wait().unwrap();
+    // Every stage sees its launcher gone on its next tick and exits on its own.
+    let start = std::time::Instant::now();
+    while !processes_of(&prefix).is_empty() && start.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert_eq!(processes_of(&prefix), Vec::<String>::new());
+    // What the killed launcher left is removed by the next node of the same prefix; here the
+    // test removes it.
+    for f in leftovers(&prefix) {
+        let _ = std::fs::remove_file(f);
+    }
 }

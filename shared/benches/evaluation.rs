@@ -22,14 +22,8 @@ fn perturbed(gt: &TrackTable, seed: u64) -> TrackTable {
             }
             let b = r.bbox.unwrap();
             let (dx, dy) = (rng.random_range(-4.0..4.0), rng.random_range(-4.0..4.0));
-            let id = if r.id % 7 == 0 && r.frame > 200 {
-                r.id + 1
-            } else {
-                r.id
-            };
-            let ground = r
-                .ground
-                .map(|g| GroundPoint::new(g.x + dx * 0.02, g.y + dy * 0.02));
+            let id = if r.id % 7 == 0 && r.frame > 200 { r.id + 1 } else { r.id };
+            let ground = r.ground.map(|g| GroundPoint::new(g.x + dx * 0.02, g.y + dy * 0.02));
             Some(TrackRow {
                 id,
                 bbox: Some(BBox::new(b.x + dx, b.y + dy, b.w, b.h)),
@@ -40,18 +34,13 @@ fn perturbed(gt: &TrackTable, seed: u64) -> TrackTable {
         .collect::<Vec<_>>();
     // Ids must stay unique per frame after the swap.
     let mut seen = std::collections::HashSet::new();
-    TrackTable::from_rows(
-        rows.into_iter()
-            .filter(|r| seen.insert((r.frame, r.id)))
-            .collect(),
-    )
+    TrackTable::from_rows(rows.into_iter().filter(|r| seen.insert((r.frame, r.id))).collect())
 }
 
 fn bench(c: &mut Criterion) {
-    let xml = read_pets_xml(shared_data("pets2009/annotations/PETS2009-S2L2.xml"))
-        .expect("S2.L2 annotations");
-    let cam = TsaiCamera::from_xml_file(shared_data("pets2009/calibration/View_001.xml"))
-        .expect("View_001 calibration");
+    let xml = read_pets_xml(shared_data("pets2009/annotations/PETS2009-S2L2.xml")).expect("S2.L2 annotations");
+    let cam =
+        TsaiCamera::from_xml_file(shared_data("pets2009/calibration/View_001.xml")).expect("View_001 calibration");
     let (gt, _) = feet_on_ground(&xml, &cam);
     let hyp = perturbed(&gt, 42);
     let options = EvalOptions::default();

@@ -15,16 +15,12 @@ fn points(v: &Value) -> Vec<ImagePoint> {
 
 #[test]
 fn estimates_equal_opencv_find_homography() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/fixtures/opencv/homography.json"
-    );
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/opencv/homography.json");
     let fixture: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     for case in fixture["cases"].as_array().unwrap() {
         let (src, dst) = (points(&case["source"]), points(&case["target"]));
         let m = &case["opencv"];
-        let opencv =
-            Homography::from_matrix(Matrix3::from_fn(|r, c| m[r][c].as_f64().unwrap())).unwrap();
+        let opencv = Homography::from_matrix(Matrix3::from_fn(|r, c| m[r][c].as_f64().unwrap())).unwrap();
         let ours = Homography::estimate(&src, &dst).unwrap();
         // Compare where it matters: the mapped positions over the whole image.
         let mut worst = 0.0f64;

@@ -19,10 +19,7 @@ fn expected() -> Value {
 }
 
 fn measure_of(spec: &Value) -> Measure {
-    let (kind, v) = spec
-        .as_object()
-        .and_then(|o| o.iter().next())
-        .expect("one measure");
+    let (kind, v) = spec.as_object().and_then(|o| o.iter().next()).expect("one measure");
     let v = v.as_f64().unwrap();
     match kind.as_str() {
         "iou" => Measure::Iou { min_iou: v },
@@ -58,26 +55,14 @@ fn mot_challenge_cases_equal_py_motmetrics() {
         let dir = shared_data(&format!("motmetrics/{name}"));
         let (gt, _) = read_tracks(dir.join("gt.txt")).unwrap();
         let (hyp, _) = read_tracks(dir.join("test.txt")).unwrap();
-        let metrics = evaluate(
-            &gt,
-            &hyp,
-            &measure_of(&case["measure"]),
-            &EvalOptions::default(),
-        )
-        .unwrap();
+        let metrics = evaluate(&gt, &hyp, &measure_of(&case["measure"]), &EvalOptions::default()).unwrap();
         let bad = disagreements(&metrics, &case["metrics"]);
         assert!(bad.is_empty(), "{name}:\n{}", bad.join("\n"));
     }
     // The published headline figures, independent of the fixture file.
     let (gt, _) = read_tracks(shared_data("motmetrics/TUD-Campus/gt.txt")).unwrap();
     let (hyp, _) = read_tracks(shared_data("motmetrics/TUD-Campus/test.txt")).unwrap();
-    let m = evaluate(
-        &gt,
-        &hyp,
-        &Measure::Iou { min_iou: 0.5 },
-        &EvalOptions::default(),
-    )
-    .unwrap();
+    let m = evaluate(&gt, &hyp, &Measure::Iou { min_iou: 0.5 }, &EvalOptions::default()).unwrap();
     assert!(
         (m.mota - 0.526462).abs() < 5e-7 && (m.motp - 0.277201).abs() < 5e-7,
         "{m:?}"
@@ -98,11 +83,7 @@ fn ground_plane_cases_equal_py_motmetrics() {
             let bad = disagreements(&metrics, &ev["metrics"]);
             assert!(bad.is_empty(), "{name} {measure:?}:\n{}", bad.join("\n"));
             // The cases exercise what they were built for: switches, misses, false positives.
-            assert!(
-                metrics.num_switches > 0
-                    && metrics.num_misses > 0
-                    && metrics.num_false_positives > 0
-            );
+            assert!(metrics.num_switches > 0 && metrics.num_misses > 0 && metrics.num_false_positives > 0);
         }
     }
 }

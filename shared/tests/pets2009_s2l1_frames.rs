@@ -30,10 +30,7 @@ fn s2l1_frames_decode_and_the_annotations_fit_them() {
     let m = manifest();
     let view = m.view("View_001").unwrap();
     assert_eq!(m.num_frames(), 795);
-    assert_eq!(
-        frame_dimensions(&view.frame_path(1)).unwrap(),
-        (W as u32, H as u32)
-    );
+    assert_eq!(frame_dimensions(&view.frame_path(1)).unwrap(), (W as u32, H as u32));
 
     // Decode every frame into the same buffer; keep a grey copy of each for the test below.
     let mut rgb = vec![0u8; W * H * 3];

@@ -2,16 +2,11 @@
 
 use crowdtrack_shared::annotations::{compare_ground, feet_on_ground, read_mot_csv, read_pets_xml};
 use crowdtrack_shared::data_paths::shared_data;
-use crowdtrack_shared::geometry::{
-    BBox, GroundLine, GroundPoint, ImagePoint, TsaiCamera, principal_axis,
-};
+use crowdtrack_shared::geometry::{BBox, GroundLine, GroundPoint, ImagePoint, TsaiCamera, principal_axis};
 use nalgebra::Point3;
 
 fn camera(view: u32) -> TsaiCamera {
-    TsaiCamera::from_xml_file(shared_data(&format!(
-        "pets2009/calibration/View_00{view}.xml"
-    )))
-    .unwrap()
+    TsaiCamera::from_xml_file(shared_data(&format!("pets2009/calibration/View_00{view}.xml"))).unwrap()
 }
 
 #[test]
@@ -33,10 +28,7 @@ fn pixel_ground_pixel_round_trip_is_exact_over_every_view() {
                 tested += 1;
             }
         }
-        assert!(
-            tested > 3000,
-            "View_00{view}: only {tested} pixels see the ground"
-        );
+        assert!(tested > 3000, "View_00{view}: only {tested} pixels see the ground");
         eprintln!("View_00{view}: {tested} pixels, worst round trip {worst:.2e} px");
         assert!(worst < 0.05, "View_00{view}: round trip off by {worst} px");
     }

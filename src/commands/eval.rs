@@ -2,9 +2,7 @@
 
 use anyhow::{Context, bail};
 use crowdtrack_shared::annotations::{TrackFormat, TrackTable, feet_on_ground, read_tracks};
-use crowdtrack_shared::eval::{
-    EvalOptions, FeetAccuracy, Measure, MotMetrics, evaluate, feet_accuracy,
-};
+use crowdtrack_shared::eval::{EvalOptions, FeetAccuracy, Measure, MotMetrics, evaluate, feet_accuracy};
 use crowdtrack_shared::geometry::TsaiCamera;
 use serde::Serialize;
 
@@ -53,13 +51,8 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let options = EvalOptions {
         gt_min_confidence: args.min_gt_confidence,
     };
-    let metrics = evaluate(&gt_eval, &hyp_eval, &measure, &options).with_context(|| {
-        format!(
-            "evaluating {} against {}",
-            args.hyp.display(),
-            args.gt.display()
-        )
-    })?;
+    let metrics = evaluate(&gt_eval, &hyp_eval, &measure, &options)
+        .with_context(|| format!("evaluating {} against {}", args.hyp.display(), args.gt.display()))?;
     let feet_area = match (&camera, args.feet_area) {
         (Some(cam), true) => {
             if !gt.has_boxes() {
@@ -145,30 +138,18 @@ fn print_table(r: &EvalReport) {
         ("fragmentations", m.num_fragmentations.to_string()),
         (
             "mostly tracked / partially / lost",
-            format!(
-                "{} / {} / {}",
-                m.mostly_tracked, m.partially_tracked, m.mostly_lost
-            ),
+            format!("{} / {} / {}", m.mostly_tracked, m.partially_tracked, m.mostly_lost),
         ),
         (
             "objects / predictions / frames",
-            format!(
-                "{} / {} / {}",
-                m.num_objects, m.num_predictions, m.num_frames
-            ),
+            format!("{} / {} / {}", m.num_objects, m.num_predictions, m.num_frames),
         ),
     ];
     if r.dropped_rows > 0 {
-        rows.push((
-            "rows not on the ground (dropped)",
-            r.dropped_rows.to_string(),
-        ));
+        rows.push(("rows not on the ground (dropped)", r.dropped_rows.to_string()));
     }
     if let Some(f) = &r.feet_area {
-        rows.push((
-            "feet-area accuracy (Eq. 14, pooled)",
-            report::percent(f.pooled),
-        ));
+        rows.push(("feet-area accuracy (Eq. 14, pooled)", report::percent(f.pooled)));
         rows.push((
             "feet-area accuracy (mean per person)",
             report::percent(f.mean_per_person),

@@ -4,9 +4,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 
 use anyhow::{Context, bail};
-use crowdtrack_shared::annotations::{
-    compare_ground, feet_on_ground, read_tracks, write_ground_csv,
-};
+use crowdtrack_shared::annotations::{compare_ground, feet_on_ground, read_tracks, write_ground_csv};
 use crowdtrack_shared::geometry::TsaiCamera;
 use serde::Serialize;
 
@@ -25,8 +23,7 @@ struct GroundTruthReport {
 }
 
 pub fn run(args: &GroundTruthArgs) -> anyhow::Result<()> {
-    let camera =
-        TsaiCamera::from_xml_file(&args.calibration).context("calibration (--calibration)")?;
+    let camera = TsaiCamera::from_xml_file(&args.calibration).context("calibration (--calibration)")?;
     let (boxes, _) = read_tracks(&args.annotations).context("annotations (--annotations)")?;
     if !boxes.has_boxes() {
         bail!(
@@ -35,20 +32,15 @@ pub fn run(args: &GroundTruthArgs) -> anyhow::Result<()> {
         );
     }
     let (ground, dropped) = feet_on_ground(&boxes, &camera);
-    let file =
-        File::create(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let file = File::create(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let mut out = BufWriter::new(file);
     let skipped = write_ground_csv(&mut out, ground.rows()).and_then(|s| out.flush().map(|()| s));
-    let written =
-        ground.len() - skipped.with_context(|| format!("writing {}", args.out.display()))?;
+    let written = ground.len() - skipped.with_context(|| format!("writing {}", args.out.display()))?;
     let agreement = match &args.compare {
         Some(path) => {
             let (other, _) = read_tracks(path).context("comparison table (--compare)")?;
             if !other.has_ground() {
-                bail!(
-                    "{} has no ground-plane positions to compare with",
-                    path.display()
-                );
+                bail!("{} has no ground-plane positions to compare with", path.display());
             }
             Some(compare_ground(&ground, &other))
         }
@@ -67,10 +59,7 @@ pub fn run(args: &GroundTruthArgs) -> anyhow::Result<()> {
     }
     let mut rows = vec![
         ("rows written", report.rows_written.to_string()),
-        (
-            "rows dropped (feet above horizon)",
-            report.rows_dropped.to_string(),
-        ),
+        ("rows dropped (feet above horizon)", report.rows_dropped.to_string()),
     ];
     if let Some(a) = &report.agreement {
         rows.push(("pairs compared", a.matched.to_string()));
@@ -78,10 +67,7 @@ pub fn run(args: &GroundTruthArgs) -> anyhow::Result<()> {
             "distance mean / median",
             format!("{:.3} m / {:.3} m", a.mean_m, a.median_m),
         ));
-        rows.push((
-            "distance p95 / max",
-            format!("{:.3} m / {:.3} m", a.p95_m, a.max_m),
-        ));
+        rows.push(("distance p95 / max", format!("{:.3} m / {:.3} m", a.p95_m, a.max_m)));
         rows.push((
             "only here / only there",
             format!("{} / {}", a.only_in_first, a.only_in_second),

@@ -12,6 +12,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::GroundTruth(args) => ground_truth::run(&args),
         Command::Run(args) => run_pipeline(&args),
         Command::Stage(cmd) => crate::stages::run(cmd),
+        Command::Bench(crate::cli::BenchCommand::Transport(args)) => bench_transport(&args),
+        Command::Bench(crate::cli::BenchCommand::TransportReceiver(args)) => crate::bench::transport::receive(&args),
     }
 }
 
@@ -42,5 +44,48 @@ fn run_pipeline(args: &crate::cli::RunArgs) -> anyhow::Result<()> {
             l.frames_dropped
         );
     }
+    Ok(())
+}
+
+fn bench_transport(args: &crate::bench::transport::TransportArgs) -> anyhow::Result<()> {
+    let r = crate::bench::transport::run(args)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+        return Ok(());
+    }
+    let rows = vec![
+        (
+            "frame size",
+            format!("{} bytes ({} views at {} Hz)", r.frame_bytes, r.views, r.rate_hz),
+        ),
+        ("frames sent / lost", format!("{} / {}", r.frames_sent, r.frames_lost)),
+        (
+            "frame p50 / p99 / max (shared memory)",
+            format!(
+                "{:.1} / {:.1} / {:.1} us",
+                r.frame_p50_us, r.frame_p99_us, r.frame_max_us
+            ),
+        ),
+        (
+            "64-byte p50 / p99 (shared memory)",
+            format!(
+                "{:.1} / {:.1} us ({} sent, {} lost)",
+                r.small_p50_us, r.small_p99_us, r.small_sent, r.small_lost
+            ),
+        ),
+        (
+            "frame p50 / p99 (Unix socket, copied)",
+            format!(
+                "{:.1} / {:.1} us ({} frames)",
+                r.socket_frame_p50_us, r.socket_frame_p99_us, r.socket_frames
+            ),
+        ),
+        ("frame p50 / 64-byte p50", format!("{:.2}", r.frame_over_small_p50)),
+        (
+            "socket p50 / shared-memory p50",
+            format!("{:.1}x", r.socket_over_shm_p50),
+        ),
+    ];
+    println!("{}", crate::report::two_columns(&rows));
     Ok(())
 }

@@ -159,8 +159,7 @@ impl LatencyCollector {
     /// published.
     pub fn end_to_end(&mut self, source_ns: u64, received_ns: u64) {
         if source_ns > 0 {
-            self.end_to_end
-                .record(received_ns.saturating_sub(source_ns));
+            self.end_to_end.record(received_ns.saturating_sub(source_ns));
         }
     }
 
@@ -201,13 +200,14 @@ impl LatencyCollector {
     /// Chrome trace-event JSON: one track (thread) per stage instance plus the launcher, one
     /// complete ("X") slice per frame, times in microseconds from the run's start.
     pub fn trace(&self) -> serde_json::Value {
-        let mut events = vec![
-            serde_json::json!({"name": "process_name", "ph": "M", "pid": 1, "args": {"name": "crowdtrack run"}}),
-        ];
+        let mut events =
+            vec![serde_json::json!({"name": "process_name", "ph": "M", "pid": 1, "args": {"name": "crowdtrack run"}})];
         let mut names = vec!["launcher (decode + publish)".to_string()];
         names.extend(self.instances.iter().map(|i| i.name.clone()));
         for (tid, name) in names.iter().enumerate() {
-            events.push(serde_json::json!({"name": "thread_name", "ph": "M", "pid": 1, "tid": tid, "args": {"name": name}}));
+            events.push(
+                serde_json::json!({"name": "thread_name", "ph": "M", "pid": 1, "tid": tid, "args": {"name": name}}),
+            );
             events.push(serde_json::json!({"name": "thread_sort_index", "ph": "M", "pid": 1, "tid": tid, "args": {"sort_index": tid}}));
         }
         for s in &self.slices {

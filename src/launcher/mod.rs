@@ -2,7 +2,7 @@
 
 mod children;
 pub mod cleanup;
-mod latency;
+pub mod latency;
 mod pipeline;
 mod run;
 

@@ -1,7 +1,7 @@
 //! The pipeline file: which sequence to play, which views, and the command line of every stage.
 //!
 //! ```toml
-//! sequence = "sequence.toml"        # relative to this file
+//! sequence = "sequence.toml"        # relative to this file; optional with --sequence
 //! views = ["View_001", "View_002"]  # optional: default every view of the sequence
 //! max_in_flight = 2                 # frames published ahead of the slowest stage
 //! ready_timeout_s = 20              # stages must report ready within this
@@ -30,10 +30,7 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum PipelineError {
     #[error("{path}: cannot read pipeline file")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Io { path: PathBuf, source: std::io::Error },
     #[error("{path}:{line}:{column}: {message}")]
     Syntax {
         path: PathBuf,
@@ -52,7 +49,8 @@ pub enum PipelineError {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct PipelineToml {
-    sequence: PathBuf,
+    #[serde(default)]
+    sequence: Option<PathBuf>,
     #[serde(default)]
     views: Option<Vec<String>>,
     #[serde(default = "default_in_flight")]
@@ -99,7 +97,8 @@ pub struct StageSpec {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Pipeline {
     pub path: PathBuf,
-    pub sequence: PathBuf,
+    /// The sequence manifest; `None` when the file leaves it to `--sequence`.
+    pub sequence: Option<PathBuf>,
     pub views: Option<Vec<String>>,
     pub max_in_flight: usize,
     pub ready_timeout_s: f64,
@@ -118,10 +117,7 @@ impl Pipeline {
 
     pub fn parse(text: &str, path: &Path) -> Result<Pipeline, PipelineError> {
         let raw: PipelineToml = toml::from_str(text).map_err(|e| {
-            let (line, column) = e
-                .span()
-                .map(|s| line_column(text, s.start))
-                .unwrap_or((0, 0));
+            let (line, column) = e.span().map(|s| line_column(text, s.start)).unwrap_or((0, 0));
             PipelineError::Syntax {
                 path: path.into(),
                 line,
@@ -182,7 +178,7 @@ impl Pipeline {
         let base = path.parent().unwrap_or(Path::new("."));
         Ok(Pipeline {
             path: path.into(),
-            sequence: base.join(raw.sequence),
+            sequence: raw.sequence.map(|s| base.join(s)),
             views: raw.views,
             max_in_flight: raw.max_in_flight,
             ready_timeout_s: raw.ready_timeout_s,
@@ -282,7 +278,7 @@ command = "{bin} stage replay-detector {common} --detections '{pipeline_dir}/d e
     #[test]
     fn parses_and_expands_commands() {
         let p = Pipeline::parse(GOOD, Path::new("/p/pipe.toml")).unwrap();
-        assert_eq!(p.sequence, PathBuf::from("/p/seq/sequence.toml"));
+        assert_eq!(p.sequence, Some(PathBuf::from("/p/seq/sequence.toml")));
         assert_eq!(p.stages.len(), 1);
         let words = expand_command(
             &p.stages[0].command,
@@ -340,10 +336,6 @@ command = "{bin} stage replay-detector {common} --detections '{pipeline_dir}/d e
         };
         assert!(expand_command(&p.stages[0].command, &ph).is_ok());
         assert!(expand_command("x {view}", &ph).unwrap_err().contains("not per_view"));
-        assert!(
-            expand_command("x {nope}", &ph)
-                .unwrap_err()
-                .contains("{nope}")
-        );
+        assert!(expand_command("x {nope}", &ph).unwrap_err().contains("{nope}"));
     }
 }

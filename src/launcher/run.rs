@@ -11,9 +11,9 @@ use crowdtrack_shared::geometry::GroundPoint;
 use crowdtrack_shared::messages::{FrameHeader, PixelFormat, Stamps, TimingKind, monotonic_ns};
 use crowdtrack_shared::sequence::{SequenceManifest, decode_frame_into, frame_dimensions};
 use crowdtrack_shared::transport::{
-    ConfidenceStream, DetectionsStream, FeedbackStream, FramesStream, Header, Inbox, Outbox,
-    ParticlesStream, RunPrefix, SamplesStream, ServiceSettings, StreamKind, StreamServices,
-    TimingStream, TracksStream, TransportPlan, open_node,
+    ConfidenceStream, DetectionsStream, FeedbackStream, FramesStream, Header, Inbox, Outbox, ParticlesStream,
+    RunPrefix, SamplesStream, ServiceSettings, StreamKind, StreamServices, TimingStream, TracksStream, TransportPlan,
+    open_node,
 };
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
@@ -59,12 +59,15 @@ struct Instance {
 /// processes and shared memory are gone when this returns, whatever happened.
 pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
     iceoryx2::prelude::set_log_level(LogLevel::Error);
-    let mut pipeline = Pipeline::load(&opts.pipeline)?;
-    if let Some(seq) = &opts.sequence {
-        pipeline.sequence = seq.clone();
-    }
-    let manifest = SequenceManifest::load(&pipeline.sequence)
-        .with_context(|| format!("sequence of {}", opts.pipeline.display()))?;
+    let pipeline = Pipeline::load(&opts.pipeline)?;
+    let sequence = opts.sequence.clone().or(pipeline.sequence.clone()).with_context(|| {
+        format!(
+            "{}: no `sequence` given; name one in the file or pass --sequence",
+            opts.pipeline.display()
+        )
+    })?;
+    let manifest =
+        SequenceManifest::load(&sequence).with_context(|| format!("sequence of {}", opts.pipeline.display()))?;
     let views: Vec<String> = match &pipeline.views {
         Some(v) => v.clone(),
         None => manifest.views.iter().map(|v| v.name.clone()).collect(),
@@ -74,7 +77,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
             bail!(
                 "{}: views: `{v}` is not a view of {}",
                 opts.pipeline.display(),
-                pipeline.sequence.display()
+                sequence.display()
             );
         }
     }
@@ -82,8 +85,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
         Some(p) => RunPrefix::new(p)?,
         None => RunPrefix::unique(),
     };
-    std::fs::create_dir_all(opts.out.join("logs"))
-        .with_context(|| format!("creating {}", opts.out.display()))?;
+    std::fs::create_dir_all(opts.out.join("logs")).with_context(|| format!("creating {}", opts.out.display()))?;
 
     // Every instance, in pipeline order.
     let mut instances = Vec::new();
@@ -117,8 +119,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
         let timing = Inbox::<TimingStream>::open(&node, &prefix, None)?;
         let tracks = Inbox::<TracksStream>::open(&node, &prefix, None)?;
         let mut r = Run::start(
-            opts, &pipeline, &manifest, &views, &sizes, &prefix, &instances, &node, &timing,
-            &tracks,
+            opts, &pipeline, &sequence, &manifest, &views, &sizes, &prefix, &instances, &node, &timing, &tracks,
         )?;
         let outcome = r.play(opts.fps);
         let summary = r.shutdown(outcome);
@@ -128,10 +129,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
     let removed = remove_run_files(&prefix);
     let mut summary = result?;
     summary.leftover_files_removed = removed;
-    std::fs::write(
-        opts.out.join("run.json"),
-        serde_json::to_string_pretty(&summary)?,
-    )?;
+    std::fs::write(opts.out.join("run.json"), serde_json::to_string_pretty(&summary)?)?;
     Ok(summary)
 }
 
@@ -236,6 +234,7 @@ impl<'a> Run<'a> {
     fn start(
         opts: &'a RunOptions,
         pipeline: &Pipeline,
+        sequence: &Path,
         manifest: &'a SequenceManifest,
         views: &'a [String],
         sizes: &'a [(u32, u32)],
@@ -290,7 +289,7 @@ impl<'a> Run<'a> {
             started: Instant::now(),
         };
         if let Err(e) = run
-            .spawn_all(pipeline)
+            .spawn_all(pipeline, sequence)
             .and_then(|()| run.wait_ready(Duration::from_secs_f64(pipeline.ready_timeout_s)))
         {
             stop_all(&mut run.processes, Duration::from_secs(1), true);
@@ -299,18 +298,11 @@ impl<'a> Run<'a> {
         Ok(run)
     }
 
-    fn spawn_all(&mut self, pipeline: &Pipeline) -> anyhow::Result<()> {
+    fn spawn_all(&mut self, pipeline: &Pipeline, sequence: &Path) -> anyhow::Result<()> {
         let bin = std::env::current_exe().context("locating the crowdtrack executable")?;
         let views = self.views.join(",");
-        let manifest = pipeline
-            .sequence
-            .canonicalize()
-            .unwrap_or(pipeline.sequence.clone());
-        let pipeline_dir = pipeline
-            .path
-            .parent()
-            .map(Path::to_path_buf)
-            .unwrap_or_default();
+        let manifest = sequence.canonicalize().unwrap_or(sequence.to_path_buf());
+        let pipeline_dir = pipeline.path.parent().map(Path::to_path_buf).unwrap_or_default();
         let mut index = 0;
         for spec in &pipeline.stages {
             let views_of: Vec<Option<usize>> = if spec.per_view {
@@ -334,20 +326,9 @@ impl<'a> Run<'a> {
                         pipeline_dir: &pipeline_dir.to_string_lossy(),
                     },
                 )
-                .map_err(|e| {
-                    anyhow!(
-                        "{}: stage `{}`: command: {e}",
-                        pipeline.path.display(),
-                        spec.name
-                    )
-                })?;
-                let log = self
-                    .opts
-                    .out
-                    .join("logs")
-                    .join(format!("{}.log", inst.name));
-                self.processes
-                    .push(StageProcess::spawn(&inst.name, &argv, &log)?);
+                .map_err(|e| anyhow!("{}: stage `{}`: command: {e}", pipeline.path.display(), spec.name))?;
+                let log = self.opts.out.join("logs").join(format!("{}.log", inst.name));
+                self.processes.push(StageProcess::spawn(&inst.name, &argv, &log)?);
                 index += 1;
             }
         }
@@ -398,11 +379,8 @@ impl<'a> Run<'a> {
             let h = msg.header().stream();
             self.latency.end_to_end(h.stamps.source_ns, msg.received_ns);
             for t in msg.records() {
-                self.track_rows.push(TrackRow::with_ground(
-                    h.frame,
-                    t.id as i64,
-                    GroundPoint::new(t.x, t.y),
-                ));
+                self.track_rows
+                    .push(TrackRow::with_ground(h.frame, t.id as i64, GroundPoint::new(t.x, t.y)));
             }
         }
         Ok(())
@@ -457,14 +435,10 @@ impl<'a> Run<'a> {
 
     /// Waits on the timing and track listeners with a short tick; `Err` on Ctrl-C/SIGTERM.
     fn wait(&self, waitset: &WaitSet<ipc::Service>) -> anyhow::Result<()> {
-        let result = waitset.wait_and_process_once_with_timeout(
-            |_| CallbackProgression::Continue,
-            Duration::from_millis(10),
-        );
+        let result =
+            waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, Duration::from_millis(10));
         match result {
-            Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => {
-                Err(anyhow!(Interrupted))
-            }
+            Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => Err(anyhow!(Interrupted)),
             Ok(_) => {
                 let _ = self.timing.listener().try_wait(|_| {});
                 let _ = self.tracks.listener().try_wait(|_| {});
@@ -628,10 +602,7 @@ impl<'a> Run<'a> {
 
     /// Stops every stage, writes the outputs and reports.
     fn shutdown(mut self, outcome: anyhow::Result<()>) -> anyhow::Result<RunSummary> {
-        let interrupted = outcome
-            .as_ref()
-            .err()
-            .is_some_and(|e| e.is::<Interrupted>());
+        let interrupted = outcome.as_ref().err().is_some_and(|e| e.is::<Interrupted>());
         let grace = if outcome.is_ok() {
             Duration::from_secs(5)
         } else {
@@ -642,18 +613,14 @@ impl<'a> Run<'a> {
         self.node.try_cleanup_dead_nodes();
         outcome.map_err(|e| {
             if interrupted {
-                anyhow!(
-                    "interrupted: stopped {} stage(s) cleanly",
-                    self.processes.len()
-                )
+                anyhow!("interrupted: stopped {} stage(s) cleanly", self.processes.len())
             } else {
                 e
             }
         })?;
         let _ = self.drain();
         let tracks = self.opts.out.join("tracks.csv");
-        let file = std::fs::File::create(&tracks)
-            .with_context(|| format!("creating {}", tracks.display()))?;
+        let file = std::fs::File::create(&tracks).with_context(|| format!("creating {}", tracks.display()))?;
         write_ground_csv(std::io::BufWriter::new(file), &self.track_rows)
             .with_context(|| format!("writing {}", tracks.display()))?;
         let wall = self.started.elapsed().as_secs_f64();

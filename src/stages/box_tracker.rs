@@ -60,10 +60,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 |hdr, out| {
                     hdr.trackers = trackers as u32;
                     hdr.particles_per_tracker = n;
-                    for (chunk, d) in out
-                        .chunks_exact_mut(n as usize)
-                        .zip(boxes.iter().filter(|d| d.id >= 0))
-                    {
+                    for (chunk, d) in out.chunks_exact_mut(n as usize).zip(boxes.iter().filter(|d| d.id >= 0)) {
                         chunk.fill(Particle {
                             track_id: d.id as u32,
                             box_w: d.w,

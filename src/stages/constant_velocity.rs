@@ -2,9 +2,7 @@
 //! pedestrian's next position is its current one plus its last velocity.
 
 use crowdtrack_shared::messages::{GroundSample, monotonic_ns};
-use crowdtrack_shared::transport::{
-    Flow, SamplesStream, StageArgs, StageRuntime, StreamKind, TracksStream,
-};
+use crowdtrack_shared::transport::{Flow, SamplesStream, StageArgs, StageRuntime, StreamKind, TracksStream};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -30,13 +28,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 return Ok(Flow::Finish);
             }
             let start = monotonic_ns();
-            rt.edge(
-                StreamKind::Tracks,
-                None,
-                h.frame,
-                h.stamps.sent_ns,
-                msg.received_ns,
-            )?;
+            rt.edge(StreamKind::Tracks, None, h.frame, h.stamps.sent_ns, msg.received_ns)?;
             let people = msg.records();
             // Samples for the next frame.
             samples.send(

@@ -9,8 +9,8 @@ use crowdtrack_shared::geometry::{GroundPoint, ImagePoint, TsaiCamera};
 use crowdtrack_shared::messages::{Feedback, Track, monotonic_ns};
 use crowdtrack_shared::sequence::SequenceManifest;
 use crowdtrack_shared::transport::{
-    FeedbackStream, Flow, Inbox, Outbox, ParticlesStream, Received, SamplesStream, StageArgs,
-    StageRuntime, StreamKind, TracksStream,
+    FeedbackStream, Flow, Inbox, Outbox, ParticlesStream, Received, SamplesStream, StageArgs, StageRuntime, StreamKind,
+    TracksStream,
 };
 
 #[derive(Debug, clap::Args)]
@@ -25,12 +25,7 @@ struct Pending {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let rt = StageRuntime::connect(&args.stage)?;
-    let manifest = SequenceManifest::load(
-        args.stage
-            .manifest
-            .as_ref()
-            .context("--manifest is required")?,
-    )?;
+    let manifest = SequenceManifest::load(args.stage.manifest.as_ref().context("--manifest is required")?)?;
     let cameras = args
         .stage
         .views
@@ -39,8 +34,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let spec = manifest
                 .view(v)
                 .with_context(|| format!("view {v} is not in the manifest"))?;
-            TsaiCamera::from_xml_file(&spec.calibration)
-                .with_context(|| format!("calibration of view {v}"))
+            TsaiCamera::from_xml_file(&spec.calibration).with_context(|| format!("calibration of view {v}"))
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let nviews = cameras.len();
@@ -68,13 +62,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         while let Some(s) = samples.receive()? {
             if !s.is_end() {
                 let h = s.header().stream;
-                rt.edge(
-                    StreamKind::Samples,
-                    None,
-                    h.frame,
-                    h.stamps.sent_ns,
-                    s.received_ns,
-                )?;
+                rt.edge(StreamKind::Samples, None, h.frame, h.stamps.sent_ns, s.received_ns)?;
                 pending_samples.insert(h.frame, s);
             }
         }
@@ -103,11 +91,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         // Fuse complete frames in order; from the second frame on, wait for the simulator's
         // samples if a simulator is running.
         while let Some((&frame, p)) = pending.iter().next() {
-            let needs_samples =
-                samples.publishers() > 0 && Some(frame) != first_frame && !samples.ended();
-            if p.views.iter().any(Option::is_none)
-                || (needs_samples && !pending_samples.contains_key(&frame))
-            {
+            let needs_samples = samples.publishers() > 0 && Some(frame) != first_frame && !samples.ended();
+            if p.views.iter().any(Option::is_none) || (needs_samples && !pending_samples.contains_key(&frame)) {
                 break;
             }
             let p = pending.remove(&frame).unwrap();
@@ -120,13 +105,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 .map(|m| m.header().stream.stamps.source_ns)
                 .min()
                 .unwrap_or(0);
-            let received_ns = p
-                .views
-                .iter()
-                .flatten()
-                .map(|m| m.received_ns)
-                .max()
-                .unwrap_or(start);
+            let received_ns = p.views.iter().flatten().map(|m| m.received_ns).max().unwrap_or(start);
             feet.clear();
             for (v, msg) in p.views.iter().enumerate() {
                 let msg = msg.as_ref().unwrap();
@@ -137,10 +116,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                         continue;
                     }
                     let (x, y) = chunk.iter().fold((0.0, 0.0), |(x, y), q| {
-                        (
-                            x + q.x as f64 * q.weight as f64,
-                            y + q.y as f64 * q.weight as f64,
-                        )
+                        (x + q.x as f64 * q.weight as f64, y + q.y as f64 * q.weight as f64)
                     });
                     if let Some(g) = cameras[v].pixel_to_ground(&ImagePoint::new(x / w, y / w)) {
                         feet.push((chunk[0].track_id, g.x, g.y));
@@ -171,16 +147,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 last_position.insert(t.id, (t.x, t.y));
             }
             let stamps = super::stamps(source_ns, received_ns, start);
-            tracks.send(frame, fused.len(), stamps, |_, out| {
-                out.copy_from_slice(&fused)
-            })?;
+            tracks.send(frame, fused.len(), stamps, |_, out| out.copy_from_slice(&fused))?;
             for (v, out) in feedback.iter().enumerate() {
                 let visible = || {
-                    fused.iter().filter_map(|t| {
-                        cameras[v]
-                            .ground_to_pixel(&GroundPoint::new(t.x, t.y))
-                            .map(|p| (t, p))
-                    })
+                    fused
+                        .iter()
+                        .filter_map(|t| cameras[v].ground_to_pixel(&GroundPoint::new(t.x, t.y)).map(|p| (t, p)))
                 };
                 out.send(frame, visible().count(), stamps, |_, recs| {
                     for (r, (t, p)) in recs.iter_mut().zip(visible()) {

@@ -7,8 +7,7 @@ use crowdtrack_shared::annotations::read_tracks;
 use crowdtrack_shared::messages::{Detection, monotonic_ns};
 use crowdtrack_shared::sequence::SequenceManifest;
 use crowdtrack_shared::transport::{
-    ConfidenceStream, DetectionsStream, Flow, FramesStream, StageArgs, StageError, StageRuntime,
-    StreamKind,
+    ConfidenceStream, DetectionsStream, Flow, FramesStream, StageArgs, StageError, StageRuntime, StreamKind,
 };
 
 #[derive(Debug, clap::Args)]
@@ -29,11 +28,7 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let rt = StageRuntime::connect(&args.stage)?;
     let view = rt.view()?;
-    let manifest_path = args
-        .stage
-        .manifest
-        .as_ref()
-        .context("--manifest is required")?;
+    let manifest_path = args.stage.manifest.as_ref().context("--manifest is required")?;
     let manifest = SequenceManifest::load(manifest_path)?;
     let name = args
         .stage
@@ -93,10 +88,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     };
                 }
             })?;
-            let (mw, mh) = (
-                h.width.div_ceil(args.cell_px),
-                h.height.div_ceil(args.cell_px),
-            );
+            let (mw, mh) = (h.width.div_ceil(args.cell_px), h.height.div_ceil(args.cell_px));
             confidence.send(frame, (mw * mh) as usize, stamps, |hdr, cells| {
                 hdr.width = mw;
                 hdr.height = mh;

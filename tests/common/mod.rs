@@ -85,8 +85,7 @@ pub const VIEWS: [&str; 3] = ["View_001", "View_002", "View_003"];
 /// (people 1.75 m tall) through each view's camera.
 pub fn generate_sequence(dir: &Path, frames: u32) -> Generated {
     let gt = read_mot_csv(shared_data("pets2009/mot/PETS09-S2L2/gt/gt.txt")).unwrap();
-    let mut manifest =
-        format!("name = \"test\"\nfps = 7.0\nfirst_frame = 1\nlast_frame = {frames}\n");
+    let mut manifest = format!("name = \"test\"\nfps = 7.0\nfirst_frame = 1\nlast_frame = {frames}\n");
     let mut visible = std::collections::BTreeMap::new();
     for view in VIEWS {
         let calibration = shared_data(&format!("pets2009/calibration/{view}.xml"));
@@ -127,10 +126,7 @@ pub fn generate_sequence(dir: &Path, frames: u32) -> Generated {
     std::fs::write(&path, manifest).unwrap();
     Generated {
         manifest: path,
-        truth: visible
-            .into_iter()
-            .map(|((f, id), (x, y))| (f, id, x, y))
-            .collect(),
+        truth: visible.into_iter().map(|((f, id), (x, y))| (f, id, x, y)).collect(),
     }
 }
 

@@ -8,16 +8,9 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum AnnotationError {
     #[error("{path}: cannot read")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Io { path: PathBuf, source: std::io::Error },
     #[error("{path}:{line}: {message}")]
-    Malformed {
-        path: PathBuf,
-        line: u64,
-        message: String,
-    },
+    Malformed { path: PathBuf, line: u64, message: String },
     #[error("{path}:{line}: unknown element <{element}> inside <{parent}> (expected {expected})")]
     UnknownElement {
         path: PathBuf,
@@ -26,9 +19,7 @@ pub enum AnnotationError {
         parent: String,
         expected: &'static str,
     },
-    #[error(
-        "{path}:{line}: frame {frame} comes after frame {previous}{for_id}; frames must increase"
-    )]
+    #[error("{path}:{line}: frame {frame} comes after frame {previous}{for_id}; frames must increase")]
     OutOfOrder {
         path: PathBuf,
         line: u64,
@@ -44,8 +35,5 @@ pub enum AnnotationError {
         id: i64,
     },
     #[error("{path}: cannot write")]
-    Write {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Write { path: PathBuf, source: std::io::Error },
 }

@@ -27,12 +27,7 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<TrackTable, AnnotationErr
     for (index, raw) in text.lines().enumerate() {
         let line = index as u64 + 1;
         let content = raw.trim();
-        if content.is_empty()
-            || (rows.is_empty()
-                && content
-                    .replace(' ', "")
-                    .eq_ignore_ascii_case(GROUND_CSV_HEADER))
-        {
+        if content.is_empty() || (rows.is_empty() && content.replace(' ', "").eq_ignore_ascii_case(GROUND_CSV_HEADER)) {
             continue;
         }
         let bad = |message: String| AnnotationError::Malformed {
@@ -42,19 +37,13 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<TrackTable, AnnotationErr
         };
         let fields: Vec<&str> = content.split(',').map(str::trim).collect();
         if fields.len() != 4 {
-            return Err(bad(format!(
-                "{} fields, expected 4 (frame,id,x,y)",
-                fields.len()
-            )));
+            return Err(bad(format!("{} fields, expected 4 (frame,id,x,y)", fields.len())));
         }
-        let frame = parse_frame(fields[0])
-            .ok_or_else(|| bad(format!("frame `{}` is not a positive integer", fields[0])))?;
-        let id = parse_id(fields[1])
-            .ok_or_else(|| bad(format!("id `{}` is not an integer", fields[1])))?;
-        let x = parse_number(fields[2])
-            .ok_or_else(|| bad(format!("x `{}` is not a number", fields[2])))?;
-        let y = parse_number(fields[3])
-            .ok_or_else(|| bad(format!("y `{}` is not a number", fields[3])))?;
+        let frame =
+            parse_frame(fields[0]).ok_or_else(|| bad(format!("frame `{}` is not a positive integer", fields[0])))?;
+        let id = parse_id(fields[1]).ok_or_else(|| bad(format!("id `{}` is not an integer", fields[1])))?;
+        let x = parse_number(fields[2]).ok_or_else(|| bad(format!("x `{}` is not a number", fields[2])))?;
+        let y = parse_number(fields[3]).ok_or_else(|| bad(format!("y `{}` is not a number", fields[3])))?;
         order.check(path, line, frame, id)?;
         rows.push(TrackRow::with_ground(frame, id, GroundPoint::new(x, y)));
     }

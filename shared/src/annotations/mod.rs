@@ -50,9 +50,7 @@ pub fn read_tracks(path: impl AsRef<Path>) -> Result<(TrackTable, TrackFormat), 
 }
 
 fn detect_format(path: &Path, text: &str) -> Result<TrackFormat, AnnotationError> {
-    let is_xml_ext = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("xml"));
+    let is_xml_ext = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("xml"));
     if is_xml_ext || text.trim_start().starts_with('<') {
         return Ok(TrackFormat::PetsXml);
     }

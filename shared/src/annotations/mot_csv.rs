@@ -48,28 +48,17 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<TrackTable, AnnotationErr
                 record.len()
             )));
         }
-        let frame = parse_frame(&record[0])
-            .ok_or_else(|| bad(format!("frame `{}` is not a positive integer", &record[0])))?;
-        let id = parse_id(&record[1])
-            .ok_or_else(|| bad(format!("id `{}` is not an integer", &record[1])))?;
+        let frame =
+            parse_frame(&record[0]).ok_or_else(|| bad(format!("frame `{}` is not a positive integer", &record[0])))?;
+        let id = parse_id(&record[1]).ok_or_else(|| bad(format!("id `{}` is not an integer", &record[1])))?;
         let num = |i: usize, name: &str| {
-            parse_number(&record[i])
-                .ok_or_else(|| bad(format!("{name} `{}` is not a number", &record[i])))
+            parse_number(&record[i]).ok_or_else(|| bad(format!("{name} `{}` is not a number", &record[i])))
         };
-        let bbox = BBox::new(
-            num(2, "x")?,
-            num(3, "y")?,
-            num(4, "width")?,
-            num(5, "height")?,
-        );
+        let bbox = BBox::new(num(2, "x")?, num(3, "y")?, num(4, "width")?, num(5, "height")?);
         if bbox.w < 0.0 || bbox.h < 0.0 {
             return Err(bad(format!("negative box size {}x{}", bbox.w, bbox.h)));
         }
-        let confidence = if record.len() > 6 {
-            num(6, "confidence")?
-        } else {
-            1.0
-        };
+        let confidence = if record.len() > 6 { num(6, "confidence")? } else { 1.0 };
         let mut row = TrackRow {
             frame,
             id,
@@ -135,7 +124,9 @@ mod tests {
 
     #[test]
     fn reads_the_three_layouts() {
-        let t = parse_str("1,1,18,152,20.4,64,1,-7.5,5.8,0\n1,2,5,6,7,8,1,-1,-1,-1\n2,1,1,2,3,4\n3,1,1,2,3,4,1,1,0.75\n").unwrap();
+        let t =
+            parse_str("1,1,18,152,20.4,64,1,-7.5,5.8,0\n1,2,5,6,7,8,1,-1,-1,-1\n2,1,1,2,3,4\n3,1,1,2,3,4,1,1,0.75\n")
+                .unwrap();
         let rows = t.rows();
         assert_eq!(rows[0].ground, Some(GroundPoint::new(-7.5, 5.8)));
         assert_eq!(rows[0].bbox, Some(BBox::new(18.0, 152.0, 20.4, 64.0)));
@@ -156,18 +147,12 @@ mod tests {
     #[test]
     fn bad_rows_name_the_line() {
         let e = |s: &str| parse_str(s).unwrap_err().to_string();
-        assert_eq!(
-            e("1,1,0,0,1,1\n2,1,0,zero,1,1\n"),
-            "gt.txt:2: y `zero` is not a number"
-        );
+        assert_eq!(e("1,1,0,0,1,1\n2,1,0,zero,1,1\n"), "gt.txt:2: y `zero` is not a number");
         assert_eq!(
             e("1,1,0,0,1\n"),
             "gt.txt:1: 5 fields, expected at least 6 (frame,id,x,y,w,h)"
         );
-        assert_eq!(
-            e("0,1,0,0,1,1\n"),
-            "gt.txt:1: frame `0` is not a positive integer"
-        );
+        assert_eq!(e("0,1,0,0,1,1\n"), "gt.txt:1: frame `0` is not a positive integer");
         assert_eq!(
             e("3,1,0,0,1,1\n2,1,0,0,1,1\n"),
             "gt.txt:2: frame 2 comes after frame 3 for id 1; frames must increase"
@@ -178,18 +163,12 @@ mod tests {
         );
         assert_eq!(e("1,1,0,0,-1,1\n"), "gt.txt:1: negative box size -1x1");
         // Anonymous detections (id -1) may share a frame.
-        assert_eq!(
-            parse_str("1,-1,0,0,1,1,0.9\n1,-1,5,5,1,1,0.8\n")
-                .unwrap()
-                .len(),
-            2
-        );
+        assert_eq!(parse_str("1,-1,0,0,1,1,0.9\n1,-1,5,5,1,1,0.8\n").unwrap().len(), 2);
     }
 
     #[test]
     fn written_results_read_back_identically() {
-        let t = parse_str("1,3,10.5,20.25,30,60,0.5,-1,-1,-1\n2,3,11,21,30,60,1,1.5,-2.25,0\n")
-            .unwrap();
+        let t = parse_str("1,3,10.5,20.25,30,60,0.5,-1,-1,-1\n2,3,11,21,30,60,1,1.5,-2.25,0\n").unwrap();
         let mut out = Vec::new();
         assert_eq!(write_mot_csv(&mut out, t.rows()).unwrap(), 0);
         assert_eq!(parse_str(std::str::from_utf8(&out).unwrap()).unwrap(), t);

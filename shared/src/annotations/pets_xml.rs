@@ -38,11 +38,7 @@ impl Ctx<'_, '_> {
     }
 
     /// The element children of `node`, each required to be named `expected`.
-    fn children<'n>(
-        &self,
-        node: Node<'n, 'n>,
-        expected: &'static str,
-    ) -> Result<Vec<Node<'n, 'n>>, AnnotationError> {
+    fn children<'n>(&self, node: Node<'n, 'n>, expected: &'static str) -> Result<Vec<Node<'n, 'n>>, AnnotationError> {
         let mut out = Vec::new();
         for child in node.children().filter(Node::is_element) {
             if child.tag_name().name() != expected {
@@ -74,12 +70,7 @@ impl Ctx<'_, '_> {
             .parse::<f64>()
             .ok()
             .filter(|v| v.is_finite())
-            .ok_or_else(|| {
-                self.malformed(
-                    node,
-                    format!("<{tag} {name}=\"{value}\"> is not a finite number"),
-                )
-            })
+            .ok_or_else(|| self.malformed(node, format!("<{tag} {name}=\"{value}\"> is not a finite number")))
     }
 
     fn integer_attr(&self, node: Node, name: &str) -> Result<i64, AnnotationError> {
@@ -87,10 +78,7 @@ impl Ctx<'_, '_> {
         if v.fract() != 0.0 {
             return Err(self.malformed(
                 node,
-                format!(
-                    "<{} {name}=\"{v}\"> is not an integer",
-                    node.tag_name().name()
-                ),
+                format!("<{} {name}=\"{v}\"> is not an integer", node.tag_name().name()),
             ));
         }
         Ok(v as i64)
@@ -108,10 +96,7 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<TrackTable, AnnotationErr
     if root.tag_name().name() != "dataset" {
         return Err(cx.malformed(
             root,
-            format!(
-                "root element is <{}>, expected <dataset>",
-                root.tag_name().name()
-            ),
+            format!("root element is <{}>, expected <dataset>", root.tag_name().name()),
         ));
     }
     let mut rows = Vec::new();
@@ -119,10 +104,7 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<TrackTable, AnnotationErr
     for frame_node in cx.children(root, "frame")? {
         let number = cx.integer_attr(frame_node, "number")?;
         if !(0..u32::MAX as i64).contains(&number) {
-            return Err(cx.malformed(
-                frame_node,
-                format!("frame number {number} is negative or too large"),
-            ));
+            return Err(cx.malformed(frame_node, format!("frame number {number} is negative or too large")));
         }
         let frame = number as u32 + 1;
         if let Some(prev) = previous.filter(|&p| p >= frame) {
@@ -143,18 +125,14 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<TrackTable, AnnotationErr
                 let [box_node] = boxes[..] else {
                     return Err(cx.malformed(
                         object,
-                        format!(
-                            "<object id=\"{id}\"> has {} <box> elements, expected 1",
-                            boxes.len()
-                        ),
+                        format!("<object id=\"{id}\"> has {} <box> elements, expected 1", boxes.len()),
                     ));
                 };
                 let (w, h) = (cx.attr(box_node, "w")?, cx.attr(box_node, "h")?);
                 if w < 0.0 || h < 0.0 {
                     return Err(cx.malformed(box_node, format!("negative box size {w}x{h}")));
                 }
-                let bbox =
-                    BBox::from_centre(cx.attr(box_node, "xc")?, cx.attr(box_node, "yc")?, w, h);
+                let bbox = BBox::from_centre(cx.attr(box_node, "xc")?, cx.attr(box_node, "yc")?, w, h);
                 if rows[first_row..].iter().any(|r: &TrackRow| r.id == id) {
                     return Err(AnnotationError::Duplicate {
                         path: path.into(),

@@ -123,12 +123,7 @@ impl TrackTable {
     /// ignore with 0, and py-motmetrics loads ground truth with `min_confidence = 1`.
     pub fn with_min_confidence(&self, min: f64) -> TrackTable {
         TrackTable {
-            rows: self
-                .rows
-                .iter()
-                .filter(|r| r.confidence >= min)
-                .cloned()
-                .collect(),
+            rows: self.rows.iter().filter(|r| r.confidence >= min).cloned().collect(),
         }
     }
 
@@ -149,13 +144,7 @@ pub(super) struct OrderCheck {
 }
 
 impl OrderCheck {
-    pub(super) fn check(
-        &mut self,
-        path: &Path,
-        line: u64,
-        frame: u32,
-        id: i64,
-    ) -> Result<(), AnnotationError> {
+    pub(super) fn check(&mut self, path: &Path, line: u64, frame: u32, id: i64) -> Result<(), AnnotationError> {
         if id < 0 {
             return Ok(());
         }

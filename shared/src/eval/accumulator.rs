@@ -80,11 +80,7 @@ impl MotAccumulator {
     /// threshold.
     pub fn update(&mut self, objects: &[i64], hyps: &[i64], distances: &[f64]) {
         let (n, k) = (objects.len(), hyps.len());
-        assert_eq!(
-            distances.len(),
-            n * k,
-            "distance matrix is not objects x hyps"
-        );
+        assert_eq!(distances.len(), n * k, "distance matrix is not objects x hyps");
         self.frames += 1;
         self.count_identities(objects, hyps, distances);
 
@@ -215,11 +211,7 @@ impl MotAccumulator {
             num_ascend: self.num_ascend,
             num_migrate: self.num_migrate,
             mostly_tracked: self.objects.values().filter(|o| ratio(o) >= 0.8).count() as u64,
-            partially_tracked: self
-                .objects
-                .values()
-                .filter(|o| (0.2..0.8).contains(&ratio(o)))
-                .count() as u64,
+            partially_tracked: self.objects.values().filter(|o| (0.2..0.8).contains(&ratio(o))).count() as u64,
             mostly_lost: self.objects.values().filter(|o| ratio(o) < 0.2).count() as u64,
             mota: 1.0
                 - div(
@@ -249,10 +241,8 @@ impl MotAccumulator {
         let mut hyps: Vec<i64> = self.hyp_frames.keys().copied().collect();
         objects.sort_unstable();
         hyps.sort_unstable();
-        let object_index: HashMap<i64, usize> =
-            objects.iter().enumerate().map(|(i, &o)| (o, i)).collect();
-        let hyp_index: HashMap<i64, usize> =
-            hyps.iter().enumerate().map(|(j, &h)| (h, j)).collect();
+        let object_index: HashMap<i64, usize> = objects.iter().enumerate().map(|(i, &o)| (o, i)).collect();
+        let hyp_index: HashMap<i64, usize> = hyps.iter().enumerate().map(|(j, &h)| (h, j)).collect();
         let (n, k) = (objects.len(), hyps.len());
         let mut shared = vec![0.0; n * k];
         for (&(o, h), &count) in &self.pair_frames {
@@ -303,10 +293,7 @@ mod tests {
         assert!((m.mota - (1.0 - 3.0 / 6.0)).abs() < 1e-12);
         // Frame 3 keeps 1-1 (0.6 is within the threshold) and switches 2 to 3.
         assert!((m.motp - (0.1 + 0.2 + 0.2 + 0.6 + 0.6) / 5.0).abs() < 1e-12);
-        assert_eq!(
-            (m.idtp, m.idfp, m.idfn, m.num_fragmentations),
-            (5.0, 1.0, 1.0, 1)
-        );
+        assert_eq!((m.idtp, m.idfp, m.idfn, m.num_fragmentations), (5.0, 1.0, 1.0, 1));
         assert!((m.idf1 - 5.0 / 6.0).abs() < 1e-12);
     }
 
@@ -317,14 +304,8 @@ mod tests {
             acc.update(&[7], &[3], &[d]);
         }
         let m = acc.metrics();
-        assert_eq!(
-            (m.num_fragmentations, m.num_misses, m.num_false_positives),
-            (1, 3, 3)
-        );
-        assert_eq!(
-            (m.mostly_tracked, m.partially_tracked, m.mostly_lost),
-            (0, 1, 0)
-        );
+        assert_eq!((m.num_fragmentations, m.num_misses, m.num_false_positives), (1, 3, 3));
+        assert_eq!((m.mostly_tracked, m.partially_tracked, m.mostly_lost), (0, 1, 0));
     }
 
     #[test]

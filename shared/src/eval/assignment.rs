@@ -29,10 +29,7 @@ pub fn match_min_cost(rows: usize, cols: usize, costs: &[f64]) -> Vec<(usize, us
         // py-motmetrics' add_expensive_edges: l = 2 r c + 1 with c = max|valid| + 1, so that one
         // forbidden pair costs more than any assignment of allowed pairs could.
         let large = 2.0 * rows.min(cols) as f64 * (max_abs + 1.0) + 1.0;
-        let finite: Vec<f64> = costs
-            .iter()
-            .map(|&c| if c.is_finite() { c } else { large })
-            .collect();
+        let finite: Vec<f64> = costs.iter().map(|&c| if c.is_finite() { c } else { large }).collect();
         lsap::solve(rows, cols, &finite, false)
     };
     let (r, c) = solved.expect("a finite cost matrix always has an assignment");
@@ -50,19 +47,13 @@ mod tests {
 
     #[test]
     fn picks_the_cheapest_assignment() {
-        assert_eq!(
-            match_min_cost(2, 2, &[0.1, 0.2, 0.3, 0.9]),
-            vec![(0, 1), (1, 0)]
-        );
+        assert_eq!(match_min_cost(2, 2, &[0.1, 0.2, 0.3, 0.9]), vec![(0, 1), (1, 0)]);
     }
 
     #[test]
     fn prefers_more_pairs_over_cheaper_ones() {
         // Pairing (0,0) alone costs 0.0 but leaves row 1 unmatched; two pairs win.
-        assert_eq!(
-            match_min_cost(2, 2, &[0.0, 0.4, 0.4, N]),
-            vec![(0, 1), (1, 0)]
-        );
+        assert_eq!(match_min_cost(2, 2, &[0.0, 0.4, 0.4, N]), vec![(0, 1), (1, 0)]);
     }
 
     #[test]

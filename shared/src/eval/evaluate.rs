@@ -18,9 +18,7 @@ pub struct EvalOptions {
 
 impl Default for EvalOptions {
     fn default() -> Self {
-        Self {
-            gt_min_confidence: 1.0,
-        }
+        Self { gt_min_confidence: 1.0 }
     }
 }
 
@@ -63,11 +61,7 @@ pub fn evaluate(
         objects.clear();
         hyps.clear();
         distances.clear();
-        let considered = || {
-            gt_rows
-                .iter()
-                .filter(|r| r.confidence >= options.gt_min_confidence)
-        };
+        let considered = || gt_rows.iter().filter(|r| r.confidence >= options.gt_min_confidence);
         objects.extend(considered().map(|r| r.id));
         hyps.extend(hyp_rows.iter().map(|r| r.id));
         for g in considered() {
@@ -82,16 +76,9 @@ pub fn evaluate(
     Ok(metrics)
 }
 
-fn check_geometry(
-    table: &TrackTable,
-    which: &'static str,
-    measure: &Measure,
-) -> Result<(), EvalError> {
+fn check_geometry(table: &TrackTable, which: &'static str, measure: &Measure) -> Result<(), EvalError> {
     let (needed, hint) = if measure.uses_boxes() {
-        (
-            "image box",
-            "IoU evaluation needs boxes (MOTChallenge CSV or PETS XML)",
-        )
+        ("image box", "IoU evaluation needs boxes (MOTChallenge CSV or PETS XML)")
     } else {
         (
             "ground-plane position",
@@ -130,20 +117,9 @@ mod tests {
     fn frames_of_either_table_count_and_ignored_rows_do_not() {
         let mut ignored = point(3, 1, 0.0);
         ignored.confidence = 0.0;
-        let gt = TrackTable::from_rows(vec![
-            point(1, 1, 0.0),
-            point(2, 1, 0.0),
-            ignored,
-            point(5, 1, 0.0),
-        ]);
+        let gt = TrackTable::from_rows(vec![point(1, 1, 0.0), point(2, 1, 0.0), ignored, point(5, 1, 0.0)]);
         let hyp = TrackTable::from_rows(vec![point(1, 9, 0.2), point(2, 9, 0.1), point(4, 9, 0.0)]);
-        let m = evaluate(
-            &gt,
-            &hyp,
-            &Measure::Euclidean { max_m: 1.0 },
-            &EvalOptions::default(),
-        )
-        .unwrap();
+        let m = evaluate(&gt, &hyp, &Measure::Euclidean { max_m: 1.0 }, &EvalOptions::default()).unwrap();
         assert_eq!(
             (
                 m.num_frames,
@@ -159,18 +135,8 @@ mod tests {
 
     #[test]
     fn missing_geometry_is_an_error_naming_the_row() {
-        let gt = TrackTable::from_rows(vec![TrackRow::with_box(
-            4,
-            2,
-            BBox::new(0.0, 0.0, 1.0, 1.0),
-        )]);
-        let e = evaluate(
-            &gt,
-            &gt,
-            &Measure::Euclidean { max_m: 1.0 },
-            &EvalOptions::default(),
-        )
-        .unwrap_err();
+        let gt = TrackTable::from_rows(vec![TrackRow::with_box(4, 2, BBox::new(0.0, 0.0, 1.0, 1.0))]);
+        let e = evaluate(&gt, &gt, &Measure::Euclidean { max_m: 1.0 }, &EvalOptions::default()).unwrap_err();
         assert!(
             e.to_string()
                 .starts_with("ground-truth row for id 2 in frame 4 has no ground-plane position"),

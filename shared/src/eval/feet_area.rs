@@ -37,21 +37,14 @@ pub struct FeetAccuracy {
 fn in_feet_area(bbox: &crate::geometry::BBox, p: &crate::geometry::ImagePoint) -> bool {
     const SLACK_PX: f64 = 1e-6;
     let f = bbox.feet_area();
-    p.x >= f.x - SLACK_PX
-        && p.x <= f.x + f.w + SLACK_PX
-        && p.y >= f.y - SLACK_PX
-        && p.y <= f.y + f.h + SLACK_PX
+    p.x >= f.x - SLACK_PX && p.x <= f.x + f.w + SLACK_PX && p.y >= f.y - SLACK_PX && p.y <= f.y + f.h + SLACK_PX
 }
 
 /// Eq. 14 of the ground-plane `tracks` against one view's box `annotations`. A track and an
 /// annotation belong to the same person when their ids are equal (the paper initialises each
 /// tracker from the annotations, so ids agree); a person's tracked frames are those where both
 /// exist. A position that does not project into the view counts as inaccurate.
-pub fn feet_accuracy(
-    annotations: &TrackTable,
-    tracks: &TrackTable,
-    camera: &TsaiCamera,
-) -> FeetAccuracy {
+pub fn feet_accuracy(annotations: &TrackTable, tracks: &TrackTable, camera: &TsaiCamera) -> FeetAccuracy {
     let boxes: HashMap<(u32, i64), _> = annotations
         .rows()
         .iter()
@@ -64,10 +57,7 @@ pub fn feet_accuracy(
         };
         let entry = people.entry(t.id).or_default();
         entry.0 += 1;
-        if camera
-            .ground_to_pixel(&ground)
-            .is_some_and(|p| in_feet_area(bbox, &p))
-        {
+        if camera.ground_to_pixel(&ground).is_some_and(|p| in_feet_area(bbox, &p)) {
             entry.1 += 1;
         }
     }
@@ -87,10 +77,7 @@ pub fn feet_accuracy(
         tracked,
         accurate,
         pooled: ratio(accurate as f64, tracked as f64),
-        mean_per_person: ratio(
-            per_person.iter().map(|p| p.accuracy).sum(),
-            per_person.len() as f64,
-        ),
+        mean_per_person: ratio(per_person.iter().map(|p| p.accuracy).sum(), per_person.len() as f64),
         per_person,
     }
 }

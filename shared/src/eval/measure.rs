@@ -49,11 +49,7 @@ impl Measure {
         let n = matched.len() as f64;
         match *self {
             Measure::PaperRadius { radius_m } => {
-                1.0 - matched
-                    .iter()
-                    .map(|d| (d / radius_m - 1.0).max(0.0))
-                    .sum::<f64>()
-                    / n
+                1.0 - matched.iter().map(|d| (d / radius_m - 1.0).max(0.0)).sum::<f64>() / n
             }
             _ => matched.iter().sum::<f64>() / n,
         }
@@ -64,10 +60,9 @@ impl Measure {
         match self {
             Measure::Iou { min_iou } => format!("IoU >= {min_iou}"),
             Measure::Euclidean { max_m } => format!("ground distance <= {max_m} m"),
-            Measure::PaperRadius { radius_m } => format!(
-                "paper Eq. 15, r = {radius_m} m (match while d < {} m)",
-                2.0 * radius_m
-            ),
+            Measure::PaperRadius { radius_m } => {
+                format!("paper Eq. 15, r = {radius_m} m (match while d < {} m)", 2.0 * radius_m)
+            }
         }
     }
 
@@ -75,9 +70,7 @@ impl Measure {
     pub fn motp_definition(&self) -> &'static str {
         match self {
             Measure::Iou { .. } => "mean 1 - IoU of matches (py-motmetrics; lower is better)",
-            Measure::Euclidean { .. } => {
-                "mean distance of matches in metres (py-motmetrics; lower is better)"
-            }
+            Measure::Euclidean { .. } => "mean distance of matches in metres (py-motmetrics; lower is better)",
             Measure::PaperRadius { .. } => {
                 "1 - mean s of matches, s = max(0, d/r - 1) (seed paper Eq. 15; higher is better)"
             }
@@ -92,11 +85,7 @@ fn iou_distance(a: &BBox, b: &BBox, max_distance: f64) -> f64 {
 
 fn euclidean(a: &GroundPoint, b: &GroundPoint, max_m: f64) -> f64 {
     let d2 = a.distance_squared(b);
-    if d2 > max_m * max_m {
-        f64::NAN
-    } else {
-        d2.sqrt()
-    }
+    if d2 > max_m * max_m { f64::NAN } else { d2.sqrt() }
 }
 
 #[cfg(test)]
@@ -122,14 +111,7 @@ mod tests {
     #[test]
     fn rows_without_the_needed_geometry_are_reported() {
         let boxed = TrackRow::with_box(1, 1, BBox::new(0.0, 0.0, 1.0, 1.0));
-        assert!(
-            Measure::Euclidean { max_m: 1.0 }
-                .distance(&boxed, &boxed)
-                .is_none()
-        );
-        assert_eq!(
-            Measure::Iou { min_iou: 0.5 }.distance(&boxed, &boxed),
-            Some(0.0)
-        );
+        assert!(Measure::Euclidean { max_m: 1.0 }.distance(&boxed, &boxed).is_none());
+        assert_eq!(Measure::Iou { min_iou: 0.5 }.distance(&boxed, &boxed), Some(0.0));
     }
 }

@@ -11,10 +11,7 @@ use super::tsai::{TsaiCamera, TsaiExtrinsic, TsaiGeometry, TsaiIntrinsic};
 #[derive(Debug, Error)]
 pub enum CalibrationError {
     #[error("{path}: cannot read calibration")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Io { path: PathBuf, source: std::io::Error },
     #[error("{path}:{line}:{column}: malformed XML: {message}")]
     Xml {
         path: PathBuf,
@@ -25,10 +22,7 @@ pub enum CalibrationError {
     #[error("{path}: root element is <{found}>, expected <Camera>")]
     NotACamera { path: PathBuf, found: String },
     #[error("{path}: missing <{element}> element")]
-    MissingElement {
-        path: PathBuf,
-        element: &'static str,
-    },
+    MissingElement { path: PathBuf, element: &'static str },
     #[error("{path}:{line}: <{element}> has no attribute `{attribute}`")]
     MissingAttribute {
         path: PathBuf,
@@ -45,11 +39,7 @@ pub enum CalibrationError {
         value: String,
     },
     #[error("{path}:{line}: {reason}")]
-    Invalid {
-        path: PathBuf,
-        line: u32,
-        reason: String,
-    },
+    Invalid { path: PathBuf, line: u32, reason: String },
 }
 
 /// Parses a calibration document; `path` only names the source in errors.
@@ -80,14 +70,12 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<TsaiCamera, CalibrationEr
     };
     let number = |node: roxmltree::Node, element: &'static str, attribute: &'static str| {
         let line = doc.text_pos_at(node.range().start).row;
-        let value = node
-            .attribute(attribute)
-            .ok_or(CalibrationError::MissingAttribute {
-                path: path.into(),
-                line,
-                element,
-                attribute,
-            })?;
+        let value = node.attribute(attribute).ok_or(CalibrationError::MissingAttribute {
+            path: path.into(),
+            line,
+            element,
+            attribute,
+        })?;
         match value.trim().parse::<f64>() {
             Ok(v) if v.is_finite() => Ok(v),
             _ => Err(CalibrationError::BadNumber {
@@ -135,19 +123,13 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<TsaiCamera, CalibrationEr
         reason: reason.into(),
     };
     if geometry.width < 1.0 || geometry.height < 1.0 {
-        return Err(invalid(
-            g,
-            "image width and height must be at least 1 pixel",
-        ));
+        return Err(invalid(g, "image width and height must be at least 1 pixel"));
     }
     if geometry.dpx <= 0.0 || geometry.dpy <= 0.0 {
         return Err(invalid(g, "pixel pitch dpx and dpy must be positive"));
     }
     if intrinsic.focal <= 0.0 || intrinsic.sx <= 0.0 {
-        return Err(invalid(
-            i,
-            "focal length and scale factor sx must be positive",
-        ));
+        return Err(invalid(i, "focal length and scale factor sx must be positive"));
     }
     let name = root.attribute("name").unwrap_or_default().to_string();
     Ok(TsaiCamera::new(name, geometry, intrinsic, extrinsic))
@@ -185,21 +167,12 @@ mod tests {
             err("<Camera><Geometry")
         );
         let missing = GOOD.replace(r#" kappa1="0.005""#, "");
-        assert_eq!(
-            err(&missing),
-            "cal.xml:4: <Intrinsic> has no attribute `kappa1`"
-        );
+        assert_eq!(err(&missing), "cal.xml:4: <Intrinsic> has no attribute `kappa1`");
         let bad = GOOD.replace(r#"tz="35000""#, r#"tz="3.5e4x""#);
-        assert_eq!(
-            err(&bad),
-            "cal.xml:5: <Extrinsic tz=\"3.5e4x\"> is not a finite number"
-        );
+        assert_eq!(err(&bad), "cal.xml:5: <Extrinsic tz=\"3.5e4x\"> is not a finite number");
         let no_extrinsic: String = GOOD.lines().filter(|l| !l.contains("Extrinsic")).collect();
         assert_eq!(err(&no_extrinsic), "cal.xml: missing <Extrinsic> element");
-        assert_eq!(
-            err("<Camrea/>"),
-            "cal.xml: root element is <Camrea>, expected <Camera>"
-        );
+        assert_eq!(err("<Camrea/>"), "cal.xml: root element is <Camrea>, expected <Camera>");
         let zero_focal = GOOD.replace(r#"focal="5.5""#, r#"focal="0""#);
         assert!(err(&zero_focal).contains("focal length"));
     }

@@ -11,10 +11,7 @@ pub enum HomographyError {
     #[error("need at least 4 point pairs, got {0}")]
     TooFewPoints(usize),
     #[error("{source_points} source points but {target_points} target points")]
-    LengthMismatch {
-        source_points: usize,
-        target_points: usize,
-    },
+    LengthMismatch { source_points: usize, target_points: usize },
     #[error("points are degenerate (coincident or collinear): no unique homography")]
     Degenerate,
 }
@@ -38,8 +35,7 @@ impl Homography {
     /// Maps a point; `None` if it maps to infinity (on the vanishing line).
     pub fn apply(&self, p: &ImagePoint) -> Option<ImagePoint> {
         let q = self.0 * Vector3::new(p.x, p.y, 1.0);
-        (q.z.abs() > 1e-12 * (q.x.abs() + q.y.abs()).max(1.0))
-            .then(|| ImagePoint::new(q.x / q.z, q.y / q.z))
+        (q.z.abs() > 1e-12 * (q.x.abs() + q.y.abs()).max(1.0)).then(|| ImagePoint::new(q.x / q.z, q.y / q.z))
     }
 
     /// The inverse map.
@@ -51,21 +47,14 @@ impl Homography {
     /// This homography scaled so that its bottom-right entry is 1 (where that entry is not 0).
     pub fn normalized(&self) -> Homography {
         let s = self.0[(2, 2)];
-        if s.abs() > 1e-15 {
-            Homography(self.0 / s)
-        } else {
-            *self
-        }
+        if s.abs() > 1e-15 { Homography(self.0 / s) } else { *self }
     }
 
     /// Estimates the homography mapping `source[i]` to `target[i]` from four or more pairs, as
     /// OpenCV's `findHomography` does with method 0 (no RANSAC): the normalised DLT
     /// ([`Self::estimate_dlt`]) refined by Levenberg-Marquardt on the reprojection error in the
     /// target plane. With exactly four pairs the two steps agree.
-    pub fn estimate(
-        source: &[ImagePoint],
-        target: &[ImagePoint],
-    ) -> Result<Homography, HomographyError> {
+    pub fn estimate(source: &[ImagePoint], target: &[ImagePoint]) -> Result<Homography, HomographyError> {
         let initial = Self::estimate_dlt(source, target)?;
         Ok(refine(initial, source, target))
     }
@@ -73,10 +62,7 @@ impl Homography {
     /// The normalised direct linear transform alone: each point set is shifted to its centroid
     /// and scaled per axis by its mean absolute deviation (OpenCV's normalisation), and H is the
     /// eigenvector of the smallest eigenvalue of `A^T A`.
-    pub fn estimate_dlt(
-        source: &[ImagePoint],
-        target: &[ImagePoint],
-    ) -> Result<Homography, HomographyError> {
+    pub fn estimate_dlt(source: &[ImagePoint], target: &[ImagePoint]) -> Result<Homography, HomographyError> {
         if source.len() != target.len() {
             return Err(HomographyError::LengthMismatch {
                 source_points: source.len(),
@@ -181,26 +167,8 @@ fn refine(initial: Homography, source: &[ImagePoint], target: &[ImagePoint]) -> 
             let w = params[6] * s.x + params[7] * s.y + 1.0;
             let u = (params[0] * s.x + params[1] * s.y + params[2]) / w;
             let v = (params[3] * s.x + params[4] * s.y + params[5]) / w;
-            let ju = SVector::<f64, 8>::from([
-                s.x / w,
-                s.y / w,
-                1.0 / w,
-                0.0,
-                0.0,
-                0.0,
-                -u * s.x / w,
-                -u * s.y / w,
-            ]);
-            let jv = SVector::<f64, 8>::from([
-                0.0,
-                0.0,
-                0.0,
-                s.x / w,
-                s.y / w,
-                1.0 / w,
-                -v * s.x / w,
-                -v * s.y / w,
-            ]);
+            let ju = SVector::<f64, 8>::from([s.x / w, s.y / w, 1.0 / w, 0.0, 0.0, 0.0, -u * s.x / w, -u * s.y / w]);
+            let jv = SVector::<f64, 8>::from([0.0, 0.0, 0.0, s.x / w, s.y / w, 1.0 / w, -v * s.x / w, -v * s.y / w]);
             jtj += ju * ju.transpose() + jv * jv.transpose();
             jtr += ju * (u - d.x) + jv * (v - d.y);
         }
@@ -217,8 +185,7 @@ fn refine(initial: Homography, source: &[ImagePoint], target: &[ImagePoint]) -> 
             let candidate = params + step;
             match residual(&candidate) {
                 Some(e) if e <= error => {
-                    let converged = error - e <= 1e-15 * error.max(1e-30)
-                        || step.norm() <= 1e-14 * params.norm();
+                    let converged = error - e <= 1e-15 * error.max(1e-30) || step.norm() <= 1e-14 * params.norm();
                     params = candidate;
                     error = e;
                     lambda = (lambda / 10.0).max(1e-12);
@@ -244,10 +211,7 @@ mod tests {
     use rand::{RngExt, SeedableRng, rngs::StdRng};
 
     fn known() -> Homography {
-        Homography::from_matrix(Matrix3::new(
-            1.2, 0.1, 30.0, -0.05, 0.9, 12.0, 1e-4, 2e-4, 1.0,
-        ))
-        .unwrap()
+        Homography::from_matrix(Matrix3::new(1.2, 0.1, 30.0, -0.05, 0.9, 12.0, 1e-4, 2e-4, 1.0)).unwrap()
     }
 
     fn grid() -> Vec<ImagePoint> {
@@ -283,10 +247,7 @@ mod tests {
             .iter()
             .map(|p| {
                 let q = h.apply(p).unwrap();
-                ImagePoint::new(
-                    q.x + rng.random_range(-1.0..1.0),
-                    q.y + rng.random_range(-1.0..1.0),
-                )
+                ImagePoint::new(q.x + rng.random_range(-1.0..1.0), q.y + rng.random_range(-1.0..1.0))
             })
             .collect();
         let err = |h: &Homography| -> f64 {
@@ -306,13 +267,8 @@ mod tests {
 
     #[test]
     fn degenerate_inputs_are_errors() {
-        let line: Vec<_> = (0..6)
-            .map(|i| ImagePoint::new(i as f64, 2.0 * i as f64))
-            .collect();
-        assert_eq!(
-            Homography::estimate(&line, &line),
-            Err(HomographyError::Degenerate)
-        );
+        let line: Vec<_> = (0..6).map(|i| ImagePoint::new(i as f64, 2.0 * i as f64)).collect();
+        assert_eq!(Homography::estimate(&line, &line), Err(HomographyError::Degenerate));
         assert_eq!(
             Homography::estimate(&line[..3], &line[..3]),
             Err(HomographyError::TooFewPoints(3))

@@ -33,11 +33,7 @@ impl GroundLine {
 
     /// The ground line seen as the image line through `p` and `q` (undistorted pixels), given
     /// the ground-to-image homography: a line `l` in the image is `H^T l` on the ground.
-    pub fn from_image_line(
-        p: &ImagePoint,
-        q: &ImagePoint,
-        ground_to_image: &Homography,
-    ) -> Option<GroundLine> {
+    pub fn from_image_line(p: &ImagePoint, q: &ImagePoint, ground_to_image: &Homography) -> Option<GroundLine> {
         let image_line = Vector3::new(p.x, p.y, 1.0).cross(&Vector3::new(q.x, q.y, 1.0));
         Self::from_homogeneous(ground_to_image.matrix().transpose() * image_line)
     }
@@ -64,11 +60,7 @@ impl GroundLine {
     }
 
     /// Where the two lines cross, unless they meet at less than `min_angle` radians.
-    pub fn intersect(
-        &self,
-        other: &GroundLine,
-        min_angle: f64,
-    ) -> Result<GroundPoint, AxisIntersectError> {
+    pub fn intersect(&self, other: &GroundLine, min_angle: f64) -> Result<GroundPoint, AxisIntersectError> {
         let angle = self.angle_to(other);
         if angle < min_angle || angle == 0.0 {
             return Err(AxisIntersectError::NearParallel {
@@ -102,10 +94,8 @@ mod tests {
 
     #[test]
     fn crossing_lines_meet_where_expected() {
-        let a =
-            GroundLine::through(&GroundPoint::new(0.0, 0.0), &GroundPoint::new(2.0, 2.0)).unwrap();
-        let b =
-            GroundLine::through(&GroundPoint::new(0.0, 2.0), &GroundPoint::new(2.0, 0.0)).unwrap();
+        let a = GroundLine::through(&GroundPoint::new(0.0, 0.0), &GroundPoint::new(2.0, 2.0)).unwrap();
+        let b = GroundLine::through(&GroundPoint::new(0.0, 2.0), &GroundPoint::new(2.0, 0.0)).unwrap();
         let p = a.intersect(&b, 1f64.to_radians()).unwrap();
         assert!((p.x - 1.0).abs() < 1e-12 && (p.y - 1.0).abs() < 1e-12);
         assert!((a.angle_to(&b) - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
@@ -113,15 +103,12 @@ mod tests {
 
     #[test]
     fn parallel_and_near_parallel_lines_are_reported() {
-        let a =
-            GroundLine::through(&GroundPoint::new(0.0, 0.0), &GroundPoint::new(10.0, 0.0)).unwrap();
-        let parallel =
-            GroundLine::through(&GroundPoint::new(0.0, 1.0), &GroundPoint::new(10.0, 1.0)).unwrap();
+        let a = GroundLine::through(&GroundPoint::new(0.0, 0.0), &GroundPoint::new(10.0, 0.0)).unwrap();
+        let parallel = GroundLine::through(&GroundPoint::new(0.0, 1.0), &GroundPoint::new(10.0, 1.0)).unwrap();
         assert!(
             matches!(a.intersect(&parallel, 0.0), Err(AxisIntersectError::NearParallel { angle_deg, .. }) if angle_deg == 0.0)
         );
-        let shallow =
-            GroundLine::through(&GroundPoint::new(0.0, 1.0), &GroundPoint::new(10.0, 1.1)).unwrap();
+        let shallow = GroundLine::through(&GroundPoint::new(0.0, 1.0), &GroundPoint::new(10.0, 1.1)).unwrap();
         let err = a.intersect(&shallow, 2f64.to_radians()).unwrap_err();
         assert!(
             err.to_string()
@@ -129,8 +116,6 @@ mod tests {
             "{err}"
         );
         assert!(a.intersect(&shallow, 0.1f64.to_radians()).is_ok());
-        assert!(
-            GroundLine::through(&GroundPoint::new(1.0, 1.0), &GroundPoint::new(1.0, 1.0)).is_none()
-        );
+        assert!(GroundLine::through(&GroundPoint::new(1.0, 1.0), &GroundPoint::new(1.0, 1.0)).is_none());
     }
 }

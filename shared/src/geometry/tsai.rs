@@ -61,12 +61,7 @@ pub struct TsaiCamera {
 
 impl TsaiCamera {
     /// A camera from its parameters; the rotation matrix is built once here.
-    pub fn new(
-        name: String,
-        geometry: TsaiGeometry,
-        intrinsic: TsaiIntrinsic,
-        extrinsic: TsaiExtrinsic,
-    ) -> Self {
+    pub fn new(name: String, geometry: TsaiGeometry, intrinsic: TsaiIntrinsic, extrinsic: TsaiExtrinsic) -> Self {
         let (sa, ca) = extrinsic.rx.sin_cos();
         let (sb, cb) = extrinsic.ry.sin_cos();
         let (sg, cg) = extrinsic.rz.sin_cos();
@@ -205,8 +200,7 @@ impl TsaiCamera {
         m.set_column(0, &(r.column(0) * 1000.0));
         m.set_column(1, &(r.column(1) * 1000.0));
         m.set_column(2, &self.translation);
-        Homography::from_matrix(k * m)
-            .expect("a calibrated camera's ground homography is invertible")
+        Homography::from_matrix(k * m).expect("a calibrated camera's ground homography is invertible")
     }
 
     fn pixel_to_sensor(&self, p: &ImagePoint) -> (f64, f64) {
@@ -285,10 +279,7 @@ mod tests {
                     assert!(k < 0.0, "no root for k={k} ru={ru}");
                     continue;
                 };
-                assert!(
-                    (rd * (1.0 + k * rd * rd) - ru).abs() < 1e-12,
-                    "k={k} ru={ru} rd={rd}"
-                );
+                assert!((rd * (1.0 + k * rd * rd) - ru).abs() < 1e-12, "k={k} ru={ru} rd={rd}");
             }
         }
         // Near the axis the distorted radius tends to the undistorted one.

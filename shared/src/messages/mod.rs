@@ -13,8 +13,8 @@ mod records;
 mod timing;
 
 pub use header::{
-    ConfidenceMapHeader, FLAG_END_OF_STREAM, FrameHeader, ParticlesHeader, PixelFormat,
-    SamplesHeader, Stamps, StreamHeader,
+    ConfidenceMapHeader, FLAG_END_OF_STREAM, FrameHeader, ParticlesHeader, PixelFormat, SamplesHeader, Stamps,
+    StreamHeader,
 };
 pub use records::{ConfidenceCell, Detection, Feedback, GroundSample, Particle, Track};
 pub use timing::{TimingKind, TimingRecord};
@@ -22,10 +22,7 @@ pub use timing::{TimingKind, TimingRecord};
 /// CLOCK_MONOTONIC now, in nanoseconds: system-wide on Linux, so stamps taken in different
 /// processes compare directly.
 pub fn monotonic_ns() -> u64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
     // SAFETY: clock_gettime writes into the timespec we own; CLOCK_MONOTONIC always exists on Linux.
     unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64

@@ -22,10 +22,7 @@ pub enum FrameError {
     #[error("{path}: frame is missing")]
     Missing { path: PathBuf },
     #[error("{path}: cannot read frame")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Io { path: PathBuf, source: std::io::Error },
     #[error("{path}: corrupt or unsupported image: {message}")]
     Decode { path: PathBuf, message: String },
     #[error("{path}: frame is {found_width}x{found_height}, expected {width}x{height}")]
@@ -54,12 +51,10 @@ fn open(path: &Path) -> Result<ImageReader<BufReader<std::fs::File>>, FrameError
             source,
         },
     })?;
-    reader
-        .with_guessed_format()
-        .map_err(|source| FrameError::Io {
-            path: path.into(),
-            source,
-        })
+    reader.with_guessed_format().map_err(|source| FrameError::Io {
+        path: path.into(),
+        source,
+    })
 }
 
 fn decode_error(path: &Path, e: image::ImageError) -> FrameError {
@@ -71,23 +66,14 @@ fn decode_error(path: &Path, e: image::ImageError) -> FrameError {
 
 /// Width and height of the image at `path`, read from its header without decoding pixels.
 pub fn frame_dimensions(path: &Path) -> Result<(u32, u32), FrameError> {
-    open(path)?
-        .into_dimensions()
-        .map_err(|e| decode_error(path, e))
+    open(path)?.into_dimensions().map_err(|e| decode_error(path, e))
 }
 
 /// Decodes the image at `path` into `out` as packed RGB8. The image must be
 /// `width x height` and `out` at least `width * height * 3` bytes; 8-bit grey images are
 /// expanded to RGB in place. No other buffer is allocated for the pixels.
-pub fn decode_frame_into(
-    path: &Path,
-    width: u32,
-    height: u32,
-    out: &mut [u8],
-) -> Result<FrameInfo, FrameError> {
-    let decoder = open(path)?
-        .into_decoder()
-        .map_err(|e| decode_error(path, e))?;
+pub fn decode_frame_into(path: &Path, width: u32, height: u32, out: &mut [u8]) -> Result<FrameInfo, FrameError> {
+    let decoder = open(path)?.into_decoder().map_err(|e| decode_error(path, e))?;
     let (w, h) = decoder.dimensions();
     if (w, h) != (width, height) {
         return Err(FrameError::WrongSize {
@@ -200,10 +186,7 @@ mod tests {
         ));
 
         let e = decode_frame_into(&good, 64, 48, &mut buf).unwrap_err();
-        assert!(
-            e.to_string().ends_with("frame is 32x24, expected 64x48"),
-            "{e}"
-        );
+        assert!(e.to_string().ends_with("frame is 32x24, expected 64x48"), "{e}");
         let e = decode_frame_into(&good, 32, 24, &mut buf[..100]).unwrap_err();
         assert!(matches!(
             e,

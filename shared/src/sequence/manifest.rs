@@ -31,10 +31,7 @@ pub const DEFAULT_PEDESTRIAN_RADIUS_M: f64 = 0.5;
 #[derive(Debug, Error)]
 pub enum ManifestError {
     #[error("{path}: cannot read manifest")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Io { path: PathBuf, source: std::io::Error },
     #[error("{path}:{line}:{column}: {message}")]
     Syntax {
         path: PathBuf,
@@ -105,10 +102,7 @@ impl SequenceManifest {
     /// Parses manifest text; `path` names it in errors and anchors its relative paths.
     pub fn parse(text: &str, path: &Path) -> Result<SequenceManifest, ManifestError> {
         let mut manifest: SequenceManifest = toml::from_str(text).map_err(|e| {
-            let (line, column) = e
-                .span()
-                .map(|s| line_column(text, s.start))
-                .unwrap_or((0, 0));
+            let (line, column) = e.span().map(|s| line_column(text, s.start)).unwrap_or((0, 0));
             ManifestError::Syntax {
                 path: path.into(),
                 line,
@@ -134,10 +128,7 @@ impl SequenceManifest {
             message,
         };
         if !(self.fps.is_finite() && self.fps > 0.0) {
-            return Err(invalid(
-                "fps",
-                format!("{} is not a positive frame rate", self.fps),
-            ));
+            return Err(invalid("fps", format!("{} is not a positive frame rate", self.fps)));
         }
         if self.first_frame < 1 {
             return Err(invalid("first_frame", "frames are numbered from 1".into()));
@@ -145,10 +136,7 @@ impl SequenceManifest {
         if self.last_frame < self.first_frame {
             return Err(invalid(
                 "last_frame",
-                format!(
-                    "{} is before first_frame {}",
-                    self.last_frame, self.first_frame
-                ),
+                format!("{} is before first_frame {}", self.last_frame, self.first_frame),
             ));
         }
         if !(self.pedestrian_radius_m.is_finite() && self.pedestrian_radius_m > 0.0) {
@@ -158,10 +146,7 @@ impl SequenceManifest {
             ));
         }
         if self.views.is_empty() {
-            return Err(invalid(
-                "views",
-                "a sequence needs at least one [[views]] entry".into(),
-            ));
+            return Err(invalid("views", "a sequence needs at least one [[views]] entry".into()));
         }
         for (i, v) in self.views.iter().enumerate() {
             if v.name.is_empty() || self.views[..i].iter().any(|w| w.name == v.name) {
@@ -240,13 +225,7 @@ impl FramePattern {
 
     /// The file name of frame `frame`.
     pub fn file_name(&self, frame: u32) -> String {
-        format!(
-            "{}{:0width$}{}",
-            self.prefix,
-            frame,
-            self.suffix,
-            width = self.width
-        )
+        format!("{}{:0width$}{}", self.prefix, frame, self.suffix, width = self.width)
     }
 }
 
@@ -261,10 +240,7 @@ impl<'de> Deserialize<'de> for FramePattern {
 pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
     let line = before.matches('\n').count() + 1;
-    let column = before
-        .rfind('\n')
-        .map_or(before.len(), |i| before.len() - i - 1)
-        + 1;
+    let column = before.rfind('\n').map_or(before.len(), |i| before.len() - i - 1) + 1;
     (line, column)
 }
 
@@ -296,17 +272,11 @@ annotations = "View_001/gt.txt"
         let m = parse(MANIFEST).unwrap();
         assert_eq!(m.pedestrian_radius_m, DEFAULT_PEDESTRIAN_RADIUS_M);
         assert_eq!(m.num_frames(), 10);
-        assert_eq!(
-            m.ground_truth.as_deref(),
-            Some(Path::new("/seq/ground_truth.csv"))
-        );
+        assert_eq!(m.ground_truth.as_deref(), Some(Path::new("/seq/ground_truth.csv")));
         let v = m.view("View_001").unwrap();
         assert_eq!(v.frame_path(7), Path::new("/seq/View_001/img/000007.jpg"));
         assert_eq!(v.calibration, Path::new("/data/View_001.xml"));
-        assert_eq!(
-            FramePattern::parse("f_{frame}.png").unwrap().file_name(12),
-            "f_12.png"
-        );
+        assert_eq!(FramePattern::parse("f_{frame}.png").unwrap().file_name(12), "f_12.png");
     }
 
     #[test]
@@ -331,10 +301,7 @@ annotations = "View_001/gt.txt"
             e(&pattern)
         );
         let range = MANIFEST.replace("last_frame = 10", "last_frame = 0");
-        assert_eq!(
-            e(&range),
-            "/seq/sequence.toml: last_frame: 0 is before first_frame 1"
-        );
+        assert_eq!(e(&range), "/seq/sequence.toml: last_frame: 0 is before first_frame 1");
         let dup = format!(
             "{MANIFEST}\n[[views]]\nname = \"View_001\"\nframes = \"a\"\npattern = \"{{frame}}.png\"\ncalibration = \"c.xml\"\n"
         );

@@ -38,11 +38,7 @@ impl RunPrefix {
             .duration_since(std::time::UNIX_EPOCH)
             .map(|d| d.as_nanos())
             .unwrap_or(0);
-        RunPrefix(format!(
-            "ct_{}_{:x}",
-            std::process::id(),
-            nanos & 0xffff_ffff_ffff
-        ))
+        RunPrefix(format!("ct_{}_{:x}", std::process::id(), nanos & 0xffff_ffff_ffff))
     }
 
     pub fn as_str(&self) -> &str {
@@ -79,8 +75,7 @@ pub fn service_name(prefix: &RunPrefix, stream: StreamKind, view: Option<u16>) -
 /// The iceoryx2 configuration of a run: default settings, files prefixed with the run's prefix.
 pub fn iceoryx_config(prefix: &RunPrefix) -> Config {
     let mut config = Config::default();
-    config.global.prefix =
-        FileName::new(prefix.file_prefix().as_bytes()).expect("run prefixes are valid file names");
+    config.global.prefix = FileName::new(prefix.file_prefix().as_bytes()).expect("run prefixes are valid file names");
     config
 }
 

@@ -33,18 +33,10 @@ pub enum TransportError {
         action: &'static str,
         message: String,
     },
-    #[error(
-        "service `{service}`: a receiver did not take a message within {waited:?} (stalled or dead)"
-    )]
+    #[error("service `{service}`: a receiver did not take a message within {waited:?} (stalled or dead)")]
     Undeliverable { service: String, waited: Duration },
-    #[error(
-        "service `{service}`: message from another run (run id {found:x}, expected {expected:x})"
-    )]
-    ForeignRun {
-        service: String,
-        found: u64,
-        expected: u64,
-    },
+    #[error("service `{service}`: message from another run (run id {found:x}, expected {expected:x})")]
+    ForeignRun { service: String, found: u64, expected: u64 },
 }
 
 fn service_err(service: &str, action: &'static str, e: impl std::fmt::Debug) -> TransportError {
@@ -69,8 +61,7 @@ pub fn open_node(prefix: &RunPrefix, name: &str) -> Result<Node<ipc::Service>, T
         .map_err(|e| err(format!("{e:?}")))
 }
 
-type PubSub<S> =
-    publish_subscribe::PortFactory<ipc::Service, [<S as Stream>::Record], <S as Stream>::Header>;
+type PubSub<S> = publish_subscribe::PortFactory<ipc::Service, [<S as Stream>::Record], <S as Stream>::Header>;
 
 /// Opens (`settings: None`, the service must exist) or creates a stream's services.
 fn services<S: Stream>(
@@ -104,9 +95,7 @@ fn services<S: Stream>(
             .max_nodes(s.max_nodes)
             .create()
             .map_err(|e| service_err(name, "create event", e))?,
-        None => events
-            .open()
-            .map_err(|e| service_err(name, "open event", e))?,
+        None => events.open().map_err(|e| service_err(name, "open event", e))?,
     };
     Ok((pubsub, events))
 }
@@ -238,13 +227,7 @@ impl<S: Stream> Outbox<S> {
 
     /// Sends the end-of-stream marker after `last_frame`.
     pub fn send_end(&self, last_frame: u32) -> Result<(), TransportError> {
-        self.send_flagged(
-            last_frame,
-            FLAG_END_OF_STREAM,
-            0,
-            Stamps::default(),
-            |_, _| {},
-        )
+        self.send_flagged(last_frame, FLAG_END_OF_STREAM, 0, Stamps::default(), |_, _| {})
     }
 
     fn send_flagged(
@@ -335,7 +318,8 @@ pub struct Inbox<S: Stream> {
     name: String,
     run: u64,
     pub view: Option<u16>,
-    next_sequence: Cell<Option<u32>>,
+    /// Next expected sequence number per publisher (every publisher counts from 0).
+    next_sequence: std::cell::RefCell<std::collections::HashMap<u128, u32>>,
     lost: Cell<u64>,
     ended: Cell<bool>,
     _stream: PhantomData<S>,
@@ -343,11 +327,7 @@ pub struct Inbox<S: Stream> {
 
 impl<S: Stream> Inbox<S> {
     /// Opens a subscriber of stream `S` (of `view`, if per view) in an existing service.
-    pub fn open(
-        node: &Node<ipc::Service>,
-        prefix: &RunPrefix,
-        view: Option<u16>,
-    ) -> Result<Inbox<S>, TransportError> {
+    pub fn open(node: &Node<ipc::Service>, prefix: &RunPrefix, view: Option<u16>) -> Result<Inbox<S>, TransportError> {
         let name = service_name(prefix, S::KIND, view);
         let (service, events) = services::<S>(node, &name, None)?;
         let subscriber = service
@@ -366,7 +346,7 @@ impl<S: Stream> Inbox<S> {
             name,
             run: prefix.run_id(),
             view,
-            next_sequence: Cell::new(None),
+            next_sequence: Default::default(),
             lost: Cell::new(0),
             ended: Cell::new(false),
             _stream: PhantomData,
@@ -391,7 +371,8 @@ impl<S: Stream> Inbox<S> {
         self.service.dynamic_config().number_of_publishers()
     }
 
-    /// Messages lost before reaching this inbox (sequence gaps).
+    /// Messages lost before reaching this inbox: gaps in each publisher's sequence numbers,
+    /// counted from its first message (0) on.
     pub fn lost(&self) -> u64 {
         self.lost.get()
     }
@@ -419,18 +400,27 @@ impl<S: Stream> Inbox<S> {
                 expected: self.run,
             });
         }
-        if let Some(expected) = self.next_sequence.get() {
-            self.lost
-                .set(self.lost.get() + h.sequence.wrapping_sub(expected) as u64);
-        }
-        self.next_sequence.set(Some(h.sequence.wrapping_add(1)));
+        let publisher = sample.header().publisher_id().value();
+        let mut next = self.next_sequence.borrow_mut();
+        let expected = next.entry(publisher).or_insert(0);
+        self.lost
+            .set(self.lost.get() + h.sequence.wrapping_sub(*expected) as u64);
+        *expected = h.sequence.wrapping_add(1);
+        drop(next);
         if h.is_end() {
             self.ended.set(true);
         }
-        Ok(Some(Received {
-            sample,
-            received_ns,
-        }))
+        Ok(Some(Received { sample, received_ns }))
+    }
+
+    /// Connects to every publisher present now. iceoryx2 connects a subscriber to publishers
+    /// only when it looks for samples, and until then a publisher facing a full queue discards
+    /// instead of waiting; receiving (or this) establishes the connections.
+    pub fn connect(&self) -> Result<(), TransportError> {
+        self.subscriber
+            .has_samples()
+            .map_err(|e| service_err(&self.name, "connect subscriber", e))?;
+        Ok(())
     }
 
     /// Clears pending wake-ups (call after a WaitSet woke for this inbox, before receiving).

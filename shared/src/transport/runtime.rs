@@ -146,11 +146,7 @@ impl StageRuntime {
     }
 
     /// Opens an output sized for `initial_len` records per message (it grows if needed).
-    pub fn outbox<S: Stream>(
-        &self,
-        view: Option<u16>,
-        initial_len: usize,
-    ) -> Result<Outbox<S>, StageError> {
+    pub fn outbox<S: Stream>(&self, view: Option<u16>, initial_len: usize) -> Result<Outbox<S>, StageError> {
         Ok(Outbox::open(
             &self.node,
             &self.prefix,
@@ -168,8 +164,7 @@ impl StageRuntime {
             kind: kind as u16,
             ..rec
         };
-        self.timing
-            .send(rec.frame, 1, Stamps::default(), |_, r| r[0] = rec)?;
+        self.timing.send(rec.frame, 1, Stamps::default(), |_, r| r[0] = rec)?;
         Ok(())
     }
 
@@ -305,9 +300,7 @@ impl StageRuntime {
         }
         let cleaned = self.node.try_cleanup_dead_nodes();
         if cleaned.cleanups > 0 || cleaned.failed_cleanups > 0 {
-            return Err(StageError::PeerDied(
-                cleaned.cleanups + cleaned.failed_cleanups,
-            ));
+            return Err(StageError::PeerDied(cleaned.cleanups + cleaned.failed_cleanups));
         }
         Ok(())
     }

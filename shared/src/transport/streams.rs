@@ -5,8 +5,8 @@ use std::fmt::Debug;
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::messages::{
-    ConfidenceMapHeader, Detection, Feedback, FrameHeader, GroundSample, Particle, ParticlesHeader,
-    SamplesHeader, StreamHeader, TimingRecord, Track,
+    ConfidenceMapHeader, Detection, Feedback, FrameHeader, GroundSample, Particle, ParticlesHeader, SamplesHeader,
+    StreamHeader, TimingRecord, Track,
 };
 
 /// Which stream a service carries.
@@ -99,12 +99,7 @@ macro_rules! header_with_stream {
         }
     )*};
 }
-header_with_stream!(
-    FrameHeader,
-    ConfidenceMapHeader,
-    ParticlesHeader,
-    SamplesHeader
-);
+header_with_stream!(FrameHeader, ConfidenceMapHeader, ParticlesHeader, SamplesHeader);
 
 /// A stream's static description: its kind, record type and header type.
 pub trait Stream: 'static {

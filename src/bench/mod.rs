@@ -1,0 +1,3 @@
+//! `crowdtrack bench`: measuring tools.
+
+pub mod transport;
