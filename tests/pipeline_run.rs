@@ -350,3 +350,30 @@ fn stages_notice_a_dead_launcher_and_exit() {
         let _ = std::fs::remove_file(f);
     }
 }
+
+#[test]
+fn a_stalled_view_is_named_and_everything_stops() {
+    let dir = tempfile::tempdir().unwrap();
+    let seq = generate_sequence(dir.path(), 20);
+    let pipeline = write_pipeline(dir.path(), &seq.manifest, "");
+    let text = std::fs::read_to_string(&pipeline)
+        .unwrap()
+        .replace("stall_timeout_s = 20", "stall_timeout_s = 1");
+    // The detectors stay alive but stop handling frames after 4.
+    let text = text.replace(
+        "stage replay-detector {common}\"",
+        "stage replay-detector {common} --hang-after 4\"",
+    );
+    std::fs::write(&pipeline, text).unwrap();
+    let prefix = unique_prefix("stall");
+    let o = run(&pipeline, &dir.path().join("out"), &prefix, &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("stall: ")
+            && VIEWS.iter().all(|v| err.contains(&format!("detector-{v}")))
+            && err.contains("did not finish frame 5 within 1 s"),
+        "{err}"
+    );
+    assert_clean(&prefix);
+}

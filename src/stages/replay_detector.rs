@@ -23,6 +23,9 @@ pub struct Args {
     /// Fault injection for tests: SIGKILL this process after handling N frames.
     #[arg(long, value_name = "N")]
     pub die_after: Option<u64>,
+    /// Fault injection for tests: stop handling frames (stay alive, stall) after N frames.
+    #[arg(long, value_name = "N")]
+    pub hang_after: Option<u64>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -109,6 +112,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             handled += 1;
             if args.die_after == Some(handled) {
                 super::die_now();
+            }
+            if args.hang_after == Some(handled) {
+                loop {
+                    std::thread::sleep(std::time::Duration::from_secs(1));
+                }
             }
         }
         Ok(Flow::Continue)
