@@ -1,4 +1,6 @@
-//! `crowd-sim`: ORCA scenarios and benchmarks (the pipeline stage comes with the sampler).
+//! `crowd-sim`: the crowd simulator stage, ORCA scenarios, benchmarks and prediction quality.
+
+mod stage;
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -6,6 +8,9 @@ use std::time::Instant;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
+use crowd_sim::models::Model;
+use crowd_sim::orca::Vec2;
+use crowd_sim::sampling::{Prediction, Sampler, SamplingConfig};
 use crowd_sim::scenarios::{Scenario, build};
 
 /// ORCA (RVO2) crowd simulation.
@@ -14,7 +19,7 @@ use crowd_sim::scenarios::{Scenario, build};
     name = "crowd-sim",
     version,
     about,
-    after_help = "Examples:\n  crowd-sim bench --scenario circle --agents 1000 --steps 100 --threads 2 --json\n  crowd-sim scenario blocks --agents 100 --steps 500 --out blocks.csv"
+    after_help = "Examples:\n  crowd-sim stage --model orca {common}            (in a pipeline file)\n  crowd-sim quality --tracks ../shared/data/pets2009/mot/PETS09-S2L2/gt/gt.txt --json\n  crowd-sim bench-sampling --pedestrians 50 --samples 200\n  crowd-sim bench --scenario circle --agents 1000 --steps 100 --threads 2 --json\n  crowd-sim scenario blocks --agents 100 --steps 500 --out blocks.csv"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -23,6 +28,35 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The pipeline stage: tracks in, each pedestrian's possible next positions out.
+    Stage(stage::StageCli),
+    /// Predictive quality of the models on ground-plane tracks (MOT15 gt.txt with metres, or
+    /// frame,id,x,y CSV): coverage of the true next position and mean error.
+    Quality {
+        #[arg(long)]
+        tracks: PathBuf,
+        #[arg(long, default_value_t = 7.0)]
+        fps: f64,
+        #[arg(long, default_value_t = 200)]
+        samples: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Times the sampler (desired velocities + one ORCA step per joint set) per frame.
+    BenchSampling {
+        #[arg(long, default_value_t = 50)]
+        pedestrians: usize,
+        #[arg(long, default_value_t = 200)]
+        samples: usize,
+        #[arg(long, default_value_t = 100)]
+        frames: usize,
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        #[arg(long)]
+        json: bool,
+    },
     /// Times the simulation step alone (ms per step) on an RVO2 example scenario.
     Bench {
         #[arg(long, value_enum, default_value = "circle")]
@@ -52,6 +86,101 @@ enum Command {
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
+        Command::Stage(cli) => stage::run(cli)?,
+        Command::Quality {
+            tracks,
+            fps,
+            samples,
+            seed,
+            json,
+        } => {
+            let (table, _) = crowdtrack_shared::annotations::read_tracks(&tracks)
+                .with_context(|| format!("reading {}", tracks.display()))?;
+            if !table.has_ground() {
+                anyhow::bail!("{} has no ground-plane positions", tracks.display());
+            }
+            let frames: Vec<(u32, Vec<(u32, Vec2)>)> = table
+                .frames()
+                .map(|(f, rows)| {
+                    (
+                        f,
+                        rows.iter()
+                            .filter_map(|r| r.ground.map(|g| (r.id as u32, Vec2::new(g.x as f32, g.y as f32))))
+                            .collect(),
+                    )
+                })
+                .collect();
+            let config = SamplingConfig {
+                fps,
+                samples,
+                ..SamplingConfig::default()
+            };
+            let results: Vec<_> = [Model::Orca, Model::ConstantVelocity]
+                .into_iter()
+                .map(|m| crowd_sim::quality::evaluate(m, config, seed, &frames))
+                .collect();
+            if json {
+                println!("{}", serde_json::to_string_pretty(&results)?);
+            } else {
+                let mut t = comfy_table::Table::new();
+                t.set_header(vec!["model", "predictions", "coverage", "mean error (m)", "ms/frame"]);
+                for r in &results {
+                    t.add_row(vec![
+                        r.model.clone(),
+                        r.predictions.to_string(),
+                        format!("{:.1}%", 100.0 * r.coverage),
+                        format!("{:.3}", r.mean_error_m),
+                        format!("{:.2}", r.ms_per_frame),
+                    ]);
+                }
+                println!("{t}");
+            }
+        }
+        Command::BenchSampling {
+            pedestrians,
+            samples,
+            frames,
+            threads,
+            json,
+        } => {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build()?;
+            let config = SamplingConfig {
+                samples,
+                ..SamplingConfig::default()
+            };
+            let mut sampler = Sampler::new(config, 1);
+            let mut out = Prediction::default();
+            // Pedestrians on a 10 m x 10 m patch walking with varying velocities.
+            let side = (pedestrians as f64).sqrt().ceil() as usize;
+            let position = |k: usize, f: usize| {
+                let (gx, gy) = ((k % side) as f32 * 1.5, (k / side) as f32 * 1.5);
+                let t = f as f32 / 7.0;
+                Vec2::new(
+                    gx + 0.8 * t + 0.1 * (t * (1.0 + k as f32 * 0.1)).sin(),
+                    gy + 0.3 * (t * 0.7 + k as f32).cos(),
+                )
+            };
+            let mut total = 0.0;
+            pool.install(|| {
+                for f in 0..frames + 6 {
+                    sampler.observe(f as u32, (0..pedestrians).map(|k| (k as u32, position(k, f))));
+                    if f >= 6 {
+                        let t = Instant::now();
+                        sampler.predict(&mut out);
+                        total += t.elapsed().as_secs_f64() * 1e3;
+                    }
+                }
+            });
+            let ms = total / frames.max(1) as f64;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::json!({"pedestrians": pedestrians, "samples": samples, "threads": threads, "ms_per_frame": ms})
+                );
+            } else {
+                println!("{pedestrians} pedestrians x {samples} samples, {threads} thread(s): {ms:.3} ms per frame");
+            }
+        }
         Command::Bench {
             scenario,
             agents,

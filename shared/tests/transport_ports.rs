@@ -14,6 +14,16 @@ fn prefix(name: &str) -> RunPrefix {
     RunPrefix::new(&format!("cttest_ports_{name}_{}", std::process::id())).unwrap()
 }
 
+/// Removes the run's files once its ports are gone, and checks nothing else was left.
+fn clean(p: &RunPrefix) {
+    assert_eq!(
+        crowdtrack_shared::transport::remove_run_files(p),
+        0,
+        "files other than iceoryx2's global_mgmt were left"
+    );
+    assert!(crowdtrack_shared::transport::run_files(p).is_empty());
+}
+
 fn plan(skip: bool) -> TransportPlan {
     TransportPlan {
         stages: 1,
@@ -81,6 +91,8 @@ fn records_and_headers_arrive_and_the_end_marker_is_seen() {
     assert!(inbox.receive().unwrap().unwrap().is_end());
     assert!(inbox.ended());
     assert_eq!(inbox.lost(), 0);
+    drop((inbox, outbox, _svc, node));
+    clean(&p);
 }
 
 #[test]
@@ -104,6 +116,8 @@ fn a_full_lossless_queue_fails_the_send_in_bounded_time() {
     for f in 0..settings.buffer as u32 {
         assert_eq!(inbox.receive().unwrap().unwrap().header().frame, f);
     }
+    drop((inbox, outbox, _svc, node));
+    clean(&p);
 }
 
 #[test]
@@ -127,4 +141,6 @@ fn overwritten_frames_are_counted_by_the_receiver() {
     // Only the newest fit; every overwritten one is counted.
     assert_eq!(got, (11 - settings.buffer as u32..=10).collect::<Vec<_>>());
     assert_eq!(inbox.lost(), 10 - settings.buffer as u64);
+    drop((inbox, outbox, _svc, node));
+    clean(&p);
 }

@@ -23,6 +23,8 @@ pub struct Simulator {
     obstacle_tree: ObstacleTree,
     scratch: Vec<Scratch>,
     global_time: f32,
+    /// Whether positions changed since the agent tree was built.
+    tree_dirty: bool,
 }
 
 impl Simulator {
@@ -41,6 +43,7 @@ impl Simulator {
             obstacle_tree: ObstacleTree::default(),
             scratch: Vec::new(),
             global_time: 0.0,
+            tree_dirty: true,
         }
     }
 
@@ -56,6 +59,7 @@ impl Simulator {
         self.pref_velocities.push(Vec2::ZERO);
         self.new_velocities.push(Vec2::ZERO);
         self.params.push(params);
+        self.tree_dirty = true;
         self.positions.len() - 1
     }
 
@@ -96,6 +100,18 @@ impl Simulator {
 
     pub fn set_position(&mut self, agent: usize, p: Vec2) {
         self.positions[agent] = p;
+        self.tree_dirty = true;
+    }
+
+    /// Removes every agent (obstacles stay).
+    pub fn clear_agents(&mut self) {
+        self.positions.clear();
+        self.velocities.clear();
+        self.pref_velocities.clear();
+        self.new_velocities.clear();
+        self.params.clear();
+        self.agent_tree = AgentTree::default();
+        self.tree_dirty = true;
     }
 
     pub fn set_velocity(&mut self, agent: usize, v: Vec2) {
@@ -113,7 +129,10 @@ impl Simulator {
     /// The velocities every agent would take this step, without moving anyone (what the
     /// sampler needs: one ORCA step from the current state for a set of desired velocities).
     pub fn compute_velocities(&mut self) -> &[Vec2] {
-        self.agent_tree.build(&self.positions);
+        if self.tree_dirty {
+            self.agent_tree.build(&self.positions);
+            self.tree_dirty = false;
+        }
         let world = World {
             positions: &self.positions,
             velocities: &self.velocities,
@@ -144,7 +163,9 @@ impl Simulator {
 
     /// One simulation step: new velocities for everyone, then every agent moves.
     pub fn step(&mut self) {
+        self.tree_dirty = true; // RVO2 rebuilds the tree every step
         self.compute_velocities();
+        self.tree_dirty = true;
         let dt = self.time_step;
         for ((p, v), nv) in self
             .positions

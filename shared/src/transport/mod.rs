@@ -6,12 +6,14 @@
 //! event service of the same name that publishers notify after each send, so receivers block on
 //! a WaitSet instead of polling.
 
+mod cleanup;
 mod names;
 mod ports;
 mod runtime;
 mod settings;
 mod streams;
 
+pub use cleanup::{ICEORYX_ROOT, remove_run_files, run_files};
 pub use names::{RunPrefix, RunPrefixError, iceoryx_config, service_name};
 pub use ports::{Inbox, Outbox, Received, StreamServices, TransportError, open_node};
 pub use runtime::{Flow, StageArgs, StageError, StageRuntime, StopReason, Wake};

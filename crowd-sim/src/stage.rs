@@ -1,0 +1,114 @@
+//! `crowd-sim stage`: the simulator as a pipeline stage. It receives fused tracks of frame t,
+//! keeps every pedestrian's history and publishes their possible positions for frame t + 1.
+
+use anyhow::Context;
+use crowd_sim::models::{Model, Predictor};
+use crowd_sim::orca::Vec2;
+use crowd_sim::sampling::{Prediction, SamplingConfig};
+use crowdtrack_shared::messages::{GroundSample, Stamps, monotonic_ns};
+use crowdtrack_shared::sequence::SequenceManifest;
+use crowdtrack_shared::transport::{
+    Flow, SamplesStream, StageArgs, StageRuntime, StopReason, StreamKind, TracksStream,
+};
+
+#[derive(Debug, clap::Args)]
+pub struct StageCli {
+    #[command(flatten)]
+    pub stage: StageArgs,
+    #[arg(long, value_enum, default_value = "orca")]
+    pub model: Model,
+    /// Samples per pedestrian (n = 2N).
+    #[arg(long, default_value_t = 200)]
+    pub samples: usize,
+    /// Accelerations kept per pedestrian (m).
+    #[arg(long, default_value_t = 5)]
+    pub history: usize,
+    /// Frame rate; default: the sequence manifest's.
+    #[arg(long)]
+    pub fps: Option<f64>,
+    /// Pedestrian radius on the ground (m); default: the manifest's pedestrian_radius_m.
+    #[arg(long)]
+    pub radius: Option<f32>,
+    /// Seed of every random draw.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+pub fn run(cli: StageCli) -> anyhow::Result<()> {
+    let manifest = cli
+        .stage
+        .manifest
+        .as_ref()
+        .map(SequenceManifest::load)
+        .transpose()
+        .context("--manifest")?;
+    let mut config = SamplingConfig {
+        samples: cli.samples,
+        history: cli.history,
+        ..SamplingConfig::default()
+    };
+    if let Some(fps) = cli.fps.or(manifest.as_ref().map(|m| m.fps)) {
+        config.fps = fps;
+    }
+    if let Some(r) = cli.radius.or(manifest.as_ref().map(|m| m.pedestrian_radius_m as f32)) {
+        config.agent.radius = r;
+    }
+    let rt = StageRuntime::connect(&cli.stage)?;
+    let tracks = rt.inbox::<TracksStream>(None)?;
+    let samples = rt.outbox::<SamplesStream>(None, 64 * config.samples)?;
+    let mut predictor = Predictor::new(cli.model, config, cli.seed);
+    let mut prediction = Prediction::default();
+    let mut current: Vec<(u32, Vec2)> = Vec::new();
+    rt.ready()?;
+    let mut handled = 0u64;
+    let outcome = rt.run(&[tracks.listener()], |_| {
+        while let Some(msg) = tracks.receive()? {
+            let h = *msg.header();
+            if msg.is_end() {
+                samples.send_end(h.frame + 1)?;
+                return Ok(Flow::Finish);
+            }
+            let start = monotonic_ns();
+            rt.edge(StreamKind::Tracks, None, h.frame, h.stamps.sent_ns, msg.received_ns)?;
+            current.clear();
+            current.extend(msg.records().iter().map(|t| (t.id, Vec2::new(t.x as f32, t.y as f32))));
+            predictor.step(h.frame, &current, &mut prediction);
+            let n = predictor.samples_per_pedestrian();
+            let stamps = Stamps {
+                source_ns: h.stamps.source_ns,
+                received_ns: msg.received_ns,
+                work_start_ns: start,
+                work_end_ns: monotonic_ns(),
+                sent_ns: 0,
+            };
+            samples.send(h.frame + 1, prediction.positions.len(), stamps, |hdr, out| {
+                hdr.pedestrians = prediction.ids.len() as u32;
+                hdr.samples_per_pedestrian = n as u32;
+                for (j, id) in prediction.ids.iter().enumerate() {
+                    for (o, p) in out[j * n..(j + 1) * n]
+                        .iter_mut()
+                        .zip(&prediction.positions[j * n..(j + 1) * n])
+                    {
+                        *o = GroundSample {
+                            pedestrian_id: *id,
+                            _reserved: 0,
+                            x: p.x as f64,
+                            y: p.y as f64,
+                        };
+                    }
+                }
+            })?;
+            rt.work(h.frame, start, monotonic_ns())?;
+            handled += 1;
+        }
+        Ok(Flow::Continue)
+    });
+    match outcome {
+        Ok(StopReason::Finished) => Ok(rt.finish(handled, tracks.lost())?),
+        Ok(StopReason::Terminated) => Ok(()),
+        Err(e) => {
+            rt.fail();
+            Err(anyhow::anyhow!("{}: {e}", cli.stage.stage_name))
+        }
+    }
+}
