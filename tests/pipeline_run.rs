@@ -377,3 +377,45 @@ fn a_stalled_view_is_named_and_everything_stops() {
     );
     assert_clean(&prefix);
 }
+
+#[test]
+fn the_crowd_sim_stage_fills_its_role_in_a_pipeline() {
+    let crowd_sim = std::path::Path::new(env!("CARGO_BIN_EXE_crowdtrack")).with_file_name("crowd-sim");
+    assert!(
+        crowd_sim.exists(),
+        "{} is not built: run the tests with `cargo test --workspace`",
+        crowd_sim.display()
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let seq = generate_sequence(dir.path(), 10);
+    let pipeline = write_pipeline(dir.path(), &seq.manifest, "");
+    let text = std::fs::read_to_string(&pipeline).unwrap().replace(
+        "{bin} stage constant-velocity {common} --samples 2",
+        "{bin_dir}/crowd-sim stage {common} --model orca --samples 8",
+    );
+    std::fs::write(&pipeline, text).unwrap();
+    let out = dir.path().join("out");
+    let prefix = unique_prefix("orca");
+    let o = run(&pipeline, &out, &prefix, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(read_tracks(&out.join("tracks.csv")).len(), seq.truth.len());
+    let latency: Value = serde_json::from_str(&std::fs::read_to_string(out.join("latency.json")).unwrap()).unwrap();
+    let sim = latency["stages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["stage"] == "crowd-sim")
+        .unwrap()
+        .clone();
+    assert_eq!(sim["frames"], 10);
+    let samples = latency["edges"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["stream"] == "samples")
+        .unwrap()
+        .clone();
+    // Samples for frames 2-10 reach the fuser (the prediction for frame 11 may arrive after it ends).
+    assert!(samples["latency"]["count"].as_u64().unwrap() >= 9, "{samples}");
+    assert_clean(&prefix);
+}

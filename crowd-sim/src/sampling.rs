@@ -156,6 +156,7 @@ pub fn desired_velocities(
 }
 
 /// Samples of every pedestrian for the next frame.
+#[derive(Default)]
 pub struct Prediction {
     /// Pedestrian ids, in output order.
     pub ids: Vec<u32>,
@@ -240,15 +241,6 @@ impl Sampler {
             for j in 0..k {
                 out.positions[j * n + i] = self.sim.position(j) + self.scratch[j] * dt;
             }
-        }
-    }
-}
-
-impl Default for Prediction {
-    fn default() -> Self {
-        Prediction {
-            ids: Vec::new(),
-            positions: Vec::new(),
         }
     }
 }

@@ -14,7 +14,8 @@
 //! skip_frames = false               # may this stage miss frames under load? (default false)
 //! ```
 //!
-//! Placeholders in `command`: `{bin}` (this crowdtrack executable), `{prefix}`, `{stage}`,
+//! Placeholders in `command`: `{bin}` (this crowdtrack executable), `{bin_dir}` (its folder,
+//! where `crowd-sim` and the other stage binaries are built), `{prefix}`, `{stage}`,
 //! `{stage_index}`, `{view}` (name), `{view_index}`, `{views}` (comma list), `{manifest}`,
 //! `{out}`, `{pipeline_dir}`, and `{common}` = `--prefix {prefix} --stage-index {stage_index}
 //! --stage-name {stage} --views {views} --manifest {manifest}` plus `--view {view_index}` for
@@ -200,6 +201,8 @@ impl Pipeline {
 /// Values for the placeholders of one stage instance.
 pub struct Placeholders<'a> {
     pub bin: &'a str,
+    /// The folder of `bin`, where the other workspace binaries (`crowd-sim`, ...) are built.
+    pub bin_dir: &'a str,
     pub prefix: &'a str,
     pub stage: &'a str,
     pub stage_index: usize,
@@ -231,6 +234,7 @@ pub fn expand_command(command: &str, p: &Placeholders) -> Result<Vec<String>, St
     let mut s = command.replace("{common}", &common);
     for (key, value) in [
         ("{bin}", quote(p.bin)),
+        ("{bin_dir}", quote(p.bin_dir)),
         ("{prefix}", quote(p.prefix)),
         ("{stage}", quote(p.stage)),
         ("{stage_index}", p.stage_index.to_string()),
@@ -284,6 +288,7 @@ command = "{bin} stage replay-detector {common} --detections '{pipeline_dir}/d e
             &p.stages[0].command,
             &Placeholders {
                 bin: "/b/crowdtrack",
+                bin_dir: "/b",
                 prefix: "ct_1",
                 stage: "detector-View_001",
                 stage_index: 0,
@@ -325,6 +330,7 @@ command = "{bin} stage replay-detector {common} --detections '{pipeline_dir}/d e
         let p = Pipeline::parse(GOOD, Path::new("p.toml")).unwrap();
         let ph = Placeholders {
             bin: "b",
+            bin_dir: ".",
             prefix: "p",
             stage: "s",
             stage_index: 0,

@@ -316,6 +316,10 @@ impl<'a> Run<'a> {
                     &spec.command,
                     &Placeholders {
                         bin: &bin.to_string_lossy(),
+                        bin_dir: &bin
+                            .parent()
+                            .map(|d| d.to_string_lossy().into_owned())
+                            .unwrap_or_default(),
                         prefix: self.prefix.as_str(),
                         stage: &inst.name,
                         stage_index: index,
