@@ -143,11 +143,23 @@ impl Simulator {
             time_step: self.time_step,
         };
         let prefs = &self.pref_velocities;
+        // Several chunks per thread: a worker that is still waking up steals the later chunks
+        // instead of leaving the whole second half to the calling thread. Sequential for one
+        // thread or a small crowd.
         let threads = rayon::current_num_threads().max(1);
-        if self.scratch.len() < threads {
-            self.scratch.resize_with(threads, Scratch::default);
+        let n = self.positions.len();
+        let chunks = if threads == 1 || n < 128 { 1 } else { (threads * 8).min(n.div_ceil(32)) };
+        if self.scratch.len() < chunks {
+            self.scratch.resize_with(chunks, Scratch::default);
         }
-        let chunk = self.positions.len().div_ceil(threads).max(1);
+        let chunk = n.div_ceil(chunks).max(1);
+        if chunks == 1 {
+            let scratch = &mut self.scratch[0];
+            for (i, v) in self.new_velocities.iter_mut().enumerate() {
+                *v = compute_new_velocity(&world, i, prefs[i], scratch);
+            }
+            return &self.new_velocities;
+        }
         self.new_velocities
             .par_chunks_mut(chunk)
             .zip(self.scratch.par_iter_mut())
