@@ -88,3 +88,18 @@ fn the_comparison_notices_a_different_model() {
     }
     assert!(deviation(&run, &reference[&1000]) > 1e-3);
 }
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let run_with = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut run = build(Scenario::Blocks, 400);
+            for _ in 0..150 {
+                run.step();
+            }
+            run.sim.positions().to_vec()
+        })
+    };
+    assert_eq!(run_with(1), run_with(2));
+}
