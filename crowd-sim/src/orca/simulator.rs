@@ -148,7 +148,11 @@ impl Simulator {
         // thread or a small crowd.
         let threads = rayon::current_num_threads().max(1);
         let n = self.positions.len();
-        let chunks = if threads == 1 || n < 128 { 1 } else { (threads * 8).min(n.div_ceil(32)) };
+        let chunks = if threads == 1 || n < 128 {
+            1
+        } else {
+            (threads * 8).min(n.div_ceil(32))
+        };
         if self.scratch.len() < chunks {
             self.scratch.resize_with(chunks, Scratch::default);
         }

@@ -1,0 +1,4 @@
+//! detector: a HOG people detector (Dalal-Triggs descriptor, linear SVM) compatible with
+//! OpenCV's `HOGDescriptor`. [`model`] reads and writes OpenCV's model files.
+
+pub mod model;
