@@ -13,12 +13,12 @@ fn opencv_default_people_model_loads_and_round_trips() {
     );
     assert_eq!(m.descriptor_len(), 3780);
     assert_eq!(m.svm_detector.len(), 3781);
-    assert_eq!(m.svm_detector[0], 0.0535938591);
-    assert_eq!(*m.svm_detector.last().unwrap(), -6.66579151);
+    assert_eq!(m.svm_detector[0], "0.0535938591".parse::<f32>().unwrap());
+    assert_eq!(*m.svm_detector.last().unwrap(), "-6.66579151".parse::<f32>().unwrap());
     assert!(m.gamma_correction && !m.signed_gradient);
     assert_eq!(
         (m.win_sigma, m.effective_win_sigma(), m.l2_hys_threshold),
-        (4.0, 4.0, 0.20000000000000001)
+        (4.0, 4.0, 0.2)
     );
     let text = m.to_yaml("opencv_hog_default_people");
     // OpenCV's own layout (cv2.HOGDescriptor reads this output back identically: checked by
