@@ -1,4 +1,5 @@
 //! detector: a HOG people detector (Dalal-Triggs descriptor, linear SVM) compatible with
 //! OpenCV's `HOGDescriptor`. [`model`] reads and writes OpenCV's model files.
 
+pub mod hog;
 pub mod model;

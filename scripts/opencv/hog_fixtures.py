@@ -1,0 +1,44 @@
+"""Writes detector/tests/fixtures/opencv/: 64x128 windows cut from real PETS 2009 S2.L1 frames
+(PNG, lossless, so Rust reads exactly the pixels OpenCV saw) and OpenCV's HOGDescriptor
+`compute` of each, colour and grey, with the default people-detector parameters.
+
+Needs the S2.L1 frames (scripts/get-pets2009-s2l1.sh). Run:
+    scripts/opencv-python.sh scripts/opencv/hog_fixtures.py
+"""
+
+import json
+import os
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+root = Path(__file__).resolve().parents[2]
+cache = Path(os.environ.get("CROWDTRACK_CACHE", Path.home() / ".cache/crowdtrack"))
+frames = cache / "pets2009-s2l1/View_001/img"
+out = root / "detector/tests/fixtures/opencv"
+out.mkdir(parents=True, exist_ok=True)
+hog = cv2.HOGDescriptor(str(root.parent / "shared/data/opencv/hog_default_people.yml"))
+
+# (frame, x, y): windows on people, on background and at the image border.
+windows = [(1, 280, 100), (100, 380, 160), (200, 120, 300), (300, 0, 0), (400, 704, 448), (500, 500, 250), (600, 33, 201), (700, 640, 90)]
+cases = []
+for k, (frame, x, y) in enumerate(windows):
+    img = cv2.imread(str(frames / f"{frame:06d}.jpg"), cv2.IMREAD_COLOR)
+    crop = np.ascontiguousarray(img[y : y + 128, x : x + 64])
+    name = f"window{k}.png"
+    cv2.imwrite(str(out / name), crop)
+    back = cv2.imread(str(out / name), cv2.IMREAD_COLOR)
+    assert (back == crop).all()
+    grey = cv2.cvtColor(back, cv2.COLOR_BGR2GRAY)
+    cases.append(
+        {
+            "image": name,
+            "source": f"S2.L1 View_001 frame {frame} at ({x}, {y})",
+            "colour": [float(f"{v:.7g}") for v in hog.compute(back).ravel()],
+            "grey": [float(f"{v:.7g}") for v in hog.compute(grey).ravel()],
+            "grey_pixels": grey.ravel().tolist(),
+        }
+    )
+(out / "hog_compute.json").write_text(json.dumps({"opencv": cv2.__version__, "cases": cases}) + "\n")
+print(f"wrote {len(cases)} windows to {out} (OpenCV {cv2.__version__})")
