@@ -1,0 +1,53 @@
+//! HOG speed on a 768x576 frame built from the real S2.L1 fixture windows: gradients of the
+//! whole frame, and every window's descriptor at stride 8 (the dense part of detection).
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use crowdtrack_shared::data_paths::shared_data;
+use detector::hog::{Gradients, Hog, ImageView};
+use detector::model::HogModel;
+
+fn frame() -> Vec<u8> {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/opencv");
+    let tiles: Vec<image::RgbImage> = (0..8)
+        .map(|k| image::open(format!("{dir}/window{k}.png")).unwrap().to_rgb8())
+        .collect();
+    let (w, h) = (768usize, 576usize);
+    let mut out = vec![0u8; w * h * 3];
+    for y in 0..h {
+        for x in 0..w {
+            let t = &tiles[(x / 64 + y / 128) % 8];
+            let p = t.get_pixel((x % 64) as u32, (y % 128) as u32);
+            out[(y * w + x) * 3..][..3].copy_from_slice(&p.0);
+        }
+    }
+    out
+}
+
+fn bench(c: &mut Criterion) {
+    let hog = Hog::new(HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap());
+    let data = frame();
+    let img = ImageView {
+        width: 768,
+        height: 576,
+        channels: 3,
+        data: &data,
+    };
+    let mut grads = Gradients::default();
+    c.bench_function("gradients 768x576 RGB", |b| {
+        b.iter(|| hog.gradients(&img, (0, 0), &mut grads))
+    });
+    hog.gradients(&img, (0, 0), &mut grads);
+    let mut desc = vec![0.0; hog.descriptor_len()];
+    c.bench_function("all window descriptors, stride 8, 768x576", |b| {
+        b.iter(|| {
+            for y in (0..=576 - 128).step_by(8) {
+                for x in (0..=768 - 64).step_by(8) {
+                    hog.window(&grads, x, y, &mut desc);
+                }
+            }
+        })
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
