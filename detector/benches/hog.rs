@@ -3,7 +3,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use crowdtrack_shared::data_paths::shared_data;
-use detector::hog::{Gradients, Hog, ImageView};
+use detector::hog::{BlockGrid, Gradients, Hog, ImageView};
 use detector::model::HogModel;
 
 fn frame() -> Vec<u8> {
@@ -49,5 +49,27 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench);
+fn shared(c: &mut Criterion) {
+    let hog = Hog::new(HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap());
+    let data = frame();
+    let img = ImageView {
+        width: 768,
+        height: 576,
+        channels: 3,
+        data: &data,
+    };
+    let mut grads = Gradients::default();
+    hog.gradients(&img, (0, 0), &mut grads);
+    let mut grid = BlockGrid::default();
+    c.bench_function("block grid 768x576 (every block once)", |b| {
+        b.iter(|| hog.block_grid(&grads, &mut grid))
+    });
+    hog.block_grid(&grads, &mut grid);
+    let mut scores = Vec::new();
+    c.bench_function("SVM scores of every window, stride 8, 768x576", |b| {
+        b.iter(|| hog.window_scores(&grid, (8, 8), &mut scores))
+    });
+}
+
+criterion_group!(benches, bench, shared);
 criterion_main!(benches);

@@ -303,6 +303,71 @@ impl Hog {
         }
     }
 
+    /// Every block histogram of `grads` on the block-stride grid, computed once and shared by
+    /// all windows (a window is a gather of its blocks; see [`BlockGrid::window`]).
+    pub fn block_grid(&self, grads: &Gradients, grid: &mut BlockGrid) {
+        let (bw, bh) = (self.model.block_size.0 as usize, self.model.block_size.1 as usize);
+        let (sx, sy) = (self.model.block_stride.0 as usize, self.model.block_stride.1 as usize);
+        grid.cols = if grads.width >= bw {
+            (grads.width - bw) / sx + 1
+        } else {
+            0
+        };
+        grid.rows = if grads.height >= bh {
+            (grads.height - bh) / sy + 1
+        } else {
+            0
+        };
+        grid.block_len = self.block_hist_len;
+        grid.stride = (sx, sy);
+        grid.hist.resize(grid.cols * grid.rows * self.block_hist_len, 0.0);
+        let len = self.block_hist_len;
+        for (k, hist) in grid.hist.chunks_exact_mut(len).enumerate() {
+            let (bx, by) = (k % grid.cols, k / grid.cols);
+            self.block(grads, bx * sx, by * sy, hist);
+        }
+    }
+
+    /// The linear SVM's score of every window on a `win_stride` grid (a multiple of the block
+    /// stride) over `grid`: `w . descriptor + bias`, row-major, into `scores`. Returns the grid
+    /// size (columns, rows).
+    pub fn window_scores(&self, grid: &BlockGrid, win_stride: (usize, usize), scores: &mut Vec<f32>) -> (usize, usize) {
+        let svm = &self.model.svm_detector;
+        assert_eq!(svm.len(), self.descriptor_len() + 1, "the model has no SVM detector");
+        let (sx, sy) = grid.stride;
+        let (bpx, bpy) = (win_stride.0 / sx, win_stride.1 / sy);
+        let (wx, wy) = (self.model.win_size.0 as usize, self.model.win_size.1 as usize);
+        let (bw, bh) = (self.model.block_size.0 as usize, self.model.block_size.1 as usize);
+        let (nbx, nby) = ((wx - bw) / sx + 1, (wy - bh) / sy + 1);
+        let cols = if grid.cols >= nbx {
+            (grid.cols - nbx) / bpx + 1
+        } else {
+            0
+        };
+        let rows = if grid.rows >= nby {
+            (grid.rows - nby) / bpy + 1
+        } else {
+            0
+        };
+        scores.clear();
+        let bias = svm[svm.len() - 1];
+        let len = grid.block_len;
+        for r in 0..rows {
+            for c in 0..cols {
+                let mut s = 0.0f32;
+                for j in 0..nbx {
+                    for i in 0..nby {
+                        let block = grid.block(c * bpx + j, r * bpy + i);
+                        let w = &svm[(j * nby + i) * len..][..len];
+                        s += block.iter().zip(w).map(|(a, b)| a * b).sum::<f32>();
+                    }
+                }
+                scores.push(s + bias);
+            }
+        }
+        (cols, rows)
+    }
+
     /// `HOGDescriptor::compute` of an image exactly the window's size (one window, no padding).
     pub fn compute(&self, img: &ImageView) -> Vec<f32> {
         let mut grads = Gradients::default();
@@ -310,6 +375,32 @@ impl Hog {
         let mut out = vec![0.0; self.descriptor_len()];
         self.window(&grads, 0, 0, &mut out);
         out
+    }
+}
+
+/// Normalised block histograms on the block-stride grid of one image (or pyramid level).
+#[derive(Clone, Debug, Default)]
+pub struct BlockGrid {
+    pub cols: usize,
+    pub rows: usize,
+    block_len: usize,
+    stride: (usize, usize),
+    hist: Vec<f32>,
+}
+
+impl BlockGrid {
+    /// The histogram of the block in grid column `c`, row `r`.
+    pub fn block(&self, c: usize, r: usize) -> &[f32] {
+        &self.hist[(r * self.cols + c) * self.block_len..][..self.block_len]
+    }
+
+    /// The descriptor of the window whose top-left block is (`c`, `r`), gathered from the grid
+    /// in OpenCV's column-major block order.
+    pub fn window(&self, hog: &Hog, c: usize, r: usize, out: &mut [f32]) {
+        let (sx, sy) = self.stride;
+        for &(bx, by, ofs) in &hog.blocks {
+            out[ofs..ofs + self.block_len].copy_from_slice(self.block(c + bx / sx, r + by / sy));
+        }
     }
 }
 

@@ -56,3 +56,81 @@ fn descriptors_equal_opencv_compute() {
         worst.0, worst.1
     );
 }
+
+#[test]
+fn shared_block_grid_gives_the_same_windows() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/opencv");
+    let hog = Hog::new(HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap());
+    // Four fixture windows side by side: a 256x128 image.
+    let tiles: Vec<image::RgbImage> = (0..4)
+        .map(|k| image::open(format!("{dir}/window{k}.png")).unwrap().to_rgb8())
+        .collect();
+    let mut data = vec![0u8; 256 * 128 * 3];
+    for y in 0..128 {
+        for x in 0..256 {
+            data[(y * 256 + x) * 3..][..3].copy_from_slice(&tiles[x / 64].get_pixel((x % 64) as u32, y as u32).0);
+        }
+    }
+    let img = ImageView {
+        width: 256,
+        height: 128,
+        channels: 3,
+        data: &data,
+    };
+    let mut grads = detector::hog::Gradients::default();
+    hog.gradients(&img, (0, 0), &mut grads);
+    let mut grid = detector::hog::BlockGrid::default();
+    hog.block_grid(&grads, &mut grid);
+    assert_eq!((grid.cols, grid.rows), (31, 15));
+    let (mut direct, mut gathered) = (vec![0.0; 3780], vec![0.0; 3780]);
+    for (c, r) in [(0, 0), (3, 0), (24, 0)] {
+        hog.window(&grads, c * 8, r * 8, &mut direct);
+        grid.window(&hog, c, r, &mut gathered);
+        assert_eq!(direct, gathered);
+    }
+    // SVM scores from the grid equal the dot product of the direct descriptor.
+    let mut scores = Vec::new();
+    let (cols, rows) = hog.window_scores(&grid, (8, 8), &mut scores);
+    assert_eq!((cols, rows), (25, 1));
+    let svm = &hog.model().svm_detector;
+    hog.window(&grads, 24, 0, &mut direct);
+    let expected: f32 = direct.iter().zip(svm).map(|(a, b)| a * b).sum::<f32>() + svm[3780];
+    assert!((scores[3] - expected).abs() < 1e-4, "{} vs {expected}", scores[3]);
+}
+
+#[test]
+fn window_scores_equal_opencv_detect_at_one_scale() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/opencv");
+    let fixture: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(format!("{dir}/hog_detect.json")).unwrap()).unwrap();
+    let hog = Hog::new(HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap());
+    let img = image::open(format!("{dir}/{}", fixture["image"].as_str().unwrap()))
+        .unwrap()
+        .to_rgb8();
+    let view = ImageView {
+        width: img.width() as usize,
+        height: img.height() as usize,
+        channels: 3,
+        data: img.as_raw(),
+    };
+    let mut grads = detector::hog::Gradients::default();
+    hog.gradients(&view, (0, 0), &mut grads);
+    let mut grid = detector::hog::BlockGrid::default();
+    hog.block_grid(&grads, &mut grid);
+    let mut scores = Vec::new();
+    let (cols, rows) = hog.window_scores(&grid, (8, 8), &mut scores);
+    let locations = fixture["locations"].as_array().unwrap();
+    let theirs = fixture["scores"].as_array().unwrap();
+    assert_eq!(locations.len(), cols * rows, "OpenCV scored every window");
+    let mut worst = 0.0f32;
+    for (loc, s) in locations.iter().zip(theirs) {
+        let (x, y) = (loc[0].as_u64().unwrap() as usize, loc[1].as_u64().unwrap() as usize);
+        let ours = scores[(y / 8) * cols + x / 8];
+        worst = worst.max((ours - s.as_f64().unwrap() as f32).abs());
+    }
+    eprintln!(
+        "{} windows, largest score difference from OpenCV {worst:e}",
+        scores.len()
+    );
+    assert!(worst < 1e-4, "{worst}");
+}

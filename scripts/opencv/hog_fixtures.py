@@ -40,5 +40,16 @@ for k, (frame, x, y) in enumerate(windows):
             "grey_pixels": grey.ravel().tolist(),
         }
     )
+# Single-scale SVM scores of every window (detect with no threshold) on a crop with people.
+img = cv2.imread(str(frames / "000150.jpg"), cv2.IMREAD_COLOR)
+crop = np.ascontiguousarray(img[150:406, 200:520])
+cv2.imwrite(str(out / "scene.png"), crop)
+assert (cv2.imread(str(out / "scene.png"), cv2.IMREAD_COLOR) == crop).all()
+locations, weights = hog.detect(crop, hitThreshold=-1000.0, winStride=(8, 8), padding=(0, 0))
+detect = {"image": "scene.png", "source": "S2.L1 View_001 frame 150, x 200-520, y 150-406",
+          "locations": [[int(x), int(y)] for x, y in np.asarray(locations).reshape(-1, 2)],
+          "scores": [float(f"{w:.7g}") for w in np.asarray(weights).ravel()]}
+(out / "hog_detect.json").write_text(json.dumps(detect) + "\n")
+print(f"{len(detect['scores'])} window scores, max {max(detect['scores']):.3f}")
 (out / "hog_compute.json").write_text(json.dumps({"opencv": cv2.__version__, "cases": cases}) + "\n")
 print(f"wrote {len(cases)} windows to {out} (OpenCV {cv2.__version__})")
