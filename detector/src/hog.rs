@@ -217,6 +217,7 @@ impl Hog {
         let lut = &self.lut;
         let cn = img.channels;
         let stride = img.width * cn;
+        let simd_cols = w / 4 * 4;
         for y in 0..h {
             let row = |yy: isize| &img.data[reflect101(yy - pad.1 as isize, img.height) * stride..][..stride];
             let (cur, prev, next) = (row(y as isize), row(y as isize - 1), row(y as isize + 1));
@@ -228,16 +229,17 @@ impl Hog {
                         lut[next[xc] as usize] - lut[prev[xc] as usize],
                     )
                 } else {
-                    // The channel of largest magnitude, ties to the first looked at. OpenCV 4.14
-                    // (its SIMD path) looks at blue, then green, then red: our pixels are RGB, so
-                    // 2, 1, 0. (The other order differs from OpenCV by up to 0.015 on S2.L1.)
+                    // The channel of largest magnitude, ties to the first looked at. OpenCV 4.14's
+                    // SIMD path (columns below 4 * floor(width / 4)) looks at blue, green, red;
+                    // its scalar tail at red, green, blue. Our pixels are RGB.
                     let grad = |c: usize| {
                         let dx = lut[cur[xr * 3 + c] as usize] - lut[cur[xl * 3 + c] as usize];
                         let dy = lut[next[xc * 3 + c] as usize] - lut[prev[xc * 3 + c] as usize];
                         (dx, dy, dx * dx + dy * dy)
                     };
-                    let (mut dx0, mut dy0, mut mag0) = grad(2);
-                    for c in [1, 0] {
+                    let order = if x < simd_cols { [2, 1, 0] } else { [0, 1, 2] };
+                    let (mut dx0, mut dy0, mut mag0) = grad(order[0]);
+                    for c in [order[1], order[2]] {
                         let (dx, dy, mag) = grad(c);
                         if mag0 < mag {
                             (dx0, dy0, mag0) = (dx, dy, mag);

@@ -3,3 +3,4 @@
 
 pub mod hog;
 pub mod model;
+pub mod multiscale;
