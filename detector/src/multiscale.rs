@@ -191,13 +191,13 @@ pub fn group_rectangles(rects: &[Detection], threshold: usize, eps: f64, out: &m
     let mut label = vec![usize::MAX; n];
     let mut classes = 0;
     let mut labels = vec![0; n];
-    for i in 0..n {
+    for (i, l) in labels.iter_mut().enumerate() {
         let r = find(&mut parent, i);
         if label[r] == usize::MAX {
             label[r] = classes;
             classes += 1;
         }
-        labels[i] = label[r];
+        *l = label[r];
     }
     let mut sums = vec![(0i64, 0i64, 0i64, 0i64); classes];
     let mut counts = vec![0usize; classes];
