@@ -43,7 +43,8 @@ Examples:
   crowdtrack run pipelines/replay.toml --sequence ~/.cache/crowdtrack/pets2009-s2l1/sequence.toml --out runs/s2l1
   crowdtrack run pipelines/replay.toml --out runs/paced --fps 7 --json
 
-Writes DIR/tracks.csv (frame,id,x,y in metres), DIR/latency.json, DIR/trace.json (open it in
+Writes DIR/tracks.csv (frame,id,x,y in metres), DIR/views/<view>/detections.txt (MOTChallenge
+CSV of each view's detections), DIR/latency.json, DIR/trace.json (open it in
 https://ui.perfetto.dev), DIR/run.json and DIR/logs/<stage>.log. Exit status is non-zero when a
 stage fails, stalls or never becomes ready; the run's shared memory is removed in every case.";
 

@@ -58,6 +58,24 @@ fn multi_view_run_delivers_every_frame_through_every_stage() {
         assert!(ground(t.2, t.3).distance(&ground(g.2, g.3)) < 1e-3, "{t:?} vs {g:?}");
     }
 
+    // Each view's detections, as the detector stage published them, are written per view and
+    // equal the boxes it replayed.
+    for v in VIEWS {
+        let written =
+            crowdtrack_shared::annotations::read_mot_csv(out.join("views").join(v).join("detections.txt")).unwrap();
+        let replayed = crowdtrack_shared::annotations::read_mot_csv(dir.path().join(v).join("gt.txt")).unwrap();
+        assert_eq!(written.len(), replayed.len(), "{v}");
+        for (a, b) in written.rows().iter().zip(replayed.rows()) {
+            assert_eq!((a.frame, a.id), (b.frame, b.id));
+            let (ba, bb) = (a.bbox.unwrap(), b.bbox.unwrap());
+            assert!(
+                (ba.x - bb.x).abs() < 1e-3 && (ba.h - bb.h).abs() < 1e-3,
+                "{v}: {ba:?} vs {bb:?}"
+            );
+        }
+    }
+    assert_eq!(summary["per_view_detections"].as_array().unwrap().len(), 3);
+
     // The latency report covers 3 detectors, 3 trackers, the simulator and the fuser, each
     // having handled all 12 frames with nothing dropped, and every edge of the architecture.
     let latency: Value = serde_json::from_str(&std::fs::read_to_string(out.join("latency.json")).unwrap()).unwrap();

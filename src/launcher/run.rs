@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, anyhow, bail};
-use crowdtrack_shared::annotations::{TrackRow, write_ground_csv};
+use crowdtrack_shared::annotations::{TrackRow, write_ground_csv, write_mot_csv};
 use crowdtrack_shared::geometry::GroundPoint;
 use crowdtrack_shared::messages::{FrameHeader, PixelFormat, Stamps, TimingKind, monotonic_ns};
 use crowdtrack_shared::sequence::{SequenceManifest, decode_frame_into, frame_dimensions};
@@ -43,6 +43,8 @@ pub struct RunSummary {
     pub frames: u64,
     pub track_rows: usize,
     pub tracks: PathBuf,
+    /// `DIR/views/<view>/detections.txt` (MOTChallenge CSV) for every view a detector served.
+    pub per_view_detections: Vec<PathBuf>,
     pub latency: LatencyReport,
     /// Files of the run left in /dev/shm or iceoryx2's folders and removed at the end.
     pub leftover_files_removed: usize,
@@ -118,12 +120,17 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
         let services = create_services(&node, &prefix, &pipeline, &sizes, instances.len())?;
         let timing = Inbox::<TimingStream>::open(&node, &prefix, None)?;
         let tracks = Inbox::<TracksStream>::open(&node, &prefix, None)?;
+        let detections = (0..views.len())
+            .map(|v| Inbox::<DetectionsStream>::open(&node, &prefix, Some(v as u16)))
+            .collect::<Result<Vec<_>, _>>()?;
         let mut r = Run::start(
             opts, &pipeline, &sequence, &manifest, &views, &sizes, &prefix, &instances, &node, &timing, &tracks,
         )?;
+        r.detections = &detections;
+        r.detection_rows = vec![Vec::new(); views.len()];
         let outcome = r.play(opts.fps);
         let summary = r.shutdown(outcome);
-        drop((tracks, timing, services));
+        drop((detections, tracks, timing, services));
         summary
     })();
     let removed = remove_run_files(&prefix);
@@ -146,6 +153,9 @@ struct Run<'a> {
     frames: Vec<Outbox<FramesStream>>,
     timing: &'a Inbox<TimingStream>,
     tracks: &'a Inbox<TracksStream>,
+    /// Per-view detections, written as MOTChallenge files when a detector produced any.
+    detections: &'a [Inbox<DetectionsStream>],
+    detection_rows: Vec<Vec<TrackRow>>,
     processes: Vec<StageProcess>,
     latency: LatencyCollector,
     track_rows: Vec<TrackRow>,
@@ -282,6 +292,8 @@ impl<'a> Run<'a> {
             processes: Vec::new(),
             latency: LatencyCollector::new(info, monotonic_ns()),
             track_rows: Vec::new(),
+            detections: &[],
+            detection_rows: Vec::new(),
             done: vec![vec![false; instances.len()]; manifest.num_frames() as usize],
             ready: vec![false; instances.len()],
             finished: vec![false; instances.len()],
@@ -373,6 +385,20 @@ impl<'a> Run<'a> {
                     }
                     Some(TimingKind::Failed) => self.failed[stage] = true,
                     None => {}
+                }
+            }
+        }
+        for (v, inbox) in self.detections.iter().enumerate() {
+            while let Some(msg) = inbox.receive()? {
+                if msg.is_end() {
+                    continue;
+                }
+                let frame = msg.header().frame;
+                for d in msg.records() {
+                    let bbox = crowdtrack_shared::geometry::BBox::new(d.x as f64, d.y as f64, d.w as f64, d.h as f64);
+                    let mut row = TrackRow::with_box(frame, d.id as i64, bbox);
+                    row.confidence = d.score as f64;
+                    self.detection_rows[v].push(row);
                 }
             }
         }
@@ -627,6 +653,19 @@ impl<'a> Run<'a> {
         let file = std::fs::File::create(&tracks).with_context(|| format!("creating {}", tracks.display()))?;
         write_ground_csv(std::io::BufWriter::new(file), &self.track_rows)
             .with_context(|| format!("writing {}", tracks.display()))?;
+        let mut per_view_detections = Vec::new();
+        for (v, rows) in self.detection_rows.iter().enumerate() {
+            if rows.is_empty() {
+                continue;
+            }
+            let dir = self.opts.out.join("views").join(&self.views[v]);
+            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+            let path = dir.join("detections.txt");
+            let file = std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+            write_mot_csv(std::io::BufWriter::new(file), rows)
+                .with_context(|| format!("writing {}", path.display()))?;
+            per_view_detections.push(path);
+        }
         let wall = self.started.elapsed().as_secs_f64();
         let latency = self.latency.report(self.manifest.num_frames() as u64, wall);
         std::fs::write(
@@ -646,6 +685,7 @@ impl<'a> Run<'a> {
             frames: self.manifest.num_frames() as u64,
             track_rows: self.track_rows.len(),
             tracks,
+            per_view_detections,
             latency,
             leftover_files_removed: 0,
         })

@@ -45,7 +45,8 @@ impl ServiceSettings {
         let nodes = plan.stages + 2;
         let base = ServiceSettings {
             max_publishers: 1,
-            max_subscribers: plan.stages.max(1),
+            // Every stage may subscribe, plus the launcher (tracks, per-view detections).
+            max_subscribers: plan.stages + 1,
             max_nodes: nodes,
             buffer,
             borrowed: buffer,
