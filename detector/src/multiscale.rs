@@ -55,34 +55,44 @@ pub struct Workspace {
     hits: Vec<Detection>,
 }
 
-/// Bilinear resize with OpenCV's pixel-centre mapping (as INTER_LINEAR, rounded to 8 bits).
+/// Bilinear resize as OpenCV's INTER_LINEAR_EXACT (what detectMultiScale uses for its
+/// pyramid): pixel-centre mapping, 8-bit fixed-point weights per axis, one rounded sum.
+/// (OpenCV switches to area averaging for exact 2x downscaling, which the 1.05 pyramid never does.)
 pub fn resize_bilinear(src: &ImageView, dw: usize, dh: usize, out: &mut Vec<u8>) {
     let cn = src.channels;
     out.resize(dw * dh * cn, 0);
-    let (sx, sy) = (src.width as f64 / dw as f64, src.height as f64 / dh as f64);
-    let coord = |d: usize, scale: f64, len: usize| -> (usize, usize, f32) {
-        let f = (d as f64 + 0.5) * scale - 0.5;
-        let i = f.floor();
-        let mut t = (f - i) as f32;
-        let mut i0 = i as isize;
-        if i0 < 0 {
-            i0 = 0;
-            t = 0.0;
-        }
-        if i0 as usize >= len - 1 {
-            return (len - 1, len - 1, 0.0);
-        }
-        (i0 as usize, i0 as usize + 1, t)
+    // (first index, second index, weight of the second in 1/256).
+    let table = |len: usize, dlen: usize| -> Vec<(usize, usize, u32)> {
+        (0..dlen)
+            .map(|d| {
+                // Exact rational coordinate ((2d + 1) len - dlen) / (2 dlen).
+                let num = (2 * d as i64 + 1) * len as i64 - dlen as i64;
+                let den = 2 * dlen as i64;
+                let i = num.div_euclid(den);
+                if i < 0 {
+                    return (0, 0, 0);
+                }
+                let i = i as usize;
+                if i >= len - 1 {
+                    return (len - 1, len - 1, 0);
+                }
+                let frac = num.rem_euclid(den) as f64 / den as f64;
+                (i, i + 1, (frac * 256.0).round() as u32)
+            })
+            .collect()
     };
-    let xs: Vec<_> = (0..dw).map(|x| coord(x, sx, src.width)).collect();
-    for y in 0..dh {
-        let (y0, y1, ty) = coord(y, sy, src.height);
-        let (r0, r1) = (&src.data[y0 * src.width * cn..], &src.data[y1 * src.width * cn..]);
-        for (x, &(x0, x1, tx)) in xs.iter().enumerate() {
+    let xs = table(src.width, dw);
+    let ys = table(src.height, dh);
+    let row = src.width * cn;
+    for (y, &(y0, y1, wy)) in ys.iter().enumerate() {
+        let (r0, r1) = (&src.data[y0 * row..][..row], &src.data[y1 * row..][..row]);
+        let (cy0, cy1) = (256 - wy, wy);
+        for (x, &(x0, x1, wx)) in xs.iter().enumerate() {
+            let (cx0, cx1) = (256 - wx, wx);
             for c in 0..cn {
-                let a = r0[x0 * cn + c] as f32 * (1.0 - tx) + r0[x1 * cn + c] as f32 * tx;
-                let b = r1[x0 * cn + c] as f32 * (1.0 - tx) + r1[x1 * cn + c] as f32 * tx;
-                out[(y * dw + x) * cn + c] = (a * (1.0 - ty) + b * ty).round().clamp(0.0, 255.0) as u8;
+                let top = r0[x0 * cn + c] as u32 * cx0 + r0[x1 * cn + c] as u32 * cx1;
+                let bottom = r1[x0 * cn + c] as u32 * cx0 + r1[x1 * cn + c] as u32 * cx1;
+                out[(y * dw + x) * cn + c] = ((top * cy0 + bottom * cy1 + (1 << 15)) >> 16).min(255) as u8;
             }
         }
     }

@@ -134,3 +134,32 @@ fn window_scores_equal_opencv_detect_at_one_scale() {
     );
     assert!(worst < 1e-4, "{worst}");
 }
+
+#[test]
+fn pyramid_resize_equals_opencv_inter_linear_exact() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/opencv");
+    let scene = image::open(format!("{dir}/scene.png")).unwrap().to_rgb8();
+    let view = ImageView {
+        width: 320,
+        height: 256,
+        channels: 3,
+        data: scene.as_raw(),
+    };
+    for (w, h) in [(305, 244), (227, 182)] {
+        let theirs = image::open(format!("{dir}/scene_{w}x{h}.png")).unwrap().to_rgb8();
+        let mut ours = Vec::new();
+        detector::multiscale::resize_bilinear(&view, w, h, &mut ours);
+        let differ = ours.iter().zip(theirs.as_raw()).filter(|(a, b)| a != b).count();
+        let worst = ours
+            .iter()
+            .zip(theirs.as_raw())
+            .map(|(a, b)| (*a as i32 - *b as i32).abs())
+            .max()
+            .unwrap();
+        eprintln!(
+            "{w}x{h}: {differ} of {} values differ from OpenCV (largest by {worst})",
+            ours.len()
+        );
+        assert_eq!(differ, 0);
+    }
+}

@@ -51,5 +51,10 @@ detect = {"image": "scene.png", "source": "S2.L1 View_001 frame 150, x 200-520, 
           "scores": [float(f"{w:.7g}") for w in np.asarray(weights).ravel()]}
 (out / "hog_detect.json").write_text(json.dumps(detect) + "\n")
 print(f"{len(detect['scores'])} window scores, max {max(detect['scores']):.3f}")
+# The pyramid's resize (INTER_LINEAR_EXACT) of the scene at two of detectMultiScale's scales.
+for scale in (1.05, 1.05**7):
+    size = (round(crop.shape[1] / scale), round(crop.shape[0] / scale))
+    small = cv2.resize(crop, size, interpolation=cv2.INTER_LINEAR_EXACT)
+    cv2.imwrite(str(out / f"scene_{size[0]}x{size[1]}.png"), small)
 (out / "hog_compute.json").write_text(json.dumps({"opencv": cv2.__version__, "cases": cases}) + "\n")
 print(f"wrote {len(cases)} windows to {out} (OpenCV {cv2.__version__})")
