@@ -23,6 +23,33 @@ fn run(pipeline: &std::path::Path, out: &std::path::Path, prefix: &str, extra: &
     crowdtrack(&args)
 }
 
+/// Starts a 40-frame, 3-view run at 10 fps in the background and returns once all 8 stage
+/// processes are up (frames are flowing), for tests that interrupt a run.
+fn start_paced_run(dir: &std::path::Path, prefix: &str, stderr: std::process::Stdio) -> std::process::Child {
+    let seq = generate_sequence(dir, 40);
+    let pipeline = write_pipeline(dir, &seq.manifest, "");
+    let out = dir.join("out");
+    let child = Command::new(env!("CARGO_BIN_EXE_crowdtrack"))
+        .args([
+            "run",
+            pipeline.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--prefix",
+            prefix,
+            "--fps",
+            "10",
+        ])
+        .stderr(stderr)
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while processes_of(prefix).len() < 8 && start.elapsed() < Duration::from_secs(20) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    child
+}
+
 fn assert_clean(prefix: &str) {
     assert_eq!(
         leftovers(prefix),
@@ -296,29 +323,8 @@ fn parallel_runs_never_collide() {
 #[test]
 fn ctrl_c_stops_every_stage_cleanly() {
     let dir = tempfile::tempdir().unwrap();
-    let seq = generate_sequence(dir.path(), 40);
-    let pipeline = write_pipeline(dir.path(), &seq.manifest, "");
     let prefix = unique_prefix("sigint");
-    let out = dir.path().join("out");
-    let child = Command::new(env!("CARGO_BIN_EXE_crowdtrack"))
-        .args([
-            "run",
-            pipeline.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--prefix",
-            &prefix,
-            "--fps",
-            "10",
-        ])
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    // Wait until frames flow (the trackers' logs exist and the run is playing), then Ctrl-C.
-    let start = std::time::Instant::now();
-    while processes_of(&prefix).len() < 8 && start.elapsed() < Duration::from_secs(20) {
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    let child = start_paced_run(dir.path(), &prefix, std::process::Stdio::piped());
     std::thread::sleep(Duration::from_millis(800));
     // SAFETY: signalling our own child.
     unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
@@ -332,27 +338,8 @@ fn ctrl_c_stops_every_stage_cleanly() {
 #[test]
 fn stages_notice_a_dead_launcher_and_exit() {
     let dir = tempfile::tempdir().unwrap();
-    let seq = generate_sequence(dir.path(), 40);
-    let pipeline = write_pipeline(dir.path(), &seq.manifest, "");
     let prefix = unique_prefix("orphans");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_crowdtrack"))
-        .args([
-            "run",
-            pipeline.to_str().unwrap(),
-            "--out",
-            dir.path().join("out").to_str().unwrap(),
-            "--prefix",
-            &prefix,
-            "--fps",
-            "10",
-        ])
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let start = std::time::Instant::now();
-    while processes_of(&prefix).len() < 8 && start.elapsed() < Duration::from_secs(20) {
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    let mut child = start_paced_run(dir.path(), &prefix, std::process::Stdio::null());
     std::thread::sleep(Duration::from_millis(500));
     child.kill().unwrap(); // SIGKILL: the launcher cannot clean up
     child.wait().unwrap();

@@ -87,22 +87,27 @@ impl History {
     }
 
     /// Velocities (m/s) between consecutive positions, newest last.
-    fn velocities(&self, fps: f64) -> impl Iterator<Item = Vec2> + '_ {
-        self.positions
-            .windows(2)
-            .map(move |w| (w[1].1 - w[0].1) * (fps as f32 / (w[1].0 - w[0].0).max(1) as f32))
+    fn velocity_between(a: (u32, Vec2), b: (u32, Vec2), fps: f64) -> Vec2 {
+        (b.1 - a.1) * (fps as f32 / (b.0 - a.0).max(1) as f32)
     }
 
     /// The current velocity (m/s), zero with a single position.
     pub fn velocity(&self, fps: f64) -> Vec2 {
-        self.velocities(fps).last().unwrap_or(Vec2::ZERO)
+        match self.positions[..] {
+            [.., a, b] => Self::velocity_between(a, b, fps),
+            _ => Vec2::ZERO,
+        }
     }
 
     /// Accelerations (change of velocity per frame, m/s), most recent first.
     pub fn accelerations(&self, fps: f64, out: &mut Vec<Vec2>) {
         out.clear();
-        let v: Vec<Vec2> = self.velocities(fps).collect();
-        out.extend(v.windows(2).rev().map(|w| w[1] - w[0]));
+        out.extend(
+            self.positions
+                .windows(3)
+                .rev()
+                .map(|w| Self::velocity_between(w[1], w[2], fps) - Self::velocity_between(w[0], w[1], fps)),
+        );
     }
 }
 

@@ -7,9 +7,7 @@ use crowd_sim::orca::Vec2;
 use crowd_sim::sampling::{Prediction, SamplingConfig};
 use crowdtrack_shared::messages::{GroundSample, Stamps, monotonic_ns};
 use crowdtrack_shared::sequence::SequenceManifest;
-use crowdtrack_shared::transport::{
-    Flow, SamplesStream, StageArgs, StageRuntime, StopReason, StreamKind, TracksStream,
-};
+use crowdtrack_shared::transport::{Flow, SamplesStream, StageArgs, StageRuntime, StreamKind, TracksStream};
 
 #[derive(Debug, clap::Args)]
 pub struct StageCli {
@@ -103,12 +101,5 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
         }
         Ok(Flow::Continue)
     });
-    match outcome {
-        Ok(StopReason::Finished) => Ok(rt.finish(handled, tracks.lost())?),
-        Ok(StopReason::Terminated) => Ok(()),
-        Err(e) => {
-            rt.fail();
-            Err(anyhow::anyhow!("{}: {e}", cli.stage.stage_name))
-        }
-    }
+    Ok(rt.conclude(outcome, handled, tracks.lost())?)
 }

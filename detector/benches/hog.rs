@@ -47,19 +47,6 @@ fn bench(c: &mut Criterion) {
             }
         })
     });
-}
-
-fn shared(c: &mut Criterion) {
-    let hog = Hog::new(HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap());
-    let data = frame();
-    let img = ImageView {
-        width: 768,
-        height: 576,
-        channels: 3,
-        data: &data,
-    };
-    let mut grads = Gradients::default();
-    hog.gradients(&img, (0, 0), &mut grads);
     let mut grid = BlockGrid::default();
     c.bench_function("block grid 768x576 (every block once)", |b| {
         b.iter(|| hog.block_grid(&grads, &mut grid))
@@ -71,5 +58,5 @@ fn shared(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench, shared);
+criterion_group!(benches, bench);
 criterion_main!(benches);

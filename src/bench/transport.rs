@@ -12,11 +12,10 @@ use anyhow::{Context, anyhow, bail};
 use crowdtrack_shared::messages::{FrameHeader, PixelFormat, Stamps, monotonic_ns};
 use crowdtrack_shared::transport::{
     Flow, FramesStream, Inbox, Outbox, RunPrefix, ServiceSettings, StageArgs, StageRuntime, StreamKind, StreamServices,
-    TimingStream, TransportPlan, open_node,
+    TimingStream, TransportPlan, open_node, remove_run_files,
 };
 use serde::{Deserialize, Serialize};
 
-use crate::launcher::cleanup::remove_run_files;
 use crate::launcher::latency::Durations;
 
 #[derive(Debug, clap::Args)]

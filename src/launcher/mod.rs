@@ -1,7 +1,6 @@
 //! The launcher: pipeline files, stage processes, the run loop, cleanup and the latency report.
 
 mod children;
-pub mod cleanup;
 pub mod latency;
 mod pipeline;
 mod run;

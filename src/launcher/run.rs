@@ -13,14 +13,13 @@ use crowdtrack_shared::sequence::{SequenceManifest, decode_frame_into, frame_dim
 use crowdtrack_shared::transport::{
     ConfidenceStream, DetectionsStream, FeedbackStream, FramesStream, Header, Inbox, Outbox, ParticlesStream,
     RunPrefix, SamplesStream, ServiceSettings, StreamKind, StreamServices, TimingStream, TracksStream, TransportPlan,
-    open_node,
+    open_node, remove_run_files,
 };
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
 use serde::Serialize;
 
 use super::children::{StageProcess, describe_exit, stop_all};
-use super::cleanup::remove_run_files;
 use super::latency::{InstanceInfo, LatencyCollector, LatencyReport, table};
 use super::pipeline::{Pipeline, Placeholders, expand_command};
 
@@ -124,10 +123,19 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
             .map(|v| Inbox::<DetectionsStream>::open(&node, &prefix, Some(v as u16)))
             .collect::<Result<Vec<_>, _>>()?;
         let mut r = Run::start(
-            opts, &pipeline, &sequence, &manifest, &views, &sizes, &prefix, &instances, &node, &timing, &tracks,
+            opts,
+            &pipeline,
+            &sequence,
+            &manifest,
+            &views,
+            &sizes,
+            &prefix,
+            &instances,
+            &node,
+            &timing,
+            &tracks,
+            &detections,
         )?;
-        r.detections = &detections;
-        r.detection_rows = vec![Vec::new(); views.len()];
         let outcome = r.play(opts.fps);
         let summary = r.shutdown(outcome);
         drop((detections, tracks, timing, services));
@@ -253,6 +261,7 @@ impl<'a> Run<'a> {
         node: &'a Node<ipc::Service>,
         timing: &'a Inbox<TimingStream>,
         tracks: &'a Inbox<TracksStream>,
+        detections: &'a [Inbox<DetectionsStream>],
     ) -> anyhow::Result<Run<'a>> {
         let stall_timeout = Duration::from_secs_f64(pipeline.stall_timeout_s);
         let frames = sizes
@@ -292,8 +301,8 @@ impl<'a> Run<'a> {
             processes: Vec::new(),
             latency: LatencyCollector::new(info, monotonic_ns()),
             track_rows: Vec::new(),
-            detections: &[],
-            detection_rows: Vec::new(),
+            detections,
+            detection_rows: vec![Vec::new(); views.len()],
             done: vec![vec![false; instances.len()]; manifest.num_frames() as usize],
             ready: vec![false; instances.len()],
             finished: vec![false; instances.len()],

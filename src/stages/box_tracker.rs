@@ -79,5 +79,5 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         Ok(Flow::Continue)
     });
-    super::conclude(&rt, outcome, handled, detections.lost() + feedback.lost())
+    Ok(rt.conclude(outcome, handled, detections.lost() + feedback.lost())?)
 }

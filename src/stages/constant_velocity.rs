@@ -53,5 +53,5 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         Ok(Flow::Continue)
     });
-    super::conclude(&rt, outcome, handled, tracks.lost())
+    Ok(rt.conclude(outcome, handled, tracks.lost())?)
 }

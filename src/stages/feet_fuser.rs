@@ -54,6 +54,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut last_position: HashMap<u32, (f64, f64)> = HashMap::new();
     let mut feet: Vec<(u32, f64, f64)> = Vec::new();
     let mut fused: Vec<Track> = Vec::new();
+    let mut projected: Vec<Feedback> = Vec::new();
     let mut handled = 0u64;
     let mut listeners: Vec<_> = particles.iter().map(|p| p.listener()).collect();
     listeners.push(samples.listener());
@@ -149,22 +150,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let stamps = super::stamps(source_ns, received_ns, start);
             tracks.send(frame, fused.len(), stamps, |_, out| out.copy_from_slice(&fused))?;
             for (v, out) in feedback.iter().enumerate() {
-                let visible = || {
-                    fused
-                        .iter()
-                        .filter_map(|t| cameras[v].ground_to_pixel(&GroundPoint::new(t.x, t.y)).map(|p| (t, p)))
-                };
-                out.send(frame, visible().count(), stamps, |_, recs| {
-                    for (r, (t, p)) in recs.iter_mut().zip(visible()) {
-                        *r = Feedback {
-                            track_id: t.id,
-                            _reserved: 0,
-                            u: p.x,
-                            v: p.y,
-                            x: t.x,
-                            y: t.y,
-                        };
-                    }
+                // Project once into a reused buffer, then send what is visible in this view.
+                projected.clear();
+                projected.extend(fused.iter().filter_map(|t| {
+                    let p = cameras[v].ground_to_pixel(&GroundPoint::new(t.x, t.y))?;
+                    Some(Feedback {
+                        track_id: t.id,
+                        _reserved: 0,
+                        u: p.x,
+                        v: p.y,
+                        x: t.x,
+                        y: t.y,
+                    })
+                }));
+                out.send(frame, projected.len(), stamps, |_, recs| {
+                    recs.copy_from_slice(&projected)
                 })?;
             }
             rt.work(frame, start, monotonic_ns())?;
@@ -181,5 +181,5 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Ok(Flow::Continue)
     });
     let lost = particles.iter().map(|p| p.lost()).sum::<u64>() + samples.lost();
-    super::conclude(&rt, outcome, handled, lost)
+    Ok(rt.conclude(outcome, handled, lost)?)
 }

@@ -11,7 +11,6 @@ mod replay_detector;
 
 use clap::Subcommand;
 use crowdtrack_shared::messages::Stamps;
-use crowdtrack_shared::transport::{StageError, StageRuntime, StopReason};
 
 #[derive(Debug, Subcommand)]
 pub enum StageCommand {
@@ -31,23 +30,6 @@ pub fn run(cmd: StageCommand) -> anyhow::Result<()> {
         StageCommand::BoxTracker(a) => box_tracker::run(a),
         StageCommand::FeetFuser(a) => feet_fuser::run(a),
         StageCommand::ConstantVelocity(a) => constant_velocity::run(a),
-    }
-}
-
-/// Reports the outcome of a stage's run loop to the launcher: finished (with counts) or failed.
-fn conclude(
-    rt: &StageRuntime,
-    outcome: Result<StopReason, StageError>,
-    frames: u64,
-    dropped: u64,
-) -> anyhow::Result<()> {
-    match outcome {
-        Ok(StopReason::Finished) => Ok(rt.finish(frames, dropped)?),
-        Ok(StopReason::Terminated) => Ok(()),
-        Err(e) => {
-            rt.fail();
-            Err(anyhow::anyhow!("{}: {e}", rt.args().stage_name))
-        }
     }
 }
 

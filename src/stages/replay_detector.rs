@@ -121,5 +121,5 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         Ok(Flow::Continue)
     });
-    super::conclude(&rt, outcome, handled, frames.lost())
+    Ok(rt.conclude(outcome, handled, frames.lost())?)
 }

@@ -74,19 +74,10 @@ pub fn compute_new_velocity(world: &World, me: usize, pref_velocity: Vec2, s: &m
                 u = (combined_radius * inv_time_horizon - w_length) * unit_w;
             } else {
                 // Project on the legs.
-                let leg = (dist_sq - combined_radius_sq).sqrt();
                 direction = if det(relative_position, w) > 0.0 {
-                    // Left leg.
-                    Vec2::new(
-                        relative_position.x * leg - relative_position.y * combined_radius,
-                        relative_position.x * combined_radius + relative_position.y * leg,
-                    ) / dist_sq
+                    left_leg_dir(relative_position, dist_sq, combined_radius)
                 } else {
-                    // Right leg.
-                    -(Vec2::new(
-                        relative_position.x * leg + relative_position.y * combined_radius,
-                        -relative_position.x * combined_radius + relative_position.y * leg,
-                    ) / dist_sq)
+                    -right_leg_dir(relative_position, dist_sq, combined_radius)
                 };
                 let dot_product2 = relative_velocity.dot(direction);
                 u = dot_product2 * direction - relative_velocity;
@@ -119,6 +110,21 @@ pub fn compute_new_velocity(world: &World, me: usize, pref_velocity: Vec2, s: &m
         );
     }
     new_velocity
+}
+
+/// Direction of the left tangent from the origin to the disc of `radius` at `p`
+/// (`dist_sq = |p|^2`), as RVO2 writes it.
+#[inline]
+fn left_leg_dir(p: Vec2, dist_sq: f32, radius: f32) -> Vec2 {
+    let leg = (dist_sq - radius * radius).sqrt();
+    Vec2::new(p.x * leg - p.y * radius, p.x * radius + p.y * leg) / dist_sq
+}
+
+/// Direction of the right tangent (see [`left_leg_dir`]).
+#[inline]
+fn right_leg_dir(p: Vec2, dist_sq: f32, radius: f32) -> Vec2 {
+    let leg = (dist_sq - radius * radius).sqrt();
+    Vec2::new(p.x * leg + p.y * radius, -p.x * radius + p.y * leg) / dist_sq
 }
 
 fn compute_neighbors(world: &World, me: usize, s: &mut Scratch) {
@@ -232,47 +238,25 @@ fn obstacle_lines(world: &World, me: usize, s: &mut Scratch) {
                 continue;
             }
             o2 = o1;
-            let leg1 = (dist_sq1 - radius_sq).sqrt();
-            left_leg = Vec2::new(
-                relative_position1.x * leg1 - relative_position1.y * radius,
-                relative_position1.x * radius + relative_position1.y * leg1,
-            ) / dist_sq1;
-            right_leg = Vec2::new(
-                relative_position1.x * leg1 + relative_position1.y * radius,
-                -relative_position1.x * radius + relative_position1.y * leg1,
-            ) / dist_sq1;
+            left_leg = left_leg_dir(relative_position1, dist_sq1, radius);
+            right_leg = right_leg_dir(relative_position1, dist_sq1, radius);
         } else if s_ > 1.0 && dist_sq_line <= radius_sq {
             // The right vertex defines the velocity obstacle.
             if !obs[o2].convex {
                 continue;
             }
             o1 = o2;
-            let leg2 = (dist_sq2 - radius_sq).sqrt();
-            left_leg = Vec2::new(
-                relative_position2.x * leg2 - relative_position2.y * radius,
-                relative_position2.x * radius + relative_position2.y * leg2,
-            ) / dist_sq2;
-            right_leg = Vec2::new(
-                relative_position2.x * leg2 + relative_position2.y * radius,
-                -relative_position2.x * radius + relative_position2.y * leg2,
-            ) / dist_sq2;
+            left_leg = left_leg_dir(relative_position2, dist_sq2, radius);
+            right_leg = right_leg_dir(relative_position2, dist_sq2, radius);
         } else {
             // The usual situation.
             left_leg = if obs[o1].convex {
-                let leg1 = (dist_sq1 - radius_sq).sqrt();
-                Vec2::new(
-                    relative_position1.x * leg1 - relative_position1.y * radius,
-                    relative_position1.x * radius + relative_position1.y * leg1,
-                ) / dist_sq1
+                left_leg_dir(relative_position1, dist_sq1, radius)
             } else {
                 -obs[o1].unit_dir
             };
             right_leg = if obs[o2].convex {
-                let leg2 = (dist_sq2 - radius_sq).sqrt();
-                Vec2::new(
-                    relative_position2.x * leg2 + relative_position2.y * radius,
-                    -relative_position2.x * radius + relative_position2.y * leg2,
-                ) / dist_sq2
+                right_leg_dir(relative_position2, dist_sq2, radius)
             } else {
                 obs[o1].unit_dir
             };

@@ -228,6 +228,25 @@ impl StageRuntime {
         let _ = self.record(TimingKind::Failed, Self::at(0, now, now));
     }
 
+    /// Reports how [`Self::run`] ended: `Finished` (with frames handled and inputs lost) after a
+    /// clean finish, nothing after SIGTERM/SIGINT, `Failed` after an error, which is returned
+    /// prefixed with the stage's name.
+    pub fn conclude(
+        &self,
+        outcome: Result<StopReason, StageError>,
+        frames: u64,
+        dropped: u64,
+    ) -> Result<(), StageError> {
+        match outcome {
+            Ok(StopReason::Finished) => self.finish(frames, dropped),
+            Ok(StopReason::Terminated) => Ok(()),
+            Err(e) => {
+                self.fail();
+                Err(StageError::stage(format!("{}: {e}", self.args.stage_name)))
+            }
+        }
+    }
+
     /// Blocks until input arrives on one of `listeners` or the tick passes, and calls
     /// `handler` for each; returns when it says [`Flow::Finish`], on SIGTERM/SIGINT, or with an
     /// error when a peer of this run died or the launcher is gone.
