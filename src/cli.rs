@@ -64,6 +64,10 @@ pub struct RunArgs {
     /// Service prefix for this run (default: unique per run).
     #[arg(long)]
     pub prefix: Option<String>,
+    /// Hold /dev/cpu_dma_latency at 0 us for the run (needs root): idle cores poll instead of
+    /// sleeping, which cuts each stage's wake-up latency on machines with deep idle states.
+    #[arg(long)]
+    pub low_latency: bool,
     /// Print the run summary as JSON.
     #[arg(long)]
     pub json: bool,

@@ -3,6 +3,7 @@
 mod bench;
 mod cli;
 mod commands;
+mod cpu_latency;
 mod launcher;
 mod report;
 mod stages;

@@ -41,6 +41,11 @@ pub struct TransportArgs {
     /// Service prefix (default: unique per run).
     #[arg(long)]
     pub prefix: Option<String>,
+    /// Let idle CPUs sleep deeply during the measurement. By default the benchmark holds
+    /// /dev/cpu_dma_latency at 0 us (as cyclictest does) when it may, so wake-ups are not
+    /// dominated by idle-state exits; `cpu_idle_held` in the report says whether it did.
+    #[arg(long)]
+    pub allow_deep_idle: bool,
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -85,6 +90,8 @@ pub struct TransportReport {
     pub frame_over_small_p50: f64,
     /// socket frame p50 / shared-memory frame p50.
     pub socket_over_shm_p50: f64,
+    /// Whether /dev/cpu_dma_latency was held at 0 us (idle CPUs polled) during the run.
+    pub cpu_idle_held: bool,
 }
 
 const SMALL_BYTES: usize = 64;
@@ -101,13 +108,20 @@ pub fn run(args: &TransportArgs) -> anyhow::Result<TransportReport> {
     };
     let dir = std::env::temp_dir().join(format!("crowdtrack-bench-{prefix}"));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let result = bench(args, &prefix, &dir);
+    let hold = crate::cpu_latency::hold_if(!args.allow_deep_idle);
+    let result = bench(args, &prefix, &dir, hold.is_some());
+    drop(hold);
     let _ = std::fs::remove_dir_all(&dir);
     remove_run_files(&prefix);
     result
 }
 
-fn bench(args: &TransportArgs, prefix: &RunPrefix, dir: &std::path::Path) -> anyhow::Result<TransportReport> {
+fn bench(
+    args: &TransportArgs,
+    prefix: &RunPrefix,
+    dir: &std::path::Path,
+    cpu_idle_held: bool,
+) -> anyhow::Result<TransportReport> {
     let frame_bytes = args.width as usize * args.height as usize * 3;
     let node = open_node(prefix, "bench")?;
     let plan = |bytes| TransportPlan {
@@ -246,6 +260,7 @@ fn bench(args: &TransportArgs, prefix: &RunPrefix, dir: &std::path::Path) -> any
         socket_frame_p99_us: r.socket_frame_p99_us,
         frame_over_small_p50: r.frame_p50_us / r.small_p50_us,
         socket_over_shm_p50: r.socket_frame_p50_us / r.frame_p50_us,
+        cpu_idle_held,
     })
 }
 

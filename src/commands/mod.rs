@@ -28,6 +28,7 @@ fn run_pipeline(args: &crate::cli::RunArgs) -> anyhow::Result<()> {
         sequence: args.sequence.clone(),
         prefix: args.prefix.clone(),
         json: args.json,
+        hold_cpu_awake: args.low_latency,
     })?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
@@ -84,6 +85,15 @@ fn bench_transport(args: &crate::bench::transport::TransportArgs) -> anyhow::Res
         (
             "socket p50 / shared-memory p50",
             format!("{:.1}x", r.socket_over_shm_p50),
+        ),
+        (
+            "idle CPUs",
+            if r.cpu_idle_held {
+                "polling (/dev/cpu_dma_latency held at 0 us)"
+            } else {
+                "may sleep deeply"
+            }
+            .to_string(),
         ),
     ];
     println!("{}", crate::report::two_columns(&rows));

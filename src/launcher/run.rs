@@ -32,6 +32,8 @@ pub struct RunOptions {
     pub sequence: Option<PathBuf>,
     pub prefix: Option<String>,
     pub json: bool,
+    /// Hold idle CPUs out of deep sleep for the run (`--low-latency`).
+    pub hold_cpu_awake: bool,
 }
 
 /// What the run did, printed at the end and written as `DIR/run.json`.
@@ -60,6 +62,7 @@ struct Instance {
 /// processes and shared memory are gone when this returns, whatever happened.
 pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
     iceoryx2::prelude::set_log_level(LogLevel::Error);
+    let _cpu_awake = crate::cpu_latency::hold_if(opts.hold_cpu_awake);
     let pipeline = Pipeline::load(&opts.pipeline)?;
     let sequence = opts.sequence.clone().or(pipeline.sequence.clone()).with_context(|| {
         format!(
