@@ -6,6 +6,7 @@
 use std::path::PathBuf;
 use std::time::Duration;
 
+use iceoryx2::node::NodeView;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
@@ -317,10 +318,35 @@ impl StageRuntime {
         if unsafe { libc::getppid() } != self.launcher_pid {
             return Err(StageError::LauncherGone(self.launcher_pid));
         }
-        let cleaned = self.node.try_cleanup_dead_nodes();
-        if cleaned.cleanups > 0 || cleaned.failed_cleanups > 0 {
-            return Err(StageError::PeerDied(cleaned.cleanups + cleaned.failed_cleanups));
+        // A node looks dead to iceoryx2 from the moment its owner starts removing it on a normal
+        // exit (token gone, details not yet), so a node only counts as dead once its process is
+        // gone too; iceoryx2's own `try_cleanup_dead_nodes` cannot tell the two apart and made
+        // stages fail when a peer merely finished first. (Its `cleanups` count is also doubled.)
+        let mut died = 0u64;
+        let _ = Node::<ipc::Service>::list(self.node.config(), |state| {
+            if let NodeState::Dead(view) = state {
+                let exited = view
+                    .id()
+                    .pid::<ipc::Service>()
+                    .map(|pid| !process_exists(pid.value()))
+                    .unwrap_or(true);
+                if exited {
+                    died += 1;
+                    let _ = view.blocking_remove_stale_resources(Duration::ZERO);
+                }
+            }
+            CallbackProgression::Continue
+        });
+        if died > 0 {
+            return Err(StageError::PeerDied(died));
         }
         Ok(())
     }
+}
+
+/// Whether a process with this pid exists (a zombie still does until it is reaped).
+fn process_exists(pid: i32) -> bool {
+    // SAFETY: kill with signal 0 only checks for existence and permission.
+    let r = unsafe { libc::kill(pid, 0) };
+    r == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM)
 }
