@@ -4,6 +4,8 @@
 //! the two nearest of `nbins` bins, a Gaussian block window, bilinear spreading over the cells
 //! of a block, and L2-Hys normalisation. Layouts follow OpenCV: cells and blocks column-major.
 
+use multiversion::multiversion;
+
 use crate::model::HogModel;
 
 /// An 8-bit image: `channels` = 1 (grey) or 3 (RGB), rows packed.
@@ -38,8 +40,7 @@ struct PixData {
 
 /// A HOG descriptor for one model's geometry, with its lookup tables.
 pub struct Hog {
-    model: HogModel,
-    lut: [f32; 256],
+    pub(crate) model: HogModel,
     /// Block pixels: `count1` touching one cell, then two, then four (OpenCV's order).
     pix: Vec<PixData>,
     counts: [usize; 3],
@@ -49,6 +50,7 @@ pub struct Hog {
 }
 
 /// OpenCV's `atan_f32` (the polynomial behind `fastAtan2`/`cartToPolar`), in degrees [0, 360).
+#[inline(always)]
 fn fast_atan_deg(y: f32, x: f32) -> f32 {
     const RAD2DEG: f32 = (180.0 / std::f64::consts::PI) as f32;
     let p1 = 0.999_787_841_279_480_7_f64 as f32 * RAD2DEG;
@@ -72,6 +74,184 @@ fn fast_atan_deg(y: f32, x: f32) -> f32 {
     a
 }
 
+/// One pixel's gradient from its [-1, 0, 1] differences: (magnitude split over two bins, bins).
+#[inline(always)]
+fn orientation(dx: f32, dy: f32, angle_scale: f32, nbins: i32) -> ([f32; 2], [u8; 2]) {
+    let deg2rad = (std::f64::consts::PI / 180.0) as f32;
+    let mag = (dx * dx + dy * dy).sqrt();
+    let mut angle = fast_atan_deg(dy, dx) * deg2rad * angle_scale - 0.5;
+    let hidx = angle.floor() as i32;
+    angle -= hidx as f32;
+    let h0 = if hidx < 0 {
+        hidx + nbins
+    } else if hidx >= nbins {
+        hidx - nbins
+    } else {
+        hidx
+    };
+    let h1 = if h0 + 1 < nbins { h0 + 1 } else { 0 };
+    ([mag * (1.0 - angle), mag * angle], [h0 as u8, h1 as u8])
+}
+
+/// The gradient of one row (see [`Hog::gradient_row`]): the rows are `channels` planes each;
+/// straight-line per pixel so that the
+/// compiler vectorises it, compiled for AVX2 and SSE4.1 and chosen at run time. Colour: the
+/// channel of largest magnitude, ties to the first looked at. OpenCV 4.14's SIMD path (columns
+/// below 4 * floor(width / 4)) looks at blue, green, red; its scalar tail at red, green, blue.
+/// Our pixels are RGB.
+#[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+#[allow(clippy::too_many_arguments)]
+fn gradient_row_kernel(
+    prev: &[f32],
+    cur: &[f32],
+    next: &[f32],
+    channels: usize,
+    angle_scale: f32,
+    nbins: i32,
+    weights: &mut [[f32; 2]],
+    bins: &mut [[u8; 2]],
+) {
+    let w = weights.len();
+    // Plane length: the padded width + 2, at least w + 2.
+    let n = cur.len() / channels;
+    let bins = &mut bins[..w];
+    if channels == 1 {
+        let (p, c, q) = (&prev[..n], &cur[..n], &next[..n]);
+        for x in 0..w {
+            (weights[x], bins[x]) = orientation(c[x + 2] - c[x], q[x + 1] - p[x + 1], angle_scale, nbins);
+        }
+        return;
+    }
+    fn plane(rows: &[f32], c: usize, n: usize) -> &[f32] {
+        &rows[c * n..(c + 1) * n]
+    }
+    let (p0, p1, p2) = (plane(prev, 0, n), plane(prev, 1, n), plane(prev, 2, n));
+    let (c0, c1, c2) = (plane(cur, 0, n), plane(cur, 1, n), plane(cur, 2, n));
+    let (q0, q1, q2) = (plane(next, 0, n), plane(next, 1, n), plane(next, 2, n));
+    let grad = |x: usize| {
+        [
+            (c0[x + 2] - c0[x], q0[x + 1] - p0[x + 1]),
+            (c1[x + 2] - c1[x], q1[x + 1] - p1[x + 1]),
+            (c2[x + 2] - c2[x], q2[x + 1] - p2[x + 1]),
+        ]
+    };
+    #[inline(always)]
+    fn pick(g: [(f32, f32); 3], order: [usize; 3]) -> (f32, f32) {
+        let (mut dx, mut dy) = g[order[0]];
+        let mut mag = dx * dx + dy * dy;
+        for c in [order[1], order[2]] {
+            let (gx, gy) = g[c];
+            let m = gx * gx + gy * gy;
+            let better = mag < m;
+            dx = if better { gx } else { dx };
+            dy = if better { gy } else { dy };
+            mag = if better { m } else { mag };
+        }
+        (dx, dy)
+    }
+    let simd_cols = w / 4 * 4;
+    for x in 0..simd_cols {
+        let (dx, dy) = pick(grad(x), [2, 1, 0]);
+        (weights[x], bins[x]) = orientation(dx, dy, angle_scale, nbins);
+    }
+    for x in simd_cols..w {
+        let (dx, dy) = pick(grad(x), [0, 1, 2]);
+        (weights[x], bins[x]) = orientation(dx, dy, angle_scale, nbins);
+    }
+}
+
+/// Gamma-corrected rows of an image as planes (one per channel, each `padded width + 2` floats:
+/// one reflected pixel beyond the padding on either side), the three a gradient row needs kept
+/// in a ring so that each source row is converted once.
+#[derive(Default)]
+pub(crate) struct GammaRows {
+    buf: Vec<f32>,
+    /// Padded row index held by each slot.
+    held: [isize; 3],
+    pad: (usize, usize),
+    len: usize,
+}
+
+impl GammaRows {
+    /// Prepares for `img` padded by `pad`.
+    pub(crate) fn start(&mut self, img: &ImageView, pad: (usize, usize)) {
+        self.pad = pad;
+        self.len = img.channels * (img.width + 2 * pad.0 + 2);
+        self.buf.resize(3 * self.len, 0.0);
+        self.held = [isize::MIN; 3];
+    }
+
+    /// The planes of padded rows `y - 1`, `y`, `y + 1`.
+    pub(crate) fn around(&mut self, hog: &Hog, img: &ImageView, y: usize) -> [&[f32]; 3] {
+        let y = y as isize;
+        for yy in y - 1..=y + 1 {
+            let slot = yy.rem_euclid(3) as usize;
+            if self.held[slot] != yy {
+                let src = reflect101(yy - self.pad.1 as isize, img.height);
+                let out = &mut self.buf[slot * self.len..][..self.len];
+                fill_planes(hog, img, src, self.pad.0, out);
+                self.held[slot] = yy;
+            }
+        }
+        let row = |yy: isize| &self.buf[yy.rem_euclid(3) as usize * self.len..][..self.len];
+        [row(y - 1), row(y), row(y + 1)]
+    }
+}
+
+/// Source row `src` of `img` as gamma-corrected planes padded by `pad` (reflect-101).
+fn fill_planes(hog: &Hog, img: &ImageView, src: usize, pad: usize, out: &mut [f32]) {
+    let (w, cn) = (img.width, img.channels);
+    let n = w + 2 * pad + 2;
+    let row = &img.data[src * w * cn..][..w * cn];
+    let gamma = hog.model.gamma_correction;
+    for (c, plane) in out.chunks_exact_mut(n).enumerate().take(cn) {
+        let inner = &mut plane[pad + 1..pad + 1 + w];
+        if gamma {
+            // Equal to OpenCV's table of sqrt(0..255): the same correctly rounded square roots.
+            for (o, px) in inner.iter_mut().zip(row.chunks_exact(cn)) {
+                *o = (px[c] as f32).sqrt();
+            }
+        } else {
+            for (o, px) in inner.iter_mut().zip(row.chunks_exact(cn)) {
+                *o = px[c] as f32;
+            }
+        }
+        for xi in (0..pad + 1).chain(pad + 1 + w..n) {
+            plane[xi] = plane[reflect101(xi as isize - 1 - pad as isize, w) + pad + 1];
+        }
+    }
+}
+
+/// A dot product with eight independent lanes of accumulation (so that it vectorises), compiled
+/// for AVX2 and SSE4.1 and chosen at run time.
+#[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+pub(crate) fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut lanes = [0.0f32; 8];
+    let (ac, bc) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f32 = ac.remainder().iter().zip(bc.remainder()).map(|(x, y)| x * y).sum();
+    for (x, y) in ac.zip(bc) {
+        for k in 0..8 {
+            lanes[k] += x[k] * y[k];
+        }
+    }
+    lanes.iter().sum::<f32>() + tail
+}
+
+/// L2-Hys block normalisation as OpenCV does it: L2 with `0.1 * len` regulariser, clip, L2 again.
+pub(crate) fn l2_hys(hist: &mut [f32], thresh: f32) {
+    let sum: f32 = hist.iter().map(|v| v * v).sum();
+    let scale = 1.0 / (sum.sqrt() + hist.len() as f32 * 0.1);
+    let mut sum2 = 0.0f32;
+    for v in hist.iter_mut() {
+        *v = (*v * scale).min(thresh);
+        sum2 += *v * *v;
+    }
+    let scale = 1.0 / (sum2.sqrt() + 1e-3);
+    hist.iter_mut().for_each(|v| *v *= scale);
+}
+
 /// OpenCV's `borderInterpolate` with BORDER_REFLECT_101.
 fn reflect101(p: isize, len: usize) -> usize {
     let len = len as isize;
@@ -87,14 +267,6 @@ fn reflect101(p: isize, len: usize) -> usize {
 
 impl Hog {
     pub fn new(model: HogModel) -> Hog {
-        let mut lut = [0f32; 256];
-        for (i, v) in lut.iter_mut().enumerate() {
-            *v = if model.gamma_correction {
-                (i as f32).sqrt()
-            } else {
-                i as f32
-            };
-        }
         let (bw, bh) = (model.block_size.0 as usize, model.block_size.1 as usize);
         let (cw, ch) = (model.cell_size.0 as usize, model.cell_size.1 as usize);
         let (ncx, ncy) = (bw / cw, bh / ch);
@@ -180,7 +352,6 @@ impl Hog {
         }
         Hog {
             model,
-            lut,
             pix,
             counts,
             block_hist_len,
@@ -204,66 +375,41 @@ impl Hog {
         out.height = h;
         out.weights.resize(w * h, [0.0; 2]);
         out.bins.resize(w * h, [0; 2]);
+        let mut rows = GammaRows::default();
+        rows.start(img, pad);
+        for y in 0..h {
+            let [prev, cur, next] = rows.around(self, img, y);
+            self.gradient_row(
+                prev,
+                cur,
+                next,
+                img.channels,
+                &mut out.weights[y * w..][..w],
+                &mut out.bins[y * w..][..w],
+            );
+        }
+    }
+
+    /// Gradient of the first `weights.len()` pixels of one padded row from the gamma-corrected
+    /// planes of the rows above, at and below it (see [`GammaRows`]): magnitude split over two
+    /// bins, and the bins.
+    pub(crate) fn gradient_row(
+        &self,
+        prev: &[f32],
+        cur: &[f32],
+        next: &[f32],
+        channels: usize,
+        weights: &mut [[f32; 2]],
+        bins: &mut [[u8; 2]],
+    ) {
         let nbins = self.model.nbins as i32;
         let angle_scale = if self.model.signed_gradient {
             (nbins as f64 / (2.0 * std::f64::consts::PI)) as f32
         } else {
             (nbins as f64 / std::f64::consts::PI) as f32
         };
-        let deg2rad = (std::f64::consts::PI / 180.0) as f32;
-        let xmap: Vec<usize> = (-1..=w as isize)
-            .map(|x| reflect101(x - pad.0 as isize, img.width))
-            .collect();
-        let lut = &self.lut;
-        let cn = img.channels;
-        let stride = img.width * cn;
-        let simd_cols = w / 4 * 4;
-        for y in 0..h {
-            let row = |yy: isize| &img.data[reflect101(yy - pad.1 as isize, img.height) * stride..][..stride];
-            let (cur, prev, next) = (row(y as isize), row(y as isize - 1), row(y as isize + 1));
-            for x in 0..w {
-                let (xl, xc, xr) = (xmap[x], xmap[x + 1], xmap[x + 2]);
-                let (dx, dy) = if cn == 1 {
-                    (
-                        lut[cur[xr] as usize] - lut[cur[xl] as usize],
-                        lut[next[xc] as usize] - lut[prev[xc] as usize],
-                    )
-                } else {
-                    // The channel of largest magnitude, ties to the first looked at. OpenCV 4.14's
-                    // SIMD path (columns below 4 * floor(width / 4)) looks at blue, green, red;
-                    // its scalar tail at red, green, blue. Our pixels are RGB.
-                    let grad = |c: usize| {
-                        let dx = lut[cur[xr * 3 + c] as usize] - lut[cur[xl * 3 + c] as usize];
-                        let dy = lut[next[xc * 3 + c] as usize] - lut[prev[xc * 3 + c] as usize];
-                        (dx, dy, dx * dx + dy * dy)
-                    };
-                    let order = if x < simd_cols { [2, 1, 0] } else { [0, 1, 2] };
-                    let (mut dx0, mut dy0, mut mag0) = grad(order[0]);
-                    for c in [order[1], order[2]] {
-                        let (dx, dy, mag) = grad(c);
-                        if mag0 < mag {
-                            (dx0, dy0, mag0) = (dx, dy, mag);
-                        }
-                    }
-                    (dx0, dy0)
-                };
-                let mag = (dx * dx + dy * dy).sqrt();
-                let mut angle = fast_atan_deg(dy, dx) * deg2rad * angle_scale - 0.5;
-                let mut hidx = angle.floor() as i32;
-                angle -= hidx as f32;
-                let k = y * w + x;
-                out.weights[k] = [mag * (1.0 - angle), mag * angle];
-                if hidx < 0 {
-                    hidx += nbins;
-                } else if hidx >= nbins {
-                    hidx -= nbins;
-                }
-                let h1 = if hidx + 1 < nbins { hidx + 1 } else { 0 };
-                out.bins[k] = [hidx as u8, h1 as u8];
-            }
-        }
+        gradient_row_kernel(prev, cur, next, channels, angle_scale, nbins, weights, bins);
     }
-
     /// The normalised histogram of the block whose top-left is (`x`, `y`) in `grads`.
     fn block(&self, grads: &Gradients, x: usize, y: usize, hist: &mut [f32]) {
         hist.fill(0.0);
@@ -285,17 +431,7 @@ impl Hog {
                 h[b[1] as usize] += a[1] * w;
             }
         }
-        // L2-Hys.
-        let sum: f32 = hist.iter().map(|v| v * v).sum();
-        let scale = 1.0 / (sum.sqrt() + hist.len() as f32 * 0.1);
-        let thresh = self.model.l2_hys_threshold as f32;
-        let mut sum2 = 0.0f32;
-        for v in hist.iter_mut() {
-            *v = (*v * scale).min(thresh);
-            sum2 += *v * *v;
-        }
-        let scale = 1.0 / (sum2.sqrt() + 1e-3);
-        hist.iter_mut().for_each(|v| *v *= scale);
+        l2_hys(hist, self.model.l2_hys_threshold as f32);
     }
 
     /// The descriptor of the window whose top-left is (`x`, `y`) in `grads`.
@@ -306,33 +442,38 @@ impl Hog {
     }
 
     /// Every block histogram of `grads` on the block-stride grid, computed once and shared by
-    /// all windows (a window is a gather of its blocks; see [`BlockGrid::window`]).
+    /// all windows (a window is a gather of its blocks; see [`BlockGrid::window`]). This is the
+    /// reference path, block by block in OpenCV's order; detection uses the faster
+    /// [`Hog::image_block_grid`], equal to it within float rounding.
     pub fn block_grid(&self, grads: &Gradients, grid: &mut BlockGrid) {
         let (bw, bh) = (self.model.block_size.0 as usize, self.model.block_size.1 as usize);
         let (sx, sy) = (self.model.block_stride.0 as usize, self.model.block_stride.1 as usize);
-        grid.cols = if grads.width >= bw {
-            (grads.width - bw) / sx + 1
-        } else {
-            0
-        };
-        grid.rows = if grads.height >= bh {
-            (grads.height - bh) / sy + 1
-        } else {
-            0
-        };
-        grid.block_len = self.block_hist_len;
-        grid.stride = (sx, sy);
-        grid.hist.resize(grid.cols * grid.rows * self.block_hist_len, 0.0);
+        grid.reset(
+            if grads.width >= bw {
+                (grads.width - bw) / sx + 1
+            } else {
+                0
+            },
+            if grads.height >= bh {
+                (grads.height - bh) / sy + 1
+            } else {
+                0
+            },
+            self.block_hist_len,
+            (sx, sy),
+        );
         let len = self.block_hist_len;
+        let rows = grid.rows;
         for (k, hist) in grid.hist.chunks_exact_mut(len).enumerate() {
-            let (bx, by) = (k % grid.cols, k / grid.cols);
+            let (bx, by) = (k / rows, k % rows);
             self.block(grads, bx * sx, by * sy, hist);
         }
     }
 
     /// The linear SVM's score of every window on a `win_stride` grid (a multiple of the block
     /// stride) over `grid`: `w . descriptor + bias`, row-major, into `scores`. Returns the grid
-    /// size (columns, rows).
+    /// size (columns, rows). Each window column of blocks is contiguous in the grid and in the
+    /// weights, so a score is a few long dot products.
     pub fn window_scores(&self, grid: &BlockGrid, win_stride: (usize, usize), scores: &mut Vec<f32>) -> (usize, usize) {
         let svm = &self.model.svm_detector;
         assert_eq!(svm.len(), self.descriptor_len() + 1, "the model has no SVM detector");
@@ -352,19 +493,17 @@ impl Hog {
             0
         };
         scores.clear();
+        scores.resize(cols * rows, 0.0);
         let bias = svm[svm.len() - 1];
-        let len = grid.block_len;
-        for r in 0..rows {
-            for c in 0..cols {
+        let column = nby * grid.block_len;
+        for (r, line) in scores.chunks_exact_mut(cols.max(1)).enumerate().take(rows) {
+            for (c, score) in line.iter_mut().enumerate() {
                 let mut s = 0.0f32;
                 for j in 0..nbx {
-                    for i in 0..nby {
-                        let block = grid.block(c * bpx + j, r * bpy + i);
-                        let w = &svm[(j * nby + i) * len..][..len];
-                        s += block.iter().zip(w).map(|(a, b)| a * b).sum::<f32>();
-                    }
+                    let start = ((c * bpx + j) * grid.rows + r * bpy) * grid.block_len;
+                    s += dot(&grid.hist[start..start + column], &svm[j * column..(j + 1) * column]);
                 }
-                scores.push(s + bias);
+                *score = s + bias;
             }
         }
         (cols, rows)
@@ -380,20 +519,35 @@ impl Hog {
     }
 }
 
-/// Normalised block histograms on the block-stride grid of one image (or pyramid level).
+/// Normalised block histograms on the block-stride grid of one image (or pyramid level),
+/// column-major like OpenCV's window descriptor, so that a window's column of blocks is one
+/// contiguous run.
 #[derive(Clone, Debug, Default)]
 pub struct BlockGrid {
     pub cols: usize,
     pub rows: usize,
-    block_len: usize,
-    stride: (usize, usize),
-    hist: Vec<f32>,
+    pub(crate) block_len: usize,
+    pub(crate) stride: (usize, usize),
+    pub(crate) hist: Vec<f32>,
 }
 
 impl BlockGrid {
+    pub(crate) fn reset(&mut self, cols: usize, rows: usize, block_len: usize, stride: (usize, usize)) {
+        self.cols = cols;
+        self.rows = rows;
+        self.block_len = block_len;
+        self.stride = stride;
+        self.hist.resize(cols * rows * block_len, 0.0);
+    }
+
     /// The histogram of the block in grid column `c`, row `r`.
     pub fn block(&self, c: usize, r: usize) -> &[f32] {
-        &self.hist[(r * self.cols + c) * self.block_len..][..self.block_len]
+        &self.hist[(c * self.rows + r) * self.block_len..][..self.block_len]
+    }
+
+    pub(crate) fn block_mut(&mut self, c: usize, r: usize) -> &mut [f32] {
+        let len = self.block_len;
+        &mut self.hist[(c * self.rows + r) * len..][..len]
     }
 
     /// The descriptor of the window whose top-left block is (`c`, `r`), gathered from the grid

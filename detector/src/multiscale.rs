@@ -3,7 +3,12 @@
 //! window on a `win_stride` grid scored by the linear SVM, hits above `hit_threshold` mapped back
 //! to the image, and the hits grouped as `groupRectangles` does.
 
-use crate::hog::{BlockGrid, Gradients, Hog, ImageView};
+use std::sync::Mutex;
+
+use rayon::prelude::*;
+
+use crate::dense::DenseScratch;
+use crate::hog::{BlockGrid, Hog, ImageView};
 
 /// A detection: box in image pixels (top-left, size) and its SVM score.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,13 +50,22 @@ fn cv_round(v: f64) -> i32 {
     v.round() as i32
 }
 
-/// Reusable buffers of a detector (no allocation per frame once warm).
+/// One worker thread's buffers for a pyramid level.
 #[derive(Default)]
-pub struct Workspace {
+struct LevelScratch {
     level: Vec<u8>,
-    grads: Gradients,
+    dense: DenseScratch,
     grid: BlockGrid,
     scores: Vec<f32>,
+}
+
+/// Reusable buffers of a detector (no allocation per frame once warm): one set per rayon
+/// worker, and each level's hits, concatenated in level order so that the result does not
+/// depend on the number of threads.
+#[derive(Default)]
+pub struct Workspace {
+    workers: Vec<Mutex<LevelScratch>>,
+    level_hits: Vec<Mutex<Vec<Detection>>>,
     hits: Vec<Detection>,
 }
 
@@ -113,7 +127,8 @@ pub fn level_scales(hog: &Hog, width: usize, height: usize, scale0: f64) -> Vec<
     scales
 }
 
-/// Detects people in `img`; grouped detections are appended to `out` (cleared first).
+/// Detects people in `img`; grouped detections are appended to `out` (cleared first). Levels
+/// run in parallel on the current rayon pool.
 pub fn detect_multi_scale(
     hog: &Hog,
     img: &ImageView,
@@ -122,48 +137,76 @@ pub fn detect_multi_scale(
     out: &mut Vec<Detection>,
 ) {
     out.clear();
+    let scales = level_scales(hog, img.width, img.height, params.scale0);
+    let workers = rayon::current_num_threads();
+    while ws.workers.len() < workers {
+        ws.workers.push(Mutex::default());
+    }
+    while ws.level_hits.len() < scales.len() {
+        ws.level_hits.push(Mutex::default());
+    }
+    let (workers, level_hits) = (&ws.workers, &ws.level_hits);
+    scales.par_iter().enumerate().for_each(|(l, &scale)| {
+        let worker = rayon::current_thread_index().unwrap_or(0) % workers.len();
+        let mut scratch = workers[worker].lock().unwrap_or_else(|e| e.into_inner());
+        let mut hits = level_hits[l].lock().unwrap_or_else(|e| e.into_inner());
+        hits.clear();
+        detect_level(hog, img, scale, params, &mut scratch, &mut hits);
+    });
     ws.hits.clear();
-    let (ww, wh) = (hog.model().win_size.0 as usize, hog.model().win_size.1 as usize);
-    for scale in level_scales(hog, img.width, img.height, params.scale0) {
-        let (w, h) = (
-            cv_round(img.width as f64 / scale) as usize,
-            cv_round(img.height as f64 / scale) as usize,
-        );
-        if w < ww || h < wh {
-            continue;
-        }
-        let level = if (w, h) == (img.width, img.height) {
-            *img
-        } else {
-            resize_bilinear(img, w, h, &mut ws.level);
-            ImageView {
-                width: w,
-                height: h,
-                channels: img.channels,
-                data: &ws.level,
-            }
-        };
-        hog.gradients(&level, (0, 0), &mut ws.grads);
-        hog.block_grid(&ws.grads, &mut ws.grid);
-        let (cols, _) = hog.window_scores(&ws.grid, params.win_stride, &mut ws.scores);
-        let (sw, sh) = (cv_round(ww as f64 * scale), cv_round(wh as f64 * scale));
-        for (k, &s) in ws.scores.iter().enumerate() {
-            if s >= params.hit_threshold {
-                let (x, y) = ((k % cols) * params.win_stride.0, (k / cols) * params.win_stride.1);
-                ws.hits.push(Detection {
-                    x: cv_round(x as f64 * scale),
-                    y: cv_round(y as f64 * scale),
-                    w: sw,
-                    h: sh,
-                    score: s,
-                });
-            }
-        }
+    for hits in &ws.level_hits[..scales.len()] {
+        ws.hits
+            .extend_from_slice(&hits.lock().unwrap_or_else(|e| e.into_inner()));
     }
     if params.group_threshold == 0 {
         out.extend_from_slice(&ws.hits);
     } else {
         group_rectangles(&ws.hits, params.group_threshold, params.eps, out);
+    }
+}
+
+/// The hits of one pyramid level, in image coordinates.
+fn detect_level(
+    hog: &Hog,
+    img: &ImageView,
+    scale: f64,
+    params: &MultiScaleParams,
+    s: &mut LevelScratch,
+    hits: &mut Vec<Detection>,
+) {
+    let (ww, wh) = (hog.model().win_size.0 as usize, hog.model().win_size.1 as usize);
+    let (w, h) = (
+        cv_round(img.width as f64 / scale) as usize,
+        cv_round(img.height as f64 / scale) as usize,
+    );
+    if w < ww || h < wh {
+        return;
+    }
+    let level = if (w, h) == (img.width, img.height) {
+        *img
+    } else {
+        resize_bilinear(img, w, h, &mut s.level);
+        ImageView {
+            width: w,
+            height: h,
+            channels: img.channels,
+            data: &s.level,
+        }
+    };
+    hog.image_block_grid(&level, (0, 0), &mut s.dense, &mut s.grid);
+    let (cols, _) = hog.window_scores(&s.grid, params.win_stride, &mut s.scores);
+    let (sw, sh) = (cv_round(ww as f64 * scale), cv_round(wh as f64 * scale));
+    for (k, &score) in s.scores.iter().enumerate() {
+        if score >= params.hit_threshold {
+            let (x, y) = ((k % cols) * params.win_stride.0, (k / cols) * params.win_stride.1);
+            hits.push(Detection {
+                x: cv_round(x as f64 * scale),
+                y: cv_round(y as f64 * scale),
+                w: sw,
+                h: sh,
+                score,
+            });
+        }
     }
 }
 

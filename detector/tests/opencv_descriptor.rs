@@ -99,6 +99,49 @@ fn shared_block_grid_gives_the_same_windows() {
 }
 
 #[test]
+fn streaming_block_pass_equals_the_block_by_block_reference() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/opencv");
+    let hog = Hog::new(HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap());
+    let img = image::open(format!("{dir}/scene.png")).unwrap().to_rgb8();
+    let grey = image::DynamicImage::ImageRgb8(img.clone()).to_luma8();
+    let mut scratch = detector::dense::DenseScratch::default();
+    let mut worst = 0.0f32;
+    // Colour and grey, with and without padding, and sizes that are not multiples of a cell.
+    for (data, channels) in [(img.as_raw(), 3), (grey.as_raw(), 1)] {
+        for (crop_w, pad) in [(img.width() as usize, (0, 0)), (203, (8, 8)), (150, (24, 16))] {
+            let (w, h) = (crop_w, img.height() as usize - 5);
+            let mut crop = Vec::new();
+            for y in 0..h {
+                crop.extend_from_slice(&data[y * img.width() as usize * channels..][..w * channels]);
+            }
+            let view = ImageView {
+                width: w,
+                height: h,
+                channels,
+                data: &crop,
+            };
+            let mut grads = detector::hog::Gradients::default();
+            hog.gradients(&view, pad, &mut grads);
+            let (mut reference, mut streamed) =
+                (detector::hog::BlockGrid::default(), detector::hog::BlockGrid::default());
+            hog.block_grid(&grads, &mut reference);
+            hog.image_block_grid(&view, pad, &mut scratch, &mut streamed);
+            assert_eq!((streamed.cols, streamed.rows), (reference.cols, reference.rows));
+            assert_eq!(reference.cols, (w + 2 * pad.0 - 16) / 8 + 1);
+            for c in 0..reference.cols {
+                for r in 0..reference.rows {
+                    for (a, b) in reference.block(c, r).iter().zip(streamed.block(c, r)) {
+                        worst = worst.max((a - b).abs());
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("largest difference between streamed and reference blocks: {worst:e}");
+    assert!(worst < 1e-5, "{worst}");
+}
+
+#[test]
 fn window_scores_equal_opencv_detect_at_one_scale() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/opencv");
     let fixture: serde_json::Value =
@@ -113,10 +156,9 @@ fn window_scores_equal_opencv_detect_at_one_scale() {
         channels: 3,
         data: img.as_raw(),
     };
-    let mut grads = detector::hog::Gradients::default();
-    hog.gradients(&view, (0, 0), &mut grads);
+    // The streaming block pass detection uses.
     let mut grid = detector::hog::BlockGrid::default();
-    hog.block_grid(&grads, &mut grid);
+    hog.image_block_grid(&view, (0, 0), &mut detector::dense::DenseScratch::default(), &mut grid);
     let mut scores = Vec::new();
     let (cols, rows) = hog.window_scores(&grid, (8, 8), &mut scores);
     let locations = fixture["locations"].as_array().unwrap();

@@ -1,0 +1,145 @@
+//! Every block histogram of an image (a pyramid level) in one streaming pass over its rows.
+//!
+//! With OpenCV's usual geometry (2x2 cells per block, block stride = cell size) the weight a
+//! pixel gives a cell of a block is separable: Gaussian window and bilinear cell weight are each
+//! a product of an x and a y factor. So each gradient row is first folded horizontally into
+//! per-block-column cell histograms (the only scatter, once per pixel and block column), then
+//! added with its y weights into the two block rows it belongs to (dense, vectorised). A block
+//! row is normalised as soon as its last pixel row is in. No full-image gradient buffer is kept.
+//! Results equal the block-by-block reference ([`Hog::block_grid`]) within float rounding.
+
+use multiversion::multiversion;
+
+use crate::hog::{BlockGrid, GammaRows, Gradients, Hog, ImageView, l2_hys};
+
+/// Reusable buffers of [`Hog::image_block_grid`].
+#[derive(Default)]
+pub struct DenseScratch {
+    rows: GammaRows,
+    weights: Vec<[f32; 2]>,
+    bins: Vec<[u8; 2]>,
+    /// Horizontal fold of the current row: per block column, per cell column, per bin.
+    fold: Vec<f32>,
+    /// Two block rows in progress: per slot, per cell row, then as `fold`.
+    acc: Vec<f32>,
+    /// The reference path's gradients, for geometries the separable pass does not cover.
+    grads: Gradients,
+}
+
+/// `y += a * x`, compiled for AVX2 and SSE4.1 and chosen at run time.
+#[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+fn axpy(y: &mut [f32], a: f32, x: &[f32]) {
+    for (y, x) in y.iter_mut().zip(x) {
+        *y += a * *x;
+    }
+}
+
+impl Hog {
+    /// Whether the block geometry is the separable one [`Hog::image_block_grid`] streams.
+    fn separable(&self) -> bool {
+        let m = &self.model;
+        m.block_size.0 == 2 * m.cell_size.0
+            && m.block_size.1 == 2 * m.cell_size.1
+            && m.block_stride == m.cell_size
+            && m.nbins as usize <= 255
+    }
+
+    /// One axis of the block weights: for each pixel offset in the block, the Gaussian window
+    /// factor times the bilinear weight of each of the two cells (OpenCV's `PixData` factored).
+    fn axis_weights(&self, block: usize, cell: usize) -> Vec<[f32; 2]> {
+        let sigma = self.model.effective_win_sigma() as f32;
+        let scale = 1.0 / (sigma * sigma * 2.0);
+        let half = block as f32 * 0.5;
+        (0..block)
+            .map(|j| {
+                let d = (j as f32 - half) * (j as f32 - half);
+                let g = (-d * scale).exp();
+                let pos = (j as f32 + 0.5) / cell as f32 - 0.5;
+                [0, 1].map(|c| g * (1.0 - (pos - c as f32).abs()).max(0.0))
+            })
+            .collect()
+    }
+
+    /// Every normalised block histogram of `img` padded by `pad` (reflect-101) on the block
+    /// stride grid, into `grid` (see the module notes).
+    pub fn image_block_grid(
+        &self,
+        img: &ImageView,
+        pad: (usize, usize),
+        scratch: &mut DenseScratch,
+        grid: &mut BlockGrid,
+    ) {
+        if !self.separable() {
+            self.gradients(img, pad, &mut scratch.grads);
+            self.block_grid(&scratch.grads, grid);
+            return;
+        }
+        let m = &self.model;
+        let (bw, bh) = (m.block_size.0 as usize, m.block_size.1 as usize);
+        let (cw, ch) = (m.cell_size.0 as usize, m.cell_size.1 as usize);
+        let nbins = m.nbins as usize;
+        let (w, h) = (img.width + 2 * pad.0, img.height + 2 * pad.1);
+        let cols = if w >= bw { (w - bw) / cw + 1 } else { 0 };
+        let rows = if h >= bh { (h - bh) / ch + 1 } else { 0 };
+        grid.reset(cols, rows, 4 * nbins, (cw, ch));
+        if cols == 0 || rows == 0 {
+            return;
+        }
+        let (used_w, used_h) = ((cols + 1) * cw, (rows + 1) * ch);
+        let (wx, wy) = (self.axis_weights(bw, cw), self.axis_weights(bh, ch));
+        let line = cols * 2 * nbins;
+        let s = scratch;
+        s.weights.resize(used_w, [0.0; 2]);
+        s.bins.resize(used_w, [0; 2]);
+        s.fold.resize(line, 0.0);
+        s.acc.clear();
+        s.acc.resize(4 * line, 0.0);
+        s.rows.start(img, pad);
+        let thresh = m.l2_hys_threshold as f32;
+        for y in 0..used_h {
+            let [prev, cur, next] = s.rows.around(self, img, y);
+            self.gradient_row(prev, cur, next, img.channels, &mut s.weights, &mut s.bins);
+            s.fold.fill(0.0);
+            for (b, fold) in s.fold.chunks_exact_mut(2 * nbins).enumerate() {
+                let x0 = b * cw;
+                for (j, f) in wx.iter().enumerate() {
+                    let ([m0, m1], [b0, b1]) = (s.weights[x0 + j], s.bins[x0 + j]);
+                    for (c, &fc) in f.iter().enumerate() {
+                        if fc != 0.0 {
+                            fold[c * nbins + b0 as usize] += m0 * fc;
+                            fold[c * nbins + b1 as usize] += m1 * fc;
+                        }
+                    }
+                }
+            }
+            // Pixel row y is row v of cell row t: row v of block row t, row ch + v of t - 1.
+            let (t, v) = (y / ch, y % ch);
+            for (r, i) in [(t, v), (t.wrapping_sub(1), ch + v)] {
+                if r >= rows {
+                    continue;
+                }
+                for (c, &f) in wy[i].iter().enumerate() {
+                    if f != 0.0 {
+                        axpy(&mut s.acc[((r % 2) * 2 + c) * line..][..line], f, &s.fold);
+                    }
+                }
+            }
+            if v == ch - 1 && t >= 1 {
+                // Block row t - 1 is complete: to OpenCV's cell order, normalise, reset its slot.
+                let r = t - 1;
+                let slot = &mut s.acc[(r % 2) * 2 * line..][..2 * line];
+                for b in 0..cols {
+                    let out = grid.block_mut(b, r);
+                    for cx in 0..2 {
+                        for cy in 0..2 {
+                            let src = &slot[cy * line + (b * 2 + cx) * nbins..][..nbins];
+                            out[(cx * 2 + cy) * nbins..][..nbins].copy_from_slice(src);
+                        }
+                    }
+                    l2_hys(out, thresh);
+                }
+                slot.fill(0.0);
+            }
+        }
+    }
+}
