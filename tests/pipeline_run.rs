@@ -424,3 +424,78 @@ fn the_crowd_sim_stage_fills_its_role_in_a_pipeline() {
     assert!(samples["latency"]["count"].as_u64().unwrap() >= 9, "{samples}");
     assert_clean(&prefix);
 }
+
+#[test]
+fn the_hog_detector_stage_detects_on_real_frames_in_shared_memory() {
+    // The first 8 real S2.L1 frames, through the detector stage (frames read in place in
+    // shared memory); its detections must equal `detector detect` on the same JPEG files.
+    let cached = crowdtrack_shared::data_paths::pets2009_s2l1_manifest();
+    assert!(
+        cached.exists(),
+        "{} is missing: run scripts/get-pets2009-s2l1.sh",
+        cached.display()
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(&cached)
+        .unwrap()
+        .replace("last_frame = 795", "last_frame = 8");
+    let manifest = dir.path().join("sequence.toml");
+    std::fs::write(&manifest, text).unwrap();
+    let pipeline = write_pipeline(dir.path(), &manifest, "");
+    let text = std::fs::read_to_string(&pipeline).unwrap().replace(
+        "{bin} stage replay-detector {common}",
+        "{bin_dir}/detector stage {common} --threads 1",
+    );
+    std::fs::write(&pipeline, text).unwrap();
+    let out = dir.path().join("out");
+    let prefix = unique_prefix("hog");
+    let o = run(&pipeline, &out, &prefix, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let staged = std::fs::read_to_string(out.join("views/View_001/detections.txt")).unwrap();
+    let frames_dir = dir.path().join("img");
+    std::fs::create_dir(&frames_dir).unwrap();
+    let img = cached.parent().unwrap().join("View_001/img");
+    for f in 1..=8 {
+        let name = format!("{f:06}.jpg");
+        std::fs::copy(img.join(&name), frames_dir.join(&name)).unwrap();
+    }
+    let cli =
+        std::process::Command::new(std::path::Path::new(env!("CARGO_BIN_EXE_crowdtrack")).with_file_name("detector"))
+            .args(["detect", "--threads", "1", "--frames"])
+            .arg(&frames_dir)
+            .output()
+            .unwrap();
+    assert!(cli.status.success(), "{}", String::from_utf8_lossy(&cli.stderr));
+    // Same boxes per frame (the launcher writes MOTChallenge rows with its own number format).
+    let boxes = |text: &str| -> Vec<(u32, i64, i64, i64, i64)> {
+        let mut v: Vec<_> = text
+            .lines()
+            .map(|l| {
+                let f: Vec<f64> = l.split(',').map(|x| x.trim().parse().unwrap()).collect();
+                (
+                    f[0] as u32,
+                    f[2].round() as i64,
+                    f[3].round() as i64,
+                    f[4].round() as i64,
+                    f[5].round() as i64,
+                )
+            })
+            .collect();
+        v.sort();
+        v
+    };
+    let (ours, direct) = (boxes(&staged), boxes(&String::from_utf8_lossy(&cli.stdout)));
+    assert!(ours.len() >= 8, "people are visible in every frame: {ours:?}");
+    assert_eq!(ours, direct);
+    let latency: Value = serde_json::from_str(&std::fs::read_to_string(out.join("latency.json")).unwrap()).unwrap();
+    let det = latency["stages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["stage"] == "detector-View_001")
+        .unwrap()
+        .clone();
+    assert_eq!(det["frames"], 8, "{det}");
+    assert_eq!(det["dropped"], 0, "{det}");
+    assert_clean(&prefix);
+}

@@ -10,14 +10,16 @@
 
 use multiversion::multiversion;
 
-use crate::hog::{BlockGrid, GammaRows, Gradients, Hog, ImageView, l2_hys};
+use crate::hog::{BlockGrid, GammaRows, GradientRow, Gradients, Hog, ImageView, l2_hys};
 
 /// Reusable buffers of [`Hog::image_block_grid`].
 #[derive(Default)]
 pub struct DenseScratch {
     rows: GammaRows,
-    weights: Vec<[f32; 2]>,
-    bins: Vec<[u8; 2]>,
+    m0: Vec<f32>,
+    m1: Vec<f32>,
+    b0: Vec<u8>,
+    b1: Vec<u8>,
     /// Horizontal fold of the current row: per block column, per cell column, per bin.
     fold: Vec<f32>,
     /// Two block rows in progress: per slot, per cell row, then as `fold`.
@@ -87,30 +89,55 @@ impl Hog {
         }
         let (used_w, used_h) = ((cols + 1) * cw, (rows + 1) * ch);
         let (wx, wy) = (self.axis_weights(bw, cw), self.axis_weights(bh, ch));
-        let line = cols * 2 * nbins;
+        // Per block column: (nbins + 1) bins x 2 cell columns, bin-major (see the fold below).
+        let stride = 2 * (nbins + 1);
+        let line = cols * stride;
         let s = scratch;
-        s.weights.resize(used_w, [0.0; 2]);
-        s.bins.resize(used_w, [0; 2]);
-        s.fold.resize(line, 0.0);
+        s.m0.resize(used_w, 0.0);
+        s.m1.resize(used_w, 0.0);
+        s.b0.resize(used_w, 0);
+        s.b1.resize(used_w, 0);
+        s.fold.resize(2 * line, 0.0);
         s.acc.clear();
         s.acc.resize(4 * line, 0.0);
         s.rows.start(img, pad);
         let thresh = m.l2_hys_threshold as f32;
         for y in 0..used_h {
-            let [prev, cur, next] = s.rows.around(self, img, y);
-            self.gradient_row(prev, cur, next, img.channels, &mut s.weights, &mut s.bins);
+            let planes = s.rows.around(self, img, y);
+            let row = GradientRow {
+                m0: &mut s.m0,
+                m1: &mut s.m1,
+                b0: &mut s.b0,
+                b1: &mut s.b1,
+            };
+            self.gradient_row(planes, img.channels, row);
             s.fold.fill(0.0);
-            for (b, fold) in s.fold.chunks_exact_mut(2 * nbins).enumerate() {
+            let (fold, twin) = s.fold.split_at_mut(line);
+            for (b, (fold, twin)) in fold
+                .chunks_exact_mut(stride)
+                .zip(twin.chunks_exact_mut(stride))
+                .enumerate()
+            {
                 let x0 = b * cw;
-                for (j, f) in wx.iter().enumerate() {
-                    let ([m0, m1], [b0, b1]) = (s.weights[x0 + j], s.bins[x0 + j]);
-                    for (c, &fc) in f.iter().enumerate() {
-                        if fc != 0.0 {
-                            fold[c * nbins + b0 as usize] += m0 * fc;
-                            fold[c * nbins + b1 as usize] += m1 * fc;
-                        }
+                let (m0, m1, b0) = (&s.m0[x0..x0 + bw], &s.m1[x0..x0 + bw], &s.b0[x0..x0 + bw]);
+                for j in 0..bw {
+                    // Bins b0 and b0 + 1 (the wrap from the last bin to the first lands in the
+                    // extra slot `nbins`), both cell columns: four adjacent floats. Even and odd
+                    // pixels go to two copies, which halves the chains of read-modify-writes
+                    // to one bin (neighbours often share a bin).
+                    let [f0, f1] = wx[j];
+                    let o = 2 * b0[j] as usize;
+                    let add = [m0[j] * f0, m0[j] * f1, m1[j] * f0, m1[j] * f1];
+                    let target = if j % 2 == 0 { &mut *fold } else { &mut *twin };
+                    let dst: &mut [f32; 4] = (&mut target[o..o + 4]).try_into().expect("bins below nbins");
+                    for k in 0..4 {
+                        dst[k] += add[k];
                     }
                 }
+            }
+            let (fold, twin) = s.fold.split_at_mut(line);
+            for (a, b) in fold.iter_mut().zip(twin.iter()) {
+                *a += *b;
             }
             // Pixel row y is row v of cell row t: row v of block row t, row ch + v of t - 1.
             let (t, v) = (y / ch, y % ch);
@@ -120,7 +147,7 @@ impl Hog {
                 }
                 for (c, &f) in wy[i].iter().enumerate() {
                     if f != 0.0 {
-                        axpy(&mut s.acc[((r % 2) * 2 + c) * line..][..line], f, &s.fold);
+                        axpy(&mut s.acc[((r % 2) * 2 + c) * line..][..line], f, &s.fold[..line]);
                     }
                 }
             }
@@ -130,10 +157,14 @@ impl Hog {
                 let slot = &mut s.acc[(r % 2) * 2 * line..][..2 * line];
                 for b in 0..cols {
                     let out = grid.block_mut(b, r);
-                    for cx in 0..2 {
-                        for cy in 0..2 {
-                            let src = &slot[cy * line + (b * 2 + cx) * nbins..][..nbins];
-                            out[(cx * 2 + cy) * nbins..][..nbins].copy_from_slice(src);
+                    for cy in 0..2 {
+                        let src = &slot[cy * line + b * stride..][..stride];
+                        for cx in 0..2 {
+                            let cell = &mut out[(cx * 2 + cy) * nbins..][..nbins];
+                            for (k, v) in cell.iter_mut().enumerate() {
+                                *v = src[2 * k + cx];
+                            }
+                            cell[0] += src[2 * nbins + cx];
                         }
                     }
                     l2_hys(out, thresh);

@@ -74,89 +74,207 @@ fn fast_atan_deg(y: f32, x: f32) -> f32 {
     a
 }
 
-/// One pixel's gradient from its [-1, 0, 1] differences: (magnitude split over two bins, bins).
+/// One pixel's gradient from its [-1, 0, 1] differences: magnitude split over two bins, and the
+/// two bins (as floats; exact small integers).
 #[inline(always)]
-fn orientation(dx: f32, dy: f32, angle_scale: f32, nbins: i32) -> ([f32; 2], [u8; 2]) {
+fn orientation(dx: f32, dy: f32, angle_scale: f32, nbins: f32) -> (f32, f32, f32, f32) {
     let deg2rad = (std::f64::consts::PI / 180.0) as f32;
     let mag = (dx * dx + dy * dy).sqrt();
     let mut angle = fast_atan_deg(dy, dx) * deg2rad * angle_scale - 0.5;
-    let hidx = angle.floor() as i32;
-    angle -= hidx as f32;
-    let h0 = if hidx < 0 {
+    let hidx = angle.floor();
+    angle -= hidx;
+    let h0 = if hidx < 0.0 {
         hidx + nbins
     } else if hidx >= nbins {
         hidx - nbins
     } else {
         hidx
     };
-    let h1 = if h0 + 1 < nbins { h0 + 1 } else { 0 };
-    ([mag * (1.0 - angle), mag * angle], [h0 as u8, h1 as u8])
+    let h1 = if h0 + 1.0 < nbins { h0 + 1.0 } else { 0.0 };
+    (mag * (1.0 - angle), mag * angle, h0, h1)
 }
 
-/// The gradient of one row (see [`Hog::gradient_row`]): the rows are `channels` planes each;
-/// straight-line per pixel so that the
-/// compiler vectorises it, compiled for AVX2 and SSE4.1 and chosen at run time. Colour: the
+/// One row of gradients, planar: magnitude shares and bins per pixel.
+pub(crate) struct GradientRow<'a> {
+    pub m0: &'a mut [f32],
+    pub m1: &'a mut [f32],
+    pub b0: &'a mut [u8],
+    pub b1: &'a mut [u8],
+}
+
+/// The gradient of one row (see [`Hog::gradient_row`]): the rows are `channels` planes of
+/// `plane` floats each; every slice is cut to the row's length first so that the loops carry no
+/// bounds checks and vectorise, compiled for AVX2 and SSE4.1 and chosen at run time. Colour: the
 /// channel of largest magnitude, ties to the first looked at. OpenCV 4.14's SIMD path (columns
 /// below 4 * floor(width / 4)) looks at blue, green, red; its scalar tail at red, green, blue.
 /// Our pixels are RGB.
 #[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
-#[allow(clippy::too_many_arguments)]
 fn gradient_row_kernel(
-    prev: &[f32],
-    cur: &[f32],
-    next: &[f32],
+    rows: [&[f32]; 3],
     channels: usize,
+    plane: usize,
     angle_scale: f32,
-    nbins: i32,
-    weights: &mut [[f32; 2]],
-    bins: &mut [[u8; 2]],
+    nbins: f32,
+    out: GradientRow,
 ) {
-    let w = weights.len();
-    // Plane length: the padded width + 2, at least w + 2.
-    let n = cur.len() / channels;
-    let bins = &mut bins[..w];
+    let w = out.m0.len();
+    let (m0, m1, b0, b1) = (out.m0, &mut out.m1[..w], &mut out.b0[..w], &mut out.b1[..w]);
+    let [prev, cur, next] = rows;
+    // Left, right, up and down neighbours of channel c.
+    let taps = |c: usize| {
+        let (p, q, r) = (&prev[c * plane..], &cur[c * plane..], &next[c * plane..]);
+        (&q[..w], &q[2..w + 2], &p[1..w + 1], &r[1..w + 1])
+    };
     if channels == 1 {
-        let (p, c, q) = (&prev[..n], &cur[..n], &next[..n]);
+        let (l, r, u, d) = taps(0);
         for x in 0..w {
-            (weights[x], bins[x]) = orientation(c[x + 2] - c[x], q[x + 1] - p[x + 1], angle_scale, nbins);
+            let (a, b, h0, h1) = orientation(r[x] - l[x], d[x] - u[x], angle_scale, nbins);
+            (m0[x], m1[x], b0[x], b1[x]) = (a, b, h0 as u8, h1 as u8);
         }
         return;
     }
-    fn plane(rows: &[f32], c: usize, n: usize) -> &[f32] {
-        &rows[c * n..(c + 1) * n]
+    let ((l0, r0, u0, d0), (l1, r1, u1, d1), (l2, r2, u2, d2)) = (taps(0), taps(1), taps(2));
+    let mut start = 0;
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        let planes = [[l0, r0, u0, d0], [l1, r1, u1, d1], [l2, r2, u2, d2]];
+        // SAFETY: AVX2 is present (checked above); the kernel reads and writes only below
+        // `w / 8 * 8`, within every slice (all of length w).
+        start = unsafe { avx2::gradients_rgb(planes, angle_scale, nbins, m0, m1, b0, b1) };
     }
-    let (p0, p1, p2) = (plane(prev, 0, n), plane(prev, 1, n), plane(prev, 2, n));
-    let (c0, c1, c2) = (plane(cur, 0, n), plane(cur, 1, n), plane(cur, 2, n));
-    let (q0, q1, q2) = (plane(next, 0, n), plane(next, 1, n), plane(next, 2, n));
-    let grad = |x: usize| {
-        [
-            (c0[x + 2] - c0[x], q0[x + 1] - p0[x + 1]),
-            (c1[x + 2] - c1[x], q1[x + 1] - p1[x + 1]),
-            (c2[x + 2] - c2[x], q2[x + 1] - p2[x + 1]),
-        ]
+    let out = GradientRow { m0, m1, b0, b1 };
+    gradient_row_kernel_scalar(rows, plane, angle_scale, nbins, out, start);
+}
+
+/// The colour gradient of pixels `start..` of a row, one at a time (the reference for the
+/// vector kernel, and the tail it leaves).
+#[inline(always)]
+fn gradient_row_kernel_scalar(
+    rows: [&[f32]; 3],
+    plane: usize,
+    angle_scale: f32,
+    nbins: f32,
+    out: GradientRow,
+    start: usize,
+) {
+    let w = out.m0.len();
+    let (m0, m1, b0, b1) = (out.m0, &mut out.m1[..w], &mut out.b0[..w], &mut out.b1[..w]);
+    let [prev, cur, next] = rows;
+    let taps = |c: usize| {
+        let (p, q, r) = (&prev[c * plane..], &cur[c * plane..], &next[c * plane..]);
+        (&q[..w], &q[2..w + 2], &p[1..w + 1], &r[1..w + 1])
     };
+    let ((l0, r0, u0, d0), (l1, r1, u1, d1), (l2, r2, u2, d2)) = (taps(0), taps(1), taps(2));
     #[inline(always)]
-    fn pick(g: [(f32, f32); 3], order: [usize; 3]) -> (f32, f32) {
-        let (mut dx, mut dy) = g[order[0]];
-        let mut mag = dx * dx + dy * dy;
-        for c in [order[1], order[2]] {
-            let (gx, gy) = g[c];
-            let m = gx * gx + gy * gy;
-            let better = mag < m;
-            dx = if better { gx } else { dx };
-            dy = if better { gy } else { dy };
-            mag = if better { m } else { mag };
-        }
-        (dx, dy)
+    fn take(better: bool, a: (f32, f32, f32), b: (f32, f32, f32)) -> (f32, f32, f32) {
+        (
+            if better { b.0 } else { a.0 },
+            if better { b.1 } else { a.1 },
+            if better { b.2 } else { a.2 },
+        )
     }
     let simd_cols = w / 4 * 4;
-    for x in 0..simd_cols {
-        let (dx, dy) = pick(grad(x), [2, 1, 0]);
-        (weights[x], bins[x]) = orientation(dx, dy, angle_scale, nbins);
+    for x in start..w {
+        let g = |l: &[f32], r: &[f32], u: &[f32], d: &[f32]| {
+            let (dx, dy) = (r[x] - l[x], d[x] - u[x]);
+            (dx, dy, dx * dx + dy * dy)
+        };
+        let (red, green, blue) = (g(l0, r0, u0, d0), g(l1, r1, u1, d1), g(l2, r2, u2, d2));
+        let (first, last) = if x < simd_cols { (blue, red) } else { (red, blue) };
+        let best = take(first.2 < green.2, first, green);
+        let best = take(best.2 < last.2, best, last);
+        let (a, b, h0, h1) = orientation(best.0, best.1, angle_scale, nbins);
+        (m0[x], m1[x], b0[x], b1[x]) = (a, b, h0 as u8, h1 as u8);
     }
-    for x in simd_cols..w {
-        let (dx, dy) = pick(grad(x), [0, 1, 2]);
-        (weights[x], bins[x]) = orientation(dx, dy, angle_scale, nbins);
+}
+
+/// The colour gradient kernel with AVX2 intrinsics, 8 pixels at a time: the same IEEE operations
+/// in the same order as the scalar code (no fused multiply-adds), so the results are identical.
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use std::arch::x86_64::*;
+
+    /// Gradients of pixels `0..w / 8 * 8` (blue-first channel order, OpenCV's SIMD columns);
+    /// returns the first pixel not done.
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) unsafe fn gradients_rgb(
+        planes: [[&[f32]; 4]; 3],
+        angle_scale: f32,
+        nbins: f32,
+        m0: &mut [f32],
+        m1: &mut [f32],
+        b0: &mut [u8],
+        b1: &mut [u8],
+    ) -> usize {
+        const RAD2DEG: f32 = (180.0 / std::f64::consts::PI) as f32;
+        let p1 = _mm256_set1_ps(0.999_787_841_279_480_7_f64 as f32 * RAD2DEG);
+        let p3 = _mm256_set1_ps(-0.325_808_397_464_097_5_f64 as f32 * RAD2DEG);
+        let p5 = _mm256_set1_ps(0.155_578_651_846_328_1_f64 as f32 * RAD2DEG);
+        let p7 = _mm256_set1_ps(-0.044_326_555_547_921_28_f64 as f32 * RAD2DEG);
+        let eps = _mm256_set1_ps(f64::EPSILON as f32);
+        let deg2rad = _mm256_set1_ps((std::f64::consts::PI / 180.0) as f32);
+        let scale = _mm256_set1_ps(angle_scale);
+        let (half, one, zero) = (_mm256_set1_ps(0.5), _mm256_set1_ps(1.0), _mm256_setzero_ps());
+        let (d90, d180, d360) = (_mm256_set1_ps(90.0), _mm256_set1_ps(180.0), _mm256_set1_ps(360.0));
+        let nb = _mm256_set1_ps(nbins);
+        let sign = _mm256_set1_ps(-0.0);
+        let w = m0.len();
+        let end = w / 8 * 8;
+        let mut x = 0;
+        while x < end {
+            // SAFETY (all loads and stores): x + 8 <= w, the length of every slice.
+            unsafe {
+                let grad = |p: [&[f32]; 4]| {
+                    let ld = |s: &[f32]| _mm256_loadu_ps(s.as_ptr().add(x));
+                    let dx = _mm256_sub_ps(ld(p[1]), ld(p[0]));
+                    let dy = _mm256_sub_ps(ld(p[3]), ld(p[2]));
+                    let mag = _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy));
+                    (dx, dy, mag)
+                };
+                let (red, green, blue) = (grad(planes[0]), grad(planes[1]), grad(planes[2]));
+                let pick = |a: (__m256, __m256, __m256), b: (__m256, __m256, __m256)| {
+                    let better = _mm256_cmp_ps::<_CMP_LT_OQ>(a.2, b.2);
+                    (
+                        _mm256_blendv_ps(a.0, b.0, better),
+                        _mm256_blendv_ps(a.1, b.1, better),
+                        _mm256_blendv_ps(a.2, b.2, better),
+                    )
+                };
+                let (dx, dy, sq) = pick(pick(blue, green), red);
+                let mag = _mm256_sqrt_ps(sq);
+                let (ax, ay) = (_mm256_andnot_ps(sign, dx), _mm256_andnot_ps(sign, dy));
+                let c = _mm256_div_ps(_mm256_min_ps(ax, ay), _mm256_add_ps(_mm256_max_ps(ax, ay), eps));
+                let c2 = _mm256_mul_ps(c, c);
+                let mut a = _mm256_add_ps(_mm256_mul_ps(p7, c2), p5);
+                a = _mm256_add_ps(_mm256_mul_ps(a, c2), p3);
+                a = _mm256_add_ps(_mm256_mul_ps(a, c2), p1);
+                a = _mm256_mul_ps(a, c);
+                a = _mm256_blendv_ps(a, _mm256_sub_ps(d90, a), _mm256_cmp_ps::<_CMP_LT_OQ>(ax, ay));
+                a = _mm256_blendv_ps(a, _mm256_sub_ps(d180, a), _mm256_cmp_ps::<_CMP_LT_OQ>(dx, zero));
+                a = _mm256_blendv_ps(a, _mm256_sub_ps(d360, a), _mm256_cmp_ps::<_CMP_LT_OQ>(dy, zero));
+                let angle = _mm256_sub_ps(_mm256_mul_ps(_mm256_mul_ps(a, deg2rad), scale), half);
+                let hidx = _mm256_floor_ps(angle);
+                let frac = _mm256_sub_ps(angle, hidx);
+                let below = _mm256_cmp_ps::<_CMP_LT_OQ>(hidx, zero);
+                let above = _mm256_cmp_ps::<_CMP_GE_OQ>(hidx, nb);
+                let mut h0 = _mm256_blendv_ps(hidx, _mm256_sub_ps(hidx, nb), above);
+                h0 = _mm256_blendv_ps(h0, _mm256_add_ps(hidx, nb), below);
+                let next = _mm256_add_ps(h0, one);
+                let h1 = _mm256_blendv_ps(zero, next, _mm256_cmp_ps::<_CMP_LT_OQ>(next, nb));
+                _mm256_storeu_ps(m0.as_mut_ptr().add(x), _mm256_mul_ps(mag, _mm256_sub_ps(one, frac)));
+                _mm256_storeu_ps(m1.as_mut_ptr().add(x), _mm256_mul_ps(mag, frac));
+                let (mut i0, mut i1) = ([0i32; 8], [0i32; 8]);
+                _mm256_storeu_si256(i0.as_mut_ptr().cast(), _mm256_cvttps_epi32(h0));
+                _mm256_storeu_si256(i1.as_mut_ptr().cast(), _mm256_cvttps_epi32(h1));
+                for k in 0..8 {
+                    b0[x + k] = i0[k] as u8;
+                    b1[x + k] = i1[k] as u8;
+                }
+            }
+            x += 8;
+        }
+        end
     }
 }
 
@@ -206,7 +324,15 @@ fn fill_planes(hog: &Hog, img: &ImageView, src: usize, pad: usize, out: &mut [f3
     let gamma = hog.model.gamma_correction;
     for (c, plane) in out.chunks_exact_mut(n).enumerate().take(cn) {
         let inner = &mut plane[pad + 1..pad + 1 + w];
-        if gamma {
+        if cn == 3 {
+            // A constant stride, so that the deinterleave and square roots vectorise.
+            let px = row.chunks_exact(3);
+            if gamma {
+                inner.iter_mut().zip(px).for_each(|(o, p)| *o = (p[c] as f32).sqrt());
+            } else {
+                inner.iter_mut().zip(px).for_each(|(o, p)| *o = p[c] as f32);
+            }
+        } else if gamma {
             // Equal to OpenCV's table of sqrt(0..255): the same correctly rounded square roots.
             for (o, px) in inner.iter_mut().zip(row.chunks_exact(cn)) {
                 *o = (px[c] as f32).sqrt();
@@ -377,39 +503,36 @@ impl Hog {
         out.bins.resize(w * h, [0; 2]);
         let mut rows = GammaRows::default();
         rows.start(img, pad);
+        let (mut m0, mut m1, mut b0, mut b1) = (vec![0.0; w], vec![0.0; w], vec![0; w], vec![0; w]);
         for y in 0..h {
-            let [prev, cur, next] = rows.around(self, img, y);
-            self.gradient_row(
-                prev,
-                cur,
-                next,
-                img.channels,
-                &mut out.weights[y * w..][..w],
-                &mut out.bins[y * w..][..w],
-            );
+            let planes = rows.around(self, img, y);
+            let row = GradientRow {
+                m0: &mut m0,
+                m1: &mut m1,
+                b0: &mut b0,
+                b1: &mut b1,
+            };
+            self.gradient_row(planes, img.channels, row);
+            for x in 0..w {
+                out.weights[y * w + x] = [m0[x], m1[x]];
+                out.bins[y * w + x] = [b0[x], b1[x]];
+            }
         }
     }
 
-    /// Gradient of the first `weights.len()` pixels of one padded row from the gamma-corrected
-    /// planes of the rows above, at and below it (see [`GammaRows`]): magnitude split over two
-    /// bins, and the bins.
-    pub(crate) fn gradient_row(
-        &self,
-        prev: &[f32],
-        cur: &[f32],
-        next: &[f32],
-        channels: usize,
-        weights: &mut [[f32; 2]],
-        bins: &mut [[u8; 2]],
-    ) {
-        let nbins = self.model.nbins as i32;
+    /// Gradient of the first `out.m0.len()` pixels of one padded row from the gamma-corrected
+    /// planes of the rows above, at and below it (see [`GammaRows`]).
+    pub(crate) fn gradient_row(&self, rows: [&[f32]; 3], channels: usize, out: GradientRow) {
+        let nbins = self.model.nbins as f32;
         let angle_scale = if self.model.signed_gradient {
-            (nbins as f64 / (2.0 * std::f64::consts::PI)) as f32
+            (self.model.nbins as f64 / (2.0 * std::f64::consts::PI)) as f32
         } else {
-            (nbins as f64 / std::f64::consts::PI) as f32
+            (self.model.nbins as f64 / std::f64::consts::PI) as f32
         };
-        gradient_row_kernel(prev, cur, next, channels, angle_scale, nbins, weights, bins);
+        let plane = rows[1].len() / channels;
+        gradient_row_kernel(rows, channels, plane, angle_scale, nbins, out);
     }
+
     /// The normalised histogram of the block whose top-left is (`x`, `y`) in `grads`.
     fn block(&self, grads: &Gradients, x: usize, y: usize, hist: &mut [f32]) {
         hist.fill(0.0);
@@ -576,6 +699,38 @@ mod tests {
                 fast_atan_deg(y, x)
             );
         }
+    }
+
+    #[test]
+    fn vector_and_scalar_gradients_are_identical() {
+        // Small integer planes make exact ties between channels common.
+        let model = HogModel::default();
+        let hog = Hog::new(model);
+        let w = 45;
+        let n = w + 2;
+        let mut state = 12345u32;
+        let mut rand = || {
+            state = state.wrapping_mul(1_103_515_245).wrapping_add(12345);
+            ((state >> 16) % 6) as f32
+        };
+        let rows: Vec<Vec<f32>> = (0..3).map(|_| (0..3 * n).map(|_| rand()).collect()).collect();
+        let run = |vector: bool| {
+            let (mut m0, mut m1, mut b0, mut b1) = (vec![0.0; w], vec![0.0; w], vec![0u8; w], vec![0u8; w]);
+            let out = GradientRow {
+                m0: &mut m0,
+                m1: &mut m1,
+                b0: &mut b0,
+                b1: &mut b1,
+            };
+            if vector {
+                hog.gradient_row([&rows[0], &rows[1], &rows[2]], 3, out);
+            } else {
+                let angle_scale = (9.0 / std::f64::consts::PI) as f32;
+                gradient_row_kernel_scalar([&rows[0], &rows[1], &rows[2]], n, angle_scale, 9.0, out, 0);
+            }
+            (m0, m1, b0, b1)
+        };
+        assert_eq!(run(true), run(false));
     }
 
     #[test]

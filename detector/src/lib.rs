@@ -1,6 +1,7 @@
 //! detector: a HOG people detector (Dalal-Triggs descriptor, linear SVM) compatible with
 //! OpenCV's `HOGDescriptor`. [`model`] reads and writes OpenCV's model files.
 
+pub mod confidence;
 pub mod dense;
 pub mod hog;
 pub mod model;

@@ -7,6 +7,7 @@ use std::sync::Mutex;
 
 use rayon::prelude::*;
 
+use crate::confidence::{ConfidenceMap, ConfidenceParams, confidence};
 use crate::dense::DenseScratch;
 use crate::hog::{BlockGrid, Hog, ImageView};
 
@@ -54,6 +55,7 @@ fn cv_round(v: f64) -> i32 {
 #[derive(Default)]
 struct LevelScratch {
     level: Vec<u8>,
+    tables: ResizeTables,
     dense: DenseScratch,
     grid: BlockGrid,
     scores: Vec<f32>,
@@ -65,51 +67,105 @@ struct LevelScratch {
 #[derive(Default)]
 pub struct Workspace {
     workers: Vec<Mutex<LevelScratch>>,
-    level_hits: Vec<Mutex<Vec<Detection>>>,
+    levels: Vec<Mutex<LevelOut>>,
     hits: Vec<Detection>,
+}
+
+/// What one pyramid level found: its hits and, when asked for, its confidence map.
+#[derive(Default)]
+struct LevelOut {
+    hits: Vec<Detection>,
+    map: ConfidenceMap,
 }
 
 /// Bilinear resize as OpenCV's INTER_LINEAR_EXACT (what detectMultiScale uses for its
 /// pyramid): pixel-centre mapping, 8-bit fixed-point weights per axis, one rounded sum.
 /// (OpenCV switches to area averaging for exact 2x downscaling, which the 1.05 pyramid never does.)
 pub fn resize_bilinear(src: &ImageView, dw: usize, dh: usize, out: &mut Vec<u8>) {
+    resize_bilinear_with(src, dw, dh, out, &mut ResizeTables::default());
+}
+
+/// Per-axis source indices and weights of a resize, kept between calls.
+#[derive(Default)]
+pub struct ResizeTables {
+    xs: Vec<(usize, usize, u32)>,
+    ys: Vec<(usize, usize, u32)>,
+    /// Horizontally interpolated source rows.
+    top: Vec<u32>,
+    bottom: Vec<u32>,
+}
+
+/// [`resize_bilinear`] with reusable tables (no allocation once warm).
+pub fn resize_bilinear_with(src: &ImageView, dw: usize, dh: usize, out: &mut Vec<u8>, tables: &mut ResizeTables) {
     let cn = src.channels;
     out.resize(dw * dh * cn, 0);
     // (first index, second index, weight of the second in 1/256).
-    let table = |len: usize, dlen: usize| -> Vec<(usize, usize, u32)> {
-        (0..dlen)
-            .map(|d| {
-                // Exact rational coordinate ((2d + 1) len - dlen) / (2 dlen).
-                let num = (2 * d as i64 + 1) * len as i64 - dlen as i64;
-                let den = 2 * dlen as i64;
-                let i = num.div_euclid(den);
-                if i < 0 {
-                    return (0, 0, 0);
-                }
-                let i = i as usize;
-                if i >= len - 1 {
-                    return (len - 1, len - 1, 0);
-                }
-                let frac = num.rem_euclid(den) as f64 / den as f64;
-                (i, i + 1, (frac * 256.0).round() as u32)
-            })
-            .collect()
+    let table = |len: usize, dlen: usize, t: &mut Vec<(usize, usize, u32)>| {
+        t.clear();
+        t.extend((0..dlen).map(|d| {
+            // Exact rational coordinate ((2d + 1) len - dlen) / (2 dlen).
+            let num = (2 * d as i64 + 1) * len as i64 - dlen as i64;
+            let den = 2 * dlen as i64;
+            let i = num.div_euclid(den);
+            if i < 0 {
+                return (0, 0, 0);
+            }
+            let i = i as usize;
+            if i >= len - 1 {
+                return (len - 1, len - 1, 0);
+            }
+            let frac = num.rem_euclid(den) as f64 / den as f64;
+            (i, i + 1, (frac * 256.0).round() as u32)
+        }));
     };
-    let xs = table(src.width, dw);
-    let ys = table(src.height, dh);
+    table(src.width, dw, &mut tables.xs);
+    table(src.height, dh, &mut tables.ys);
+    let (xs, ys) = (&tables.xs, &tables.ys);
     let row = src.width * cn;
-    for (y, &(y0, y1, wy)) in ys.iter().enumerate() {
-        let (r0, r1) = (&src.data[y0 * row..][..row], &src.data[y1 * row..][..row]);
-        let (cy0, cy1) = (256 - wy, wy);
-        for (x, &(x0, x1, wx)) in xs.iter().enumerate() {
-            let (cx0, cx1) = (256 - wx, wx);
-            for c in 0..cn {
-                let top = r0[x0 * cn + c] as u32 * cx0 + r0[x1 * cn + c] as u32 * cx1;
-                let bottom = r1[x0 * cn + c] as u32 * cx0 + r1[x1 * cn + c] as u32 * cx1;
-                out[(y * dw + x) * cn + c] = ((top * cy0 + bottom * cy1 + (1 << 15)) >> 16).min(255) as u8;
+    let line = dw * cn;
+    // Horizontal pass of a source row (kept for the next output row, which usually needs it
+    // again), then the vertical blend of two such rows: the same sums as one 2x2 formula.
+    let hpass = |y: usize, out: &mut Vec<u32>| {
+        out.resize(line, 0);
+        let r = &src.data[y * row..][..row];
+        if cn == 3 {
+            for (o, &(x0, x1, wx)) in out.chunks_exact_mut(3).zip(xs.iter()) {
+                let (a, b) = (&r[x0 * 3..x0 * 3 + 3], &r[x1 * 3..x1 * 3 + 3]);
+                for c in 0..3 {
+                    o[c] = a[c] as u32 * (256 - wx) + b[c] as u32 * wx;
+                }
+            }
+        } else {
+            for (x, &(x0, x1, wx)) in xs.iter().enumerate() {
+                for c in 0..cn {
+                    out[x * cn + c] = r[x0 * cn + c] as u32 * (256 - wx) + r[x1 * cn + c] as u32 * wx;
+                }
             }
         }
+    };
+    let (mut top, mut bottom) = (std::mem::take(&mut tables.top), std::mem::take(&mut tables.bottom));
+    let (mut held_top, mut held_bottom) = (usize::MAX, usize::MAX);
+    for (y, &(y0, y1, wy)) in ys.iter().enumerate() {
+        if held_top != y0 {
+            if held_bottom == y0 {
+                std::mem::swap(&mut top, &mut bottom);
+                std::mem::swap(&mut held_top, &mut held_bottom);
+            } else {
+                hpass(y0, &mut top);
+                held_top = y0;
+            }
+        }
+        if held_bottom != y1 {
+            hpass(y1, &mut bottom);
+            held_bottom = y1;
+        }
+        let (cy0, cy1) = (256 - wy, wy);
+        let dst = &mut out[y * line..][..line];
+        for ((d, &t), &b) in dst.iter_mut().zip(&top[..line]).zip(&bottom[..line]) {
+            *d = ((t * cy0 + b * cy1 + (1 << 15)) >> 16).min(255) as u8;
+        }
     }
+    (tables.top, tables.bottom) = (top, bottom);
 }
 
 /// The pyramid's scales (OpenCV's level list).
@@ -136,27 +192,52 @@ pub fn detect_multi_scale(
     ws: &mut Workspace,
     out: &mut Vec<Detection>,
 ) {
+    detect_with_confidence(hog, img, params, None, ws, out);
+}
+
+/// [`detect_multi_scale`], and the confidence map of the frame when `map` is given (see
+/// [`crate::confidence`]).
+pub fn detect_with_confidence(
+    hog: &Hog,
+    img: &ImageView,
+    params: &MultiScaleParams,
+    mut map: Option<(&mut ConfidenceMap, ConfidenceParams)>,
+    ws: &mut Workspace,
+    out: &mut Vec<Detection>,
+) {
     out.clear();
     let scales = level_scales(hog, img.width, img.height, params.scale0);
     let workers = rayon::current_num_threads();
     while ws.workers.len() < workers {
         ws.workers.push(Mutex::default());
     }
-    while ws.level_hits.len() < scales.len() {
-        ws.level_hits.push(Mutex::default());
+    while ws.levels.len() < scales.len() {
+        ws.levels.push(Mutex::default());
     }
-    let (workers, level_hits) = (&ws.workers, &ws.level_hits);
+    let map_params = map.as_ref().map(|(_, p)| *p);
+    let (workers, levels) = (&ws.workers, &ws.levels);
     scales.par_iter().enumerate().for_each(|(l, &scale)| {
         let worker = rayon::current_thread_index().unwrap_or(0) % workers.len();
         let mut scratch = workers[worker].lock().unwrap_or_else(|e| e.into_inner());
-        let mut hits = level_hits[l].lock().unwrap_or_else(|e| e.into_inner());
-        hits.clear();
-        detect_level(hog, img, scale, params, &mut scratch, &mut hits);
+        let mut level = levels[l].lock().unwrap_or_else(|e| e.into_inner());
+        let level = &mut *level;
+        level.hits.clear();
+        let map = map_params.map(|p| {
+            level.map.reset(img.width, img.height, p.cell_px);
+            (&mut level.map, p)
+        });
+        detect_level(hog, img, scale, params, map, &mut scratch, &mut level.hits);
     });
     ws.hits.clear();
-    for hits in &ws.level_hits[..scales.len()] {
-        ws.hits
-            .extend_from_slice(&hits.lock().unwrap_or_else(|e| e.into_inner()));
+    if let Some((m, p)) = map.as_mut() {
+        m.reset(img.width, img.height, p.cell_px);
+    }
+    for level in &ws.levels[..scales.len()] {
+        let level = level.lock().unwrap_or_else(|e| e.into_inner());
+        ws.hits.extend_from_slice(&level.hits);
+        if let Some((m, _)) = map.as_mut() {
+            m.max_with(&level.map);
+        }
     }
     if params.group_threshold == 0 {
         out.extend_from_slice(&ws.hits);
@@ -171,6 +252,7 @@ fn detect_level(
     img: &ImageView,
     scale: f64,
     params: &MultiScaleParams,
+    map: Option<(&mut ConfidenceMap, ConfidenceParams)>,
     s: &mut LevelScratch,
     hits: &mut Vec<Detection>,
 ) {
@@ -185,7 +267,7 @@ fn detect_level(
     let level = if (w, h) == (img.width, img.height) {
         *img
     } else {
-        resize_bilinear(img, w, h, &mut s.level);
+        resize_bilinear_with(img, w, h, &mut s.level, &mut s.tables);
         ImageView {
             width: w,
             height: h,
@@ -196,6 +278,16 @@ fn detect_level(
     hog.image_block_grid(&level, (0, 0), &mut s.dense, &mut s.grid);
     let (cols, _) = hog.window_scores(&s.grid, params.win_stride, &mut s.scores);
     let (sw, sh) = (cv_round(ww as f64 * scale), cv_round(wh as f64 * scale));
+    if let Some((map, p)) = map {
+        for (k, &score) in s.scores.iter().enumerate() {
+            let (x, y) = ((k % cols) * params.win_stride.0, (k / cols) * params.win_stride.1);
+            let foot = ((x as f64 + ww as f64 / 2.0) * scale, (y + wh) as f64 * scale);
+            if let Some(cell) = map.cell_of(foot.0, foot.1) {
+                let c = confidence(score, params.hit_threshold, p.temperature);
+                map.cells[cell] = map.cells[cell].max(c);
+            }
+        }
+    }
     for (k, &score) in s.scores.iter().enumerate() {
         if score >= params.hit_threshold {
             let (x, y) = ((k % cols) * params.win_stride.0, (k / cols) * params.win_stride.1);

@@ -107,3 +107,47 @@ fn detections_match_opencv_detect_multi_scale() {
     );
     assert!(ours_total > 10 && p >= 0.95 && r >= 0.95);
 }
+
+#[test]
+fn the_confidence_map_is_high_at_detected_feet_and_low_elsewhere() {
+    use detector::confidence::{ConfidenceMap, ConfidenceParams};
+    use detector::multiscale::detect_with_confidence;
+    let manifest = SequenceManifest::load(pets2009_s2l1_manifest()).unwrap();
+    let hog = Hog::new(HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap());
+    let mut rgb = vec![0u8; 768 * 576 * 3];
+    decode_frame_into(&manifest.views[0].frame_path(201), 768, 576, &mut rgb).unwrap();
+    let img = ImageView {
+        width: 768,
+        height: 576,
+        channels: 3,
+        data: &rgb,
+    };
+    let (mut ws, mut found, mut map) = (Workspace::default(), Vec::new(), ConfidenceMap::default());
+    let p = ConfidenceParams::default();
+    detect_with_confidence(
+        &hog,
+        &img,
+        &MultiScaleParams::default(),
+        Some((&mut map, p)),
+        &mut ws,
+        &mut found,
+    );
+    // The same detections as without the map.
+    let mut plain = Vec::new();
+    detect_multi_scale(&hog, &img, &MultiScaleParams::default(), &mut ws, &mut plain);
+    assert_eq!(found, plain);
+    assert_eq!((map.width, map.height, map.cell_px), (96, 72, 8));
+    assert!(!found.is_empty());
+    for d in &found {
+        // Some window of the group had a score >= 0 with its foot within a cell or two.
+        let (fx, fy) = (d.x as f64 + d.w as f64 / 2.0, (d.y + d.h) as f64);
+        let best = (-2..=2)
+            .flat_map(|i| (-2..=2).map(move |j| (i, j)))
+            .map(|(i, j)| map.at(fx + 8.0 * i as f64, fy + 8.0 * j as f64))
+            .fold(0.0f32, f32::max);
+        assert!(best >= 0.5, "detection {d:?}: best nearby confidence {best}");
+    }
+    let high = map.cells.iter().filter(|&&c| c >= 0.5).count() as f64 / map.cells.len() as f64;
+    assert!(map.cells.iter().all(|c| (0.0..=1.0).contains(c)));
+    assert!(high < 0.03, "{high} of the map is above 0.5");
+}

@@ -1,0 +1,131 @@
+//! `detector bench`: frames per second of detection on real frames, per upscale and threads.
+//! Frames are decoded (and upscaled) before timing; each frame is detected `--repeat` times
+//! and the median per frame is kept. `scripts/bench-detector.sh` runs OpenCV beside it.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use detector::hog::ImageView;
+use detector::multiscale::{Detection, Workspace, detect_multi_scale};
+use serde::Serialize;
+
+use super::frames::{self, Rgb};
+use super::options::{DetectorOptions, pool};
+
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// Folder of frames (.jpg/.png).
+    #[arg(long, value_name = "DIR")]
+    pub frames: PathBuf,
+    #[command(flatten)]
+    pub detector: DetectorOptions,
+    /// Frames used, spread evenly over the folder.
+    #[arg(long, default_value_t = 10)]
+    pub count: usize,
+    /// Timed detections per frame (the median is kept).
+    #[arg(long, default_value_t = 3)]
+    pub repeat: usize,
+    /// Upscale factors to measure (pixel duplication), comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    pub upscale: Vec<usize>,
+    /// Thread counts to measure, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    pub threads: Vec<usize>,
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One measured setting.
+#[derive(Debug, Serialize)]
+pub struct BenchRow {
+    pub width: usize,
+    pub height: usize,
+    pub upscale: usize,
+    pub threads: usize,
+    pub frames: usize,
+    pub ms_per_frame: f64,
+    pub fps: f64,
+    pub boxes_per_frame: f64,
+}
+
+pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
+    let hog = args.detector.hog()?;
+    let params = args.detector.params();
+    let files = frames::list(&args.frames)?;
+    let count = args.count.clamp(1, files.len());
+    let picked: Vec<&frames::FrameFile> = (0..count).map(|i| &files[i * files.len() / count]).collect();
+    let decoded = picked
+        .iter()
+        .map(|f| frames::load(&f.path, 1))
+        .collect::<anyhow::Result<Vec<Rgb>>>()?;
+    let mut rows = Vec::new();
+    let progress = indicatif::ProgressBar::new((args.upscale.len() * args.threads.len() * count) as u64);
+    for &k in &args.upscale {
+        let images: Vec<Rgb> = decoded
+            .iter()
+            .map(|f| {
+                let mut big = Rgb {
+                    width: 0,
+                    height: 0,
+                    data: Vec::new(),
+                };
+                frames::upscale_into(&f.data, f.width, f.height, k, &mut big);
+                big
+            })
+            .collect();
+        for &threads in &args.threads {
+            let pool = pool(threads)?;
+            let (mut ws, mut found) = (Workspace::default(), Vec::<Detection>::new());
+            let (mut total_ms, mut boxes) = (0.0, 0usize);
+            for img in &images {
+                let view = ImageView {
+                    width: img.width,
+                    height: img.height,
+                    channels: 3,
+                    data: &img.data,
+                };
+                let mut times: Vec<f64> = (0..args.repeat.max(1))
+                    .map(|_| {
+                        let t = Instant::now();
+                        pool.install(|| detect_multi_scale(&hog, &view, &params, &mut ws, &mut found));
+                        t.elapsed().as_secs_f64() * 1e3
+                    })
+                    .collect();
+                times.sort_by(f64::total_cmp);
+                total_ms += times[times.len() / 2];
+                boxes += found.len();
+                progress.inc(1);
+            }
+            let ms = total_ms / images.len() as f64;
+            rows.push(BenchRow {
+                width: images[0].width,
+                height: images[0].height,
+                upscale: k,
+                threads,
+                frames: images.len(),
+                ms_per_frame: ms,
+                fps: 1e3 / ms,
+                boxes_per_frame: boxes as f64 / images.len() as f64,
+            });
+        }
+    }
+    progress.finish_and_clear();
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        let mut t = comfy_table::Table::new();
+        t.set_header(vec!["size", "threads", "frames", "ms/frame", "frames/s", "boxes/frame"]);
+        for r in &rows {
+            t.add_row(vec![
+                format!("{}x{}", r.width, r.height),
+                r.threads.to_string(),
+                r.frames.to_string(),
+                format!("{:.1}", r.ms_per_frame),
+                format!("{:.1}", r.fps),
+                format!("{:.1}", r.boxes_per_frame),
+            ]);
+        }
+        println!("{t}");
+    }
+    Ok(())
+}

@@ -1,0 +1,118 @@
+//! `detector detect`: every frame of a folder through multi-scale detection.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Context;
+use detector::hog::ImageView;
+use detector::multiscale::{Detection, Workspace, detect_multi_scale};
+
+use super::frames::{self, Rgb};
+use super::options::{DetectorOptions, pool};
+
+#[derive(Debug, clap::Args)]
+pub struct DetectArgs {
+    /// Folder of frames (.jpg/.png, numbered by the digits in their names).
+    #[arg(long, value_name = "DIR")]
+    pub frames: PathBuf,
+    #[command(flatten)]
+    pub detector: DetectorOptions,
+    /// Upscale each frame by this integer factor (pixel duplication) before detecting; boxes
+    /// are reported in the original frame's pixels.
+    #[arg(long, default_value_t = 1)]
+    pub upscale: usize,
+    /// Worker threads (0 = one per core).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Only the first N frames.
+    #[arg(long)]
+    pub limit: Option<usize>,
+    /// JSON lines `{"frame": N, "boxes": [[x, y, w, h, score], ...]}` instead of MOTChallenge
+    /// detections (`frame,-1,x,y,w,h,score,-1,-1,-1`).
+    #[arg(long)]
+    pub json: bool,
+    /// Write here instead of standard output.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(args.upscale >= 1, "--upscale must be at least 1");
+    let hog = args.detector.hog()?;
+    let params = args.detector.params();
+    let mut files = frames::list(&args.frames)?;
+    files.truncate(args.limit.unwrap_or(usize::MAX));
+    let mut out: Box<dyn Write> = match &args.out {
+        Some(p) => Box::new(std::io::BufWriter::new(
+            std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,
+        )),
+        None => Box::new(std::io::BufWriter::new(std::io::stdout().lock())),
+    };
+    let pool = pool(args.threads)?;
+    let progress = indicatif::ProgressBar::new(files.len() as u64);
+    let (mut ws, mut found, mut big) = (
+        Workspace::default(),
+        Vec::<Detection>::new(),
+        Rgb {
+            width: 0,
+            height: 0,
+            data: Vec::new(),
+        },
+    );
+    let (mut boxes, mut detect_s) = (0usize, 0.0f64);
+    let k = args.upscale;
+    for f in &files {
+        let frame = frames::load(&f.path, 1)?;
+        frames::upscale_into(&frame.data, frame.width, frame.height, k, &mut big);
+        let img = ImageView {
+            width: big.width,
+            height: big.height,
+            channels: 3,
+            data: &big.data,
+        };
+        let t = Instant::now();
+        pool.install(|| detect_multi_scale(&hog, &img, &params, &mut ws, &mut found));
+        detect_s += t.elapsed().as_secs_f64();
+        boxes += found.len();
+        let s = 1.0 / k as f64;
+        if args.json {
+            let list: Vec<[f64; 5]> = found
+                .iter()
+                .map(|d| {
+                    [
+                        d.x as f64 * s,
+                        d.y as f64 * s,
+                        d.w as f64 * s,
+                        d.h as f64 * s,
+                        d.score as f64,
+                    ]
+                })
+                .collect();
+            writeln!(out, "{}", serde_json::json!({"frame": f.frame, "boxes": list}))?;
+        } else {
+            for d in &found {
+                writeln!(
+                    out,
+                    "{},-1,{},{},{},{},{:.6},-1,-1,-1",
+                    f.frame,
+                    d.x as f64 * s,
+                    d.y as f64 * s,
+                    d.w as f64 * s,
+                    d.h as f64 * s,
+                    d.score
+                )?;
+            }
+        }
+        progress.inc(1);
+    }
+    out.flush()?;
+    progress.finish_and_clear();
+    eprintln!(
+        "{} frames, {boxes} boxes, {:.1} ms per frame detecting ({} threads, upscale {k})",
+        files.len(),
+        detect_s * 1e3 / files.len() as f64,
+        pool.current_num_threads()
+    );
+    Ok(())
+}

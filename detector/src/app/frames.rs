@@ -1,0 +1,92 @@
+//! Image folders: the frames of a view, in name order, with their frame numbers.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+
+/// One image file and its frame number (the digits of its name, e.g. `000042.jpg` is 42; files
+/// without digits are numbered by position from 1).
+pub struct FrameFile {
+    pub frame: u32,
+    pub path: PathBuf,
+}
+
+/// The JPEG and PNG files of `dir`, sorted by name.
+pub fn list(dir: &Path) -> anyhow::Result<Vec<FrameFile>> {
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("reading the frame folder {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "jpg" | "jpeg" | "png"))
+        })
+        .collect();
+    paths.sort();
+    if paths.is_empty() {
+        bail!("{}: no .jpg or .png frames", dir.display());
+    }
+    Ok(paths
+        .into_iter()
+        .enumerate()
+        .map(|(k, path)| {
+            let digits: String = path
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("")
+                .chars()
+                .filter(char::is_ascii_digit)
+                .collect();
+            let frame = digits.parse().unwrap_or(k as u32 + 1);
+            FrameFile { frame, path }
+        })
+        .collect())
+}
+
+/// An RGB frame, upscaled `upscale` times by pixel duplication (OpenCV's INTER_NEAREST at an
+/// integer factor: the one upscale both sides reproduce bit for bit).
+pub struct Rgb {
+    pub width: usize,
+    pub height: usize,
+    pub data: Vec<u8>,
+}
+
+/// Decodes `path` to RGB and upscales it; the error names the file.
+pub fn load(path: &Path, upscale: usize) -> anyhow::Result<Rgb> {
+    let img = image::open(path)
+        .with_context(|| format!("{}: cannot decode image", path.display()))?
+        .to_rgb8();
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let src = img.into_raw();
+    let mut out = Rgb {
+        width: w,
+        height: h,
+        data: Vec::new(),
+    };
+    upscale_into(&src, w, h, upscale, &mut out);
+    Ok(out)
+}
+
+/// Pixel duplication of an RGB image into `out` (resized as needed).
+pub fn upscale_into(src: &[u8], w: usize, h: usize, k: usize, out: &mut Rgb) {
+    let k = k.max(1);
+    out.width = w * k;
+    out.height = h * k;
+    out.data.resize(out.width * out.height * 3, 0);
+    if k == 1 {
+        out.data.copy_from_slice(&src[..w * h * 3]);
+        return;
+    }
+    let row = out.width * 3;
+    for y in 0..h {
+        let dst = &mut out.data[y * k * row..][..row];
+        for x in 0..w {
+            for d in 0..k {
+                dst[(x * k + d) * 3..][..3].copy_from_slice(&src[(y * w + x) * 3..][..3]);
+            }
+        }
+        for d in 1..k {
+            out.data.copy_within(y * k * row..(y * k + 1) * row, (y * k + d) * row);
+        }
+    }
+}

@@ -1,0 +1,7 @@
+//! The `detector` binary's commands (the library holds the algorithm).
+
+pub mod bench;
+pub mod detect;
+pub mod frames;
+pub mod options;
+pub mod stage;

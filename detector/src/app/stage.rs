@@ -1,0 +1,247 @@
+//! `detector stage`: the detection stage of the pipeline, one process per view. It reads each
+//! frame in place in shared memory (no copy unless `--upscale` asks for new pixels), runs
+//! multi-scale detection on a rayon pool, and publishes the frame's detections and confidence
+//! map. A bad frame (unknown pixel format, padded rows, a payload that does not match its
+//! header) is reported on stderr, counted as dropped, and answered with empty outputs so that
+//! downstream stages keep in step.
+//!
+//! One process per view, because views are independent and arrive together: the launcher then
+//! runs them concurrently, a stalled or crashed view is isolated and named, and each process's
+//! timings are its view's. Each process gets `cores / views` worker threads (at least one) by
+//! default, so the views share the machine instead of oversubscribing it.
+
+use anyhow::Context;
+use crowdtrack_shared::messages::{Detection as DetectionRecord, PixelFormat, Stamps, monotonic_ns};
+use crowdtrack_shared::transport::{
+    ConfidenceStream, DetectionsStream, Flow, FramesStream, StageArgs, StageRuntime, StreamKind,
+};
+use detector::confidence::{ConfidenceMap, ConfidenceParams};
+use detector::hog::ImageView;
+use detector::multiscale::{Detection, Workspace, detect_with_confidence};
+
+use super::frames::{Rgb, upscale_into};
+use super::options::{DetectorOptions, pool};
+
+#[derive(Debug, clap::Args)]
+pub struct StageCli {
+    #[command(flatten)]
+    pub stage: StageArgs,
+    #[command(flatten)]
+    pub detector: DetectorOptions,
+    /// Upscale each frame by this integer factor (pixel duplication) before detecting, for
+    /// people smaller than the 64x128 window; outputs are in the frame's own pixels.
+    #[arg(long, default_value_t = 1)]
+    pub upscale: usize,
+    /// Worker threads; default: cores / views (at least 1).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Image pixels per confidence-map cell.
+    #[arg(long, default_value_t = 8)]
+    pub cell_px: usize,
+    /// Logistic temperature turning SVM scores into confidences (see detector::confidence).
+    #[arg(long, default_value_t = 0.5)]
+    pub temperature: f32,
+}
+
+/// Why a frame could not be used.
+fn check_frame(width: u32, height: u32, format: u32, stride: u32, len: usize) -> Result<usize, String> {
+    let Some(format) = PixelFormat::from_u32(format) else {
+        return Err(format!("unknown pixel format {format}"));
+    };
+    let channels = format.bytes_per_pixel();
+    if width == 0 || height == 0 {
+        return Err(format!("empty {width}x{height} frame"));
+    }
+    if stride as usize != width as usize * channels {
+        return Err(format!(
+            "rows of {stride} bytes for {width} pixels of {channels} bytes (padded rows are not supported)"
+        ));
+    }
+    let expected = stride as usize * height as usize;
+    if len != expected {
+        return Err(format!(
+            "{len} bytes for a {width}x{height} frame of {expected} bytes (truncated or wrong size)"
+        ));
+    }
+    Ok(channels)
+}
+
+pub fn run(cli: StageCli) -> anyhow::Result<()> {
+    anyhow::ensure!(cli.upscale >= 1, "--upscale must be at least 1");
+    let hog = cli.detector.hog()?;
+    let params = cli.detector.params();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = cli
+        .threads
+        .unwrap_or_else(|| (cores / cli.stage.views.len().max(1)).max(1));
+    let pool = pool(threads)?;
+    let map_params = ConfidenceParams {
+        cell_px: cli.cell_px.max(1) * cli.upscale,
+        temperature: cli.temperature,
+    };
+    let rt = StageRuntime::connect(&cli.stage)?;
+    let view = rt.view()?;
+    let frames = rt.inbox::<FramesStream>(Some(view))?;
+    let detections = rt.outbox::<DetectionsStream>(Some(view), 64)?;
+    let confidence = rt.outbox::<ConfidenceStream>(Some(view), 96 * 72)?;
+    let (mut ws, mut found, mut map) = (Workspace::default(), Vec::<Detection>::new(), ConfidenceMap::default());
+    let mut big = Rgb {
+        width: 0,
+        height: 0,
+        data: Vec::new(),
+    };
+    let (mut handled, mut bad) = (0u64, 0u64);
+    rt.ready()?;
+    let outcome = rt.run(&[frames.listener()], |_| {
+        while let Some(msg) = frames.receive()? {
+            let h = *msg.header();
+            let frame = h.stream.frame;
+            if msg.is_end() {
+                detections.send_end(frame)?;
+                confidence.send_end(frame)?;
+                return Ok(Flow::Finish);
+            }
+            let start = monotonic_ns();
+            rt.edge(
+                StreamKind::Frames,
+                Some(view),
+                frame,
+                h.stream.stamps.sent_ns,
+                msg.received_ns,
+            )?;
+            let pixels = msg.records();
+            match check_frame(h.width, h.height, h.pixel_format, h.stride, pixels.len()) {
+                Ok(channels) => {
+                    let (w, hh) = (h.width as usize, h.height as usize);
+                    let img = if cli.upscale == 1 || channels != 3 {
+                        ImageView {
+                            width: w,
+                            height: hh,
+                            channels,
+                            data: pixels,
+                        }
+                    } else {
+                        upscale_into(pixels, w, hh, cli.upscale, &mut big);
+                        ImageView {
+                            width: big.width,
+                            height: big.height,
+                            channels: 3,
+                            data: &big.data,
+                        }
+                    };
+                    let k = (img.width / w) as f32;
+                    pool.install(|| {
+                        detect_with_confidence(&hog, &img, &params, Some((&mut map, map_params)), &mut ws, &mut found)
+                    });
+                    send(
+                        &detections,
+                        &confidence,
+                        frame,
+                        &found,
+                        &map,
+                        k,
+                        h.stream.stamps.source_ns,
+                        msg.received_ns,
+                        start,
+                    )?;
+                }
+                Err(why) => {
+                    bad += 1;
+                    eprintln!(
+                        "{}: frame {frame}: {why}; skipped ({bad} bad so far)",
+                        cli.stage.stage_name
+                    );
+                    map.reset(0, 0, 1);
+                    send(
+                        &detections,
+                        &confidence,
+                        frame,
+                        &[],
+                        &map,
+                        1.0,
+                        h.stream.stamps.source_ns,
+                        msg.received_ns,
+                        start,
+                    )?;
+                }
+            }
+            rt.work(frame, start, monotonic_ns())?;
+            handled += 1;
+        }
+        Ok(Flow::Continue)
+    });
+    if bad > 0 {
+        eprintln!("{}: {bad} bad frame(s) skipped", cli.stage.stage_name);
+    }
+    rt.conclude(outcome, handled, frames.lost() + bad)
+        .context("detector stage")?;
+    Ok(())
+}
+
+/// Publishes one frame's detections (in the frame's pixels: image boxes divided by `k`) and map.
+#[allow(clippy::too_many_arguments)]
+fn send(
+    detections: &crowdtrack_shared::transport::Outbox<DetectionsStream>,
+    confidence: &crowdtrack_shared::transport::Outbox<ConfidenceStream>,
+    frame: u32,
+    found: &[Detection],
+    map: &ConfidenceMap,
+    k: f32,
+    source_ns: u64,
+    received_ns: u64,
+    start: u64,
+) -> Result<(), crowdtrack_shared::transport::StageError> {
+    let stamps = Stamps {
+        source_ns,
+        received_ns,
+        work_start_ns: start,
+        work_end_ns: monotonic_ns(),
+        sent_ns: 0,
+    };
+    detections.send(frame, found.len(), stamps, |_, out| {
+        for (r, d) in out.iter_mut().zip(found) {
+            *r = DetectionRecord {
+                x: d.x as f32 / k,
+                y: d.y as f32 / k,
+                w: d.w as f32 / k,
+                h: d.h as f32 / k,
+                score: d.score,
+                id: -1,
+            };
+        }
+    })?;
+    confidence.send(frame, map.cells.len(), stamps, |hdr, cells| {
+        hdr.width = map.width as u32;
+        hdr.height = map.height as u32;
+        hdr.cell_px = map.cell_px as f32 / k;
+        cells.copy_from_slice(&map.cells);
+    })?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::check_frame;
+
+    #[test]
+    fn bad_frames_are_named_not_fatal() {
+        assert_eq!(check_frame(768, 576, 1, 768 * 3, 768 * 576 * 3), Ok(3));
+        assert_eq!(check_frame(768, 576, 2, 768, 768 * 576), Ok(1));
+        let truncated = check_frame(768, 576, 1, 768 * 3, 1000).unwrap_err();
+        assert!(
+            truncated.contains("1000 bytes") && truncated.contains("truncated"),
+            "{truncated}"
+        );
+        assert!(
+            check_frame(768, 576, 9, 768 * 3, 768 * 576 * 3)
+                .unwrap_err()
+                .contains("pixel format 9")
+        );
+        assert!(
+            check_frame(768, 576, 1, 800 * 3, 800 * 576 * 3)
+                .unwrap_err()
+                .contains("padded rows")
+        );
+        assert!(check_frame(0, 576, 1, 0, 0).unwrap_err().contains("empty"));
+    }
+}

@@ -1,0 +1,47 @@
+//! `detector`: the HOG people detector as a command-line tool and a pipeline stage.
+
+mod app;
+
+use clap::{Parser, Subcommand};
+
+/// HOG people detector compatible with OpenCV's HOGDescriptor models.
+#[derive(Parser)]
+#[command(
+    name = "detector",
+    version,
+    about,
+    after_help = "Examples:
+  detector detect --model ../shared/data/opencv/hog_default_people.yml --frames DIR/View_001/img --json
+  detector detect --frames DIR --upscale 2 --threads 2 --out detections.jsonl
+  detector bench --frames DIR --count 20 --upscale 1,2 --threads 1,2 --json
+  detector stage {common}            (in a pipeline file)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Detects people in every image of a folder; JSON lines `{"frame": N, "boxes": [[x, y, w, h, score], ...]}`.
+    Detect(app::detect::DetectArgs),
+    /// Frames per second of multi-scale detection on real frames, per upscale and thread count.
+    Bench(app::bench::BenchArgs),
+    /// The pipeline stage: a view's frames in, detections and confidence map out.
+    Stage(app::stage::StageCli),
+}
+
+fn main() -> std::process::ExitCode {
+    let result = match Cli::parse().command {
+        Command::Detect(args) => app::detect::run(&args),
+        Command::Bench(args) => app::bench::run(&args),
+        Command::Stage(args) => app::stage::run(args),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
