@@ -216,7 +216,7 @@ pub fn detect_with_confidence(
     }
     let map_params = map.as_ref().map(|(_, p)| *p);
     let (workers, levels) = (&ws.workers, &ws.levels);
-    scales.par_iter().enumerate().for_each(|(l, &scale)| {
+    scales.par_iter().enumerate().with_max_len(1).for_each(|(l, &scale)| {
         let worker = rayon::current_thread_index().unwrap_or(0) % workers.len();
         let mut scratch = workers[worker].lock().unwrap_or_else(|e| e.into_inner());
         let mut level = levels[l].lock().unwrap_or_else(|e| e.into_inner());
