@@ -112,26 +112,29 @@ impl Hog {
             };
             self.gradient_row(planes, img.channels, row);
             s.fold.fill(0.0);
+            // Pixel x is offset u = x % cw in the first half of block column x / cw and offset
+            // cw + u in the second half of the column before. For each: bins b0 and b0 + 1 (the
+            // wrap from the last bin to the first lands in the extra slot `nbins`) of both cell
+            // columns, four adjacent floats. Even and odd pixels go to two copies of the fold,
+            // which halves the chains of read-modify-writes to one bin (neighbours often share one).
             let (fold, twin) = s.fold.split_at_mut(line);
-            for (b, (fold, twin)) in fold
-                .chunks_exact_mut(stride)
-                .zip(twin.chunks_exact_mut(stride))
-                .enumerate()
-            {
-                let x0 = b * cw;
-                let (m0, m1, b0) = (&s.m0[x0..x0 + bw], &s.m1[x0..x0 + bw], &s.b0[x0..x0 + bw]);
-                for j in 0..bw {
-                    // Bins b0 and b0 + 1 (the wrap from the last bin to the first lands in the
-                    // extra slot `nbins`), both cell columns: four adjacent floats. Even and odd
-                    // pixels go to two copies, which halves the chains of read-modify-writes
-                    // to one bin (neighbours often share a bin).
-                    let [f0, f1] = wx[j];
-                    let o = 2 * b0[j] as usize;
-                    let add = [m0[j] * f0, m0[j] * f1, m1[j] * f0, m1[j] * f1];
-                    let target = if j % 2 == 0 { &mut *fold } else { &mut *twin };
-                    let dst: &mut [f32; 4] = (&mut target[o..o + 4]).try_into().expect("bins below nbins");
-                    for k in 0..4 {
-                        dst[k] += add[k];
+            for seg in 0..=cols {
+                for u in 0..cw {
+                    let x = seg * cw + u;
+                    let (m0, m1) = (s.m0[x], s.m1[x]);
+                    let o = 2 * s.b0[x] as usize;
+                    let target = if x % 2 == 0 { &mut *fold } else { &mut *twin };
+                    for (b, j) in [(seg, u), (seg.wrapping_sub(1), cw + u)] {
+                        if b >= cols {
+                            continue;
+                        }
+                        let [f0, f1] = wx[j];
+                        let add = [m0 * f0, m0 * f1, m1 * f0, m1 * f1];
+                        let at = b * stride + o;
+                        let dst: &mut [f32; 4] = (&mut target[at..at + 4]).try_into().expect("bins below nbins");
+                        for k in 0..4 {
+                            dst[k] += add[k];
+                        }
                     }
                 }
             }

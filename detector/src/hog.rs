@@ -264,13 +264,14 @@ mod avx2 {
                 let h1 = _mm256_blendv_ps(zero, next, _mm256_cmp_ps::<_CMP_LT_OQ>(next, nb));
                 _mm256_storeu_ps(m0.as_mut_ptr().add(x), _mm256_mul_ps(mag, _mm256_sub_ps(one, frac)));
                 _mm256_storeu_ps(m1.as_mut_ptr().add(x), _mm256_mul_ps(mag, frac));
-                let (mut i0, mut i1) = ([0i32; 8], [0i32; 8]);
-                _mm256_storeu_si256(i0.as_mut_ptr().cast(), _mm256_cvttps_epi32(h0));
-                _mm256_storeu_si256(i1.as_mut_ptr().cast(), _mm256_cvttps_epi32(h1));
-                for k in 0..8 {
-                    b0[x + k] = i0[k] as u8;
-                    b1[x + k] = i1[k] as u8;
-                }
+                // Bins to bytes: per 128-bit lane, [h0 x4, h1 x4] as 16-bit, then as 8-bit.
+                let words = _mm256_packs_epi32(_mm256_cvttps_epi32(h0), _mm256_cvttps_epi32(h1));
+                let bytes = _mm256_packus_epi16(words, _mm256_setzero_si256());
+                let put = |dst: &mut [u8], v: i32| dst.copy_from_slice(&v.to_le_bytes());
+                put(&mut b0[x..x + 4], _mm256_extract_epi32::<0>(bytes));
+                put(&mut b1[x..x + 4], _mm256_extract_epi32::<1>(bytes));
+                put(&mut b0[x + 4..x + 8], _mm256_extract_epi32::<4>(bytes));
+                put(&mut b1[x + 4..x + 8], _mm256_extract_epi32::<5>(bytes));
             }
             x += 8;
         }
@@ -348,9 +349,40 @@ fn fill_planes(hog: &Hog, img: &ImageView, src: usize, pad: usize, out: &mut [f3
     }
 }
 
-/// A dot product with eight independent lanes of accumulation (so that it vectorises), compiled
-/// for AVX2 and SSE4.1 and chosen at run time.
+/// Where a level's windows are in its block grid (see [`Hog::window_scores`]).
+struct ScoreShape {
+    cols: usize,
+    rows: usize,
+    /// Block columns per window, and the length of one window column of blocks.
+    nbx: usize,
+    column: usize,
+    /// Offsets (in floats) from one window to the next along x and along y.
+    step: (usize, usize),
+    /// Length of one grid column.
+    grid_column: usize,
+}
+
+/// Every window's score, `w . descriptor + bias`, row-major; compiled for AVX2 and SSE4.1 and
+/// chosen once per level (the dot products inline into it).
 #[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+fn score_windows(hist: &[f32], svm: &[f32], shape: &ScoreShape, scores: &mut [f32]) {
+    let bias = svm[svm.len() - 1];
+    let column = shape.column;
+    for (r, line) in scores.chunks_exact_mut(shape.cols.max(1)).enumerate().take(shape.rows) {
+        for (c, score) in line.iter_mut().enumerate() {
+            let mut s = 0.0f32;
+            let base = c * shape.step.0 + r * shape.step.1;
+            for j in 0..shape.nbx {
+                let start = base + j * shape.grid_column;
+                s += dot(&hist[start..start + column], &svm[j * column..(j + 1) * column]);
+            }
+            *score = s + bias;
+        }
+    }
+}
+
+/// A dot product with eight independent lanes of accumulation (so that it vectorises).
+#[inline(always)]
 pub(crate) fn dot(a: &[f32], b: &[f32]) -> f32 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
@@ -617,18 +649,15 @@ impl Hog {
         };
         scores.clear();
         scores.resize(cols * rows, 0.0);
-        let bias = svm[svm.len() - 1];
-        let column = nby * grid.block_len;
-        for (r, line) in scores.chunks_exact_mut(cols.max(1)).enumerate().take(rows) {
-            for (c, score) in line.iter_mut().enumerate() {
-                let mut s = 0.0f32;
-                for j in 0..nbx {
-                    let start = ((c * bpx + j) * grid.rows + r * bpy) * grid.block_len;
-                    s += dot(&grid.hist[start..start + column], &svm[j * column..(j + 1) * column]);
-                }
-                *score = s + bias;
-            }
-        }
+        let shape = ScoreShape {
+            cols,
+            rows,
+            nbx,
+            column: nby * grid.block_len,
+            step: (bpx * grid.rows * grid.block_len, bpy * grid.block_len),
+            grid_column: grid.rows * grid.block_len,
+        };
+        score_windows(&grid.hist, svm, &shape, scores);
         (cols, rows)
     }
 

@@ -159,13 +159,19 @@ pub fn resize_bilinear_with(src: &ImageView, dw: usize, dh: usize, out: &mut Vec
             hpass(y1, &mut bottom);
             held_bottom = y1;
         }
-        let (cy0, cy1) = (256 - wy, wy);
-        let dst = &mut out[y * line..][..line];
-        for ((d, &t), &b) in dst.iter_mut().zip(&top[..line]).zip(&bottom[..line]) {
-            *d = ((t * cy0 + b * cy1 + (1 << 15)) >> 16).min(255) as u8;
-        }
+        blend_rows(&mut out[y * line..][..line], &top[..line], &bottom[..line], wy);
     }
     (tables.top, tables.bottom) = (top, bottom);
+}
+
+/// The vertical step of the resize: `(top (256 - wy) + bottom wy + 2^15) >> 16`, compiled for
+/// AVX2 and SSE4.1 (32-bit multiplies) and chosen at run time.
+#[multiversion::multiversion(targets("x86_64+avx2", "x86_64+sse4.1"))]
+fn blend_rows(dst: &mut [u8], top: &[u32], bottom: &[u32], wy: u32) {
+    let (cy0, cy1) = (256 - wy, wy);
+    for ((d, &t), &b) in dst.iter_mut().zip(top).zip(bottom) {
+        *d = ((t * cy0 + b * cy1 + (1 << 15)) >> 16).min(255) as u8;
+    }
 }
 
 /// The pyramid's scales (OpenCV's level list).
