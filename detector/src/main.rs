@@ -13,6 +13,7 @@ use clap::{Parser, Subcommand};
     after_help = "Examples:
   detector detect --model ../shared/data/opencv/hog_default_people.yml --frames DIR/View_001/img --json
   detector detect --frames DIR --upscale 2 --threads 2 --out detections.jsonl
+  detector evaluate --detections dets.jsonl --annotations PETS2009-S2L1.xml --calibration View_001.xml
   detector bench --frames DIR --count 20 --upscale 1,2 --threads 1,2 --json
   detector stage {common}            (in a pipeline file)"
 )]
@@ -25,6 +26,8 @@ struct Cli {
 enum Command {
     /// Detects people in every image of a folder; JSON lines `{"frame": N, "boxes": [[x, y, w, h, score], ...]}`.
     Detect(app::detect::DetectArgs),
+    /// Precision and recall of detections against annotated people on the ground plane.
+    Evaluate(app::evaluate::EvaluateArgs),
     /// Frames per second of multi-scale detection on real frames, per upscale and thread count.
     Bench(app::bench::BenchArgs),
     /// The pipeline stage: a view's frames in, detections and confidence map out.
@@ -35,6 +38,7 @@ fn main() -> std::process::ExitCode {
     let result = match Cli::parse().command {
         Command::Detect(args) => app::detect::run(&args),
         Command::Bench(args) => app::bench::run(&args),
+        Command::Evaluate(args) => app::evaluate::run(&args),
         Command::Stage(args) => app::stage::run(args),
     };
     match result {

@@ -25,9 +25,12 @@ pub struct DetectArgs {
     /// Worker threads (0 = one per core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
-    /// Only the first N frames.
+    /// Only the first N frames (after --every).
     #[arg(long)]
     pub limit: Option<usize>,
+    /// Only every Nth frame (the first, the N+1th, ...).
+    #[arg(long, default_value_t = 1)]
+    pub every: usize,
     /// JSON lines `{"frame": N, "boxes": [[x, y, w, h, score], ...]}` instead of MOTChallenge
     /// detections (`frame,-1,x,y,w,h,score,-1,-1,-1`).
     #[arg(long)]
@@ -41,7 +44,10 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
     anyhow::ensure!(args.upscale >= 1, "--upscale must be at least 1");
     let hog = args.detector.hog()?;
     let params = args.detector.params();
-    let mut files = frames::list(&args.frames)?;
+    let mut files: Vec<_> = frames::list(&args.frames)?
+        .into_iter()
+        .step_by(args.every.max(1))
+        .collect();
     files.truncate(args.limit.unwrap_or(usize::MAX));
     let mut out: Box<dyn Write> = match &args.out {
         Some(p) => Box::new(std::io::BufWriter::new(

@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod detect;
+pub mod evaluate;
 pub mod frames;
 pub mod options;
 pub mod stage;

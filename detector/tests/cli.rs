@@ -1,0 +1,143 @@
+//! The `detector` command line on real S2.L1 frames: `detect --json` lines, `evaluate` against
+//! the annotations on the ground plane, and clear errors for bad input.
+
+use std::process::Command;
+
+use crowdtrack_shared::annotations::read_tracks;
+use crowdtrack_shared::data_paths::{pets2009_s2l1_manifest, shared_data};
+
+fn detector(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_detector"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn detect_writes_json_lines_and_evaluate_scores_them() {
+    let manifest = pets2009_s2l1_manifest();
+    assert!(
+        manifest.exists(),
+        "{} is missing: run scripts/get-pets2009-s2l1.sh",
+        manifest.display()
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let img = manifest.parent().unwrap().join("View_001/img");
+    let frames = dir.path().join("img");
+    std::fs::create_dir(&frames).unwrap();
+    for f in [1, 101, 201] {
+        let name = format!("{f:06}.jpg");
+        std::fs::copy(img.join(&name), frames.join(&name)).unwrap();
+    }
+    let out = dir.path().join("dets.jsonl");
+    let o = detector(&[
+        "detect",
+        "--frames",
+        frames.to_str().unwrap(),
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(&out)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(
+        lines.iter().map(|l| l["frame"].as_u64().unwrap()).collect::<Vec<_>>(),
+        vec![1, 101, 201]
+    );
+    for l in &lines {
+        for b in l["boxes"].as_array().unwrap() {
+            let b: Vec<f64> = b.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+            assert_eq!(b.len(), 5);
+            assert!(b[2] >= 64.0 && b[3] >= 128.0 && b[4] >= 0.0, "{b:?}");
+        }
+    }
+
+    // The annotations themselves as detections: every person found, at distance 0; moved 300
+    // pixels to the side (metres away on the ground), none.
+    let annotations = shared_data("pets2009/annotations/PETS2009-S2L1.xml");
+    let calibration = shared_data("pets2009/calibration/View_001.xml");
+    let (table, _) = read_tracks(&annotations).unwrap();
+    let write = |shift: f64| {
+        let path = dir.path().join(format!("truth{shift}.jsonl"));
+        let text: String = [1u32, 101, 201]
+            .iter()
+            .map(|&f| {
+                let boxes: Vec<[f64; 5]> = table
+                    .frame(f)
+                    .iter()
+                    .filter_map(|r| r.bbox)
+                    .map(|b| [b.x + shift, b.y, b.w, b.h, 1.0])
+                    .collect();
+                format!("{}\n", serde_json::json!({"frame": f, "boxes": boxes}))
+            })
+            .collect();
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let eval = |path: &std::path::Path| -> serde_json::Value {
+        let o = detector(&[
+            "evaluate",
+            "--detections",
+            path.to_str().unwrap(),
+            "--annotations",
+            annotations.to_str().unwrap(),
+            "--calibration",
+            calibration.to_str().unwrap(),
+            "--json",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let exact = eval(&write(0.0));
+    assert!(exact["people"].as_u64().unwrap() >= 10, "{exact}");
+    assert_eq!(exact["matched"], exact["people"]);
+    assert_eq!(exact["precision"], 1.0);
+    assert!(exact["mean_matched_distance_m"].as_f64().unwrap() < 1e-9);
+    let far = eval(&write(300.0));
+    assert_eq!(far["matched"], 0, "{far}");
+
+    // Our own detections score something in between.
+    let ours = eval(&out);
+    assert!(ours["detections"].as_u64().unwrap() > 0);
+}
+
+#[test]
+fn bad_input_names_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("000001.jpg");
+    std::fs::write(&bad, b"not a jpeg").unwrap();
+    let o = detector(&["detect", "--frames", dir.path().to_str().unwrap()]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("000001.jpg") && err.contains("cannot decode"), "{err}");
+    let lines = dir.path().join("d.jsonl");
+    std::fs::write(
+        &lines,
+        "{\"frame\": 1, \"boxes\": []}\n{\"frame\": 2, \"boxes\": [[1, 2]]}\n",
+    )
+    .unwrap();
+    let o = detector(&[
+        "evaluate",
+        "--detections",
+        lines.to_str().unwrap(),
+        "--annotations",
+        shared_data("pets2009/annotations/PETS2009-S2L1.xml").to_str().unwrap(),
+        "--calibration",
+        shared_data("pets2009/calibration/View_001.xml").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("d.jsonl:2"), "{err}");
+    let o = detector(&[
+        "detect",
+        "--frames",
+        dir.path().to_str().unwrap(),
+        "--model",
+        "/nonexistent.yml",
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent.yml"));
+}
