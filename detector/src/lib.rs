@@ -6,3 +6,5 @@ pub mod dense;
 pub mod hog;
 pub mod model;
 pub mod multiscale;
+pub mod svm;
+pub mod windows;

@@ -15,6 +15,7 @@ use clap::{Parser, Subcommand};
   detector detect --frames DIR --upscale 2 --threads 2 --out detections.jsonl
   detector evaluate --detections dets.jsonl --annotations PETS2009-S2L1.xml --calibration View_001.xml
   detector bench --frames DIR --count 20 --upscale 1,2 --threads 1,2 --json
+  detector train --frames DIR --annotations PETS2009-S2L1.xml --first 1 --last 400 --out s2l1.yml
   detector stage {common}            (in a pipeline file)"
 )]
 struct Cli {
@@ -30,6 +31,9 @@ enum Command {
     Evaluate(app::evaluate::EvaluateArgs),
     /// Frames per second of multi-scale detection on real frames, per upscale and thread count.
     Bench(app::bench::BenchArgs),
+    /// Trains a people model (linear SVM on HOG, hard-negative mining) from annotated frames;
+    /// writes an OpenCV model file.
+    Train(app::train::TrainArgs),
     /// The pipeline stage: a view's frames in, detections and confidence map out.
     Stage(app::stage::StageCli),
 }
@@ -40,6 +44,7 @@ fn main() -> std::process::ExitCode {
         Command::Bench(args) => app::bench::run(&args),
         Command::Evaluate(args) => app::evaluate::run(&args),
         Command::Stage(args) => app::stage::run(args),
+        Command::Train(args) => app::train::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

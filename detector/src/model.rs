@@ -204,7 +204,8 @@ impl HogModel {
                         .map_err(|_| bad("expected numbers"))?;
                 }
                 k if k.starts_with("opencv_") || k == "opencv_storage" => {}
-                _ if value.is_empty() => {} // the model's own name line (`name: !!opencv-...`)
+                // The model's own name line (`any_name: !!opencv-object-detector-hog`).
+                _ if value.is_empty() || value.starts_with("!!opencv-object-detector-hog") => {}
                 _ => {
                     return Err(ModelError::Syntax {
                         path: path.into(),

@@ -141,3 +141,103 @@ fn bad_input_names_the_file() {
     ]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent.yml"));
 }
+
+#[test]
+fn train_writes_a_model_that_finds_people_in_unseen_frames() {
+    let manifest = pets2009_s2l1_manifest();
+    assert!(
+        manifest.exists(),
+        "{} is missing: run scripts/get-pets2009-s2l1.sh",
+        manifest.display()
+    );
+    let img = manifest.parent().unwrap().join("View_001/img");
+    let dir = tempfile::tempdir().unwrap();
+    let annotations = shared_data("pets2009/annotations/PETS2009-S2L1.xml");
+    let model = dir.path().join("trained.yml");
+    let o = detector(&[
+        "train",
+        "--frames",
+        img.to_str().unwrap(),
+        "--annotations",
+        annotations.to_str().unwrap(),
+        "--first",
+        "1",
+        "--last",
+        "60",
+        "--every",
+        "3",
+        "--mine-every",
+        "6",
+        "--rounds",
+        "3",
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let trained = detector::model::HogModel::load(&model).unwrap();
+    assert_eq!(trained.svm_detector.len(), trained.descriptor_len() + 1);
+    // Same seed, same model (a quicker configuration, trained twice).
+    let quick = |out: &std::path::Path| {
+        let o = detector(&[
+            "train",
+            "--frames",
+            img.to_str().unwrap(),
+            "--annotations",
+            annotations.to_str().unwrap(),
+            "--last",
+            "20",
+            "--every",
+            "4",
+            "--mine-every",
+            "10",
+            "--rounds",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read(out).unwrap()
+    };
+    assert_eq!(quick(&dir.path().join("a.yml")), quick(&dir.path().join("b.yml")));
+    // Unseen frames, 2x as trained. A model this small (20 frames, 3 mining rounds) already finds
+    // most people with few false alarms; one round leaves precision near 0.2, a broken model
+    // finds none or boxes everywhere (precision ~0.01).
+    let test = dir.path().join("test");
+    std::fs::create_dir(&test).unwrap();
+    for f in (401..=441).step_by(10) {
+        let name = format!("{f:06}.jpg");
+        std::fs::copy(img.join(&name), test.join(&name)).unwrap();
+    }
+    let dets = dir.path().join("dets.jsonl");
+    let o = detector(&[
+        "detect",
+        "--frames",
+        test.to_str().unwrap(),
+        "--upscale",
+        "2",
+        "--model",
+        model.to_str().unwrap(),
+        "--json",
+        "--out",
+        dets.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = detector(&[
+        "evaluate",
+        "--detections",
+        dets.to_str().unwrap(),
+        "--annotations",
+        annotations.to_str().unwrap(),
+        "--calibration",
+        shared_data("pets2009/calibration/View_001.xml").to_str().unwrap(),
+        "--foot",
+        "0.875",
+        "--json",
+    ]);
+    let q: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    eprintln!("{q}");
+    assert!(
+        q["recall"].as_f64().unwrap() >= 0.7 && q["precision"].as_f64().unwrap() >= 0.7,
+        "{q}"
+    );
+}

@@ -30,6 +30,9 @@ fn opencv_default_people_model_loads_and_round_trips() {
     let copy = dir.path().join("copy.yml");
     std::fs::write(&copy, text).unwrap();
     assert_eq!(HogModel::load(&copy).unwrap(), m);
+    // Any object name, as HOGDescriptor.save(path, objname) allows.
+    std::fs::write(&copy, m.to_yaml("trained")).unwrap();
+    assert_eq!(HogModel::load(&copy).unwrap(), m);
 }
 
 #[test]

@@ -6,3 +6,4 @@ pub mod evaluate;
 pub mod frames;
 pub mod options;
 pub mod stage;
+pub mod train;
