@@ -20,8 +20,11 @@ pub struct DenseScratch {
     m1: Vec<f32>,
     b0: Vec<u8>,
     b1: Vec<u8>,
-    /// Horizontal fold of the current row: per block column, per cell column, per bin.
+    /// Horizontal fold of the current row, two copies (even and odd pixels): per block column,
+    /// per bin, per cell column.
     fold: Vec<f32>,
+    /// The two copies summed.
+    merged: Vec<f32>,
     /// Two block rows in progress: per slot, per cell row, then as `fold`.
     acc: Vec<f32>,
     /// The reference path's gradients, for geometries the separable pass does not cover.
@@ -97,7 +100,9 @@ impl Hog {
         s.m1.resize(used_w, 0.0);
         s.b0.resize(used_w, 0);
         s.b1.resize(used_w, 0);
+        s.fold.clear();
         s.fold.resize(2 * line, 0.0);
+        s.merged.resize(line, 0.0);
         s.acc.clear();
         s.acc.resize(4 * line, 0.0);
         s.rows.start(img, pad);
@@ -111,36 +116,65 @@ impl Hog {
                 b1: &mut s.b1,
             };
             self.gradient_row(planes, img.channels, row);
-            s.fold.fill(0.0);
             // Pixel x is offset u = x % cw in the first half of block column x / cw and offset
             // cw + u in the second half of the column before. For each: bins b0 and b0 + 1 (the
             // wrap from the last bin to the first lands in the extra slot `nbins`) of both cell
             // columns, four adjacent floats. Even and odd pixels go to two copies of the fold,
             // which halves the chains of read-modify-writes to one bin (neighbours often share one).
             let (fold, twin) = s.fold.split_at_mut(line);
+            // Bins b0 and b0 + 1 of both cell columns of one block column: four adjacent floats.
+            #[inline(always)]
+            fn add4(col: &mut [f32], o: usize, (m0, m1): (f32, f32), [f0, f1]: [f32; 2]) {
+                let o = o.min(col.len() - 4);
+                let dst: &mut [f32; 4] = (&mut col[o..o + 4]).try_into().expect("four floats");
+                let add = [m0 * f0, m0 * f1, m1 * f0, m1 * f1];
+                for k in 0..4 {
+                    dst[k] += add[k];
+                }
+            }
             for seg in 0..=cols {
+                let x0 = seg * cw;
+                let (m0, m1, b0) = (&s.m0[x0..x0 + cw], &s.m1[x0..x0 + cw], &s.b0[x0..x0 + cw]);
+                // This segment is the first half of block column seg and the second half of
+                // seg - 1; at the ends only one of them exists.
+                #[allow(clippy::type_complexity)]
+                fn halves(
+                    copy: &mut [f32],
+                    seg: usize,
+                    cols: usize,
+                    stride: usize,
+                ) -> (Option<&mut [f32]>, Option<&mut [f32]>) {
+                    if seg == 0 {
+                        (Some(&mut copy[..stride]), None)
+                    } else if seg == cols {
+                        (None, Some(&mut copy[(seg - 1) * stride..seg * stride]))
+                    } else {
+                        let (before, this) = copy[(seg - 1) * stride..(seg + 1) * stride].split_at_mut(stride);
+                        (Some(this), Some(before))
+                    }
+                }
+                let (mut fold_first, mut fold_second) = halves(&mut *fold, seg, cols, stride);
+                let (mut twin_first, mut twin_second) = halves(&mut *twin, seg, cols, stride);
                 for u in 0..cw {
-                    let x = seg * cw + u;
-                    let (m0, m1) = (s.m0[x], s.m1[x]);
-                    let o = 2 * s.b0[x] as usize;
-                    let target = if x % 2 == 0 { &mut *fold } else { &mut *twin };
-                    for (b, j) in [(seg, u), (seg.wrapping_sub(1), cw + u)] {
-                        if b >= cols {
-                            continue;
-                        }
-                        let [f0, f1] = wx[j];
-                        let add = [m0 * f0, m0 * f1, m1 * f0, m1 * f1];
-                        let at = b * stride + o;
-                        let dst: &mut [f32; 4] = (&mut target[at..at + 4]).try_into().expect("bins below nbins");
-                        for k in 0..4 {
-                            dst[k] += add[k];
-                        }
+                    let (first, second) = if u % 2 == 0 {
+                        (fold_first.as_deref_mut(), fold_second.as_deref_mut())
+                    } else {
+                        (twin_first.as_deref_mut(), twin_second.as_deref_mut())
+                    };
+                    let (o, m) = (2 * b0[u] as usize, (m0[u], m1[u]));
+                    if let Some(col) = first {
+                        add4(col, o, m, wx[u]);
+                    }
+                    if let Some(col) = second {
+                        add4(col, o, m, wx[cw + u]);
                     }
                 }
             }
+            // Both copies into the row's fold, leaving them zeroed for the next row.
             let (fold, twin) = s.fold.split_at_mut(line);
-            for (a, b) in fold.iter_mut().zip(twin.iter()) {
-                *a += *b;
+            for ((out, a), b) in s.merged.iter_mut().zip(fold.iter_mut()).zip(twin.iter_mut()) {
+                *out = *a + *b;
+                (*a, *b) = (0.0, 0.0);
             }
             // Pixel row y is row v of cell row t: row v of block row t, row ch + v of t - 1.
             let (t, v) = (y / ch, y % ch);
@@ -150,7 +184,7 @@ impl Hog {
                 }
                 for (c, &f) in wy[i].iter().enumerate() {
                     if f != 0.0 {
-                        axpy(&mut s.acc[((r % 2) * 2 + c) * line..][..line], f, &s.fold[..line]);
+                        axpy(&mut s.acc[((r % 2) * 2 + c) * line..][..line], f, &s.merged);
                     }
                 }
             }

@@ -93,6 +93,8 @@ pub struct ResizeTables {
     /// Horizontally interpolated source rows.
     top: Vec<u32>,
     bottom: Vec<u32>,
+    /// A source row and one more pixel.
+    padded: Vec<u8>,
 }
 
 /// [`resize_bilinear`] with reusable tables (no allocation once warm).
@@ -125,20 +127,29 @@ pub fn resize_bilinear_with(src: &ImageView, dw: usize, dh: usize, out: &mut Vec
     let line = dw * cn;
     // Horizontal pass of a source row (kept for the next output row, which usually needs it
     // again), then the vertical blend of two such rows: the same sums as one 2x2 formula.
-    let hpass = |y: usize, out: &mut Vec<u32>| {
+    // The source row with one repeated pixel appended, so that every output pixel reads its two
+    // source pixels as one run of 2 * cn bytes (at the right edge the weight of the second is 0).
+    let mut padded = std::mem::take(&mut tables.padded);
+    let mut hpass = |y: usize, out: &mut Vec<u32>| {
         out.resize(line, 0);
         let r = &src.data[y * row..][..row];
+        padded.clear();
+        padded.extend_from_slice(r);
+        padded.extend_from_slice(&r[row - cn..]);
+        // a (256 - w) + b w = 256 a + (b - a) w: exact in wrapping u32 arithmetic, one multiply.
+        let mix =
+            |a: u8, b: u8, w: u32| ((a as u32) << 8).wrapping_add((b as u32).wrapping_sub(a as u32).wrapping_mul(w));
         if cn == 3 {
-            for (o, &(x0, x1, wx)) in out.chunks_exact_mut(3).zip(xs.iter()) {
-                let (a, b) = (&r[x0 * 3..x0 * 3 + 3], &r[x1 * 3..x1 * 3 + 3]);
-                for c in 0..3 {
-                    o[c] = a[c] as u32 * (256 - wx) + b[c] as u32 * wx;
-                }
+            for (o, &(x0, _, wx)) in out.chunks_exact_mut(3).zip(xs.iter()) {
+                let p = &padded[x0 * 3..x0 * 3 + 6];
+                o[0] = mix(p[0], p[3], wx);
+                o[1] = mix(p[1], p[4], wx);
+                o[2] = mix(p[2], p[5], wx);
             }
         } else {
             for (x, &(x0, x1, wx)) in xs.iter().enumerate() {
                 for c in 0..cn {
-                    out[x * cn + c] = r[x0 * cn + c] as u32 * (256 - wx) + r[x1 * cn + c] as u32 * wx;
+                    out[x * cn + c] = mix(r[x0 * cn + c], r[x1 * cn + c], wx);
                 }
             }
         }
@@ -162,6 +173,7 @@ pub fn resize_bilinear_with(src: &ImageView, dw: usize, dh: usize, out: &mut Vec
         blend_rows(&mut out[y * line..][..line], &top[..line], &bottom[..line], wy);
     }
     (tables.top, tables.bottom) = (top, bottom);
+    tables.padded = padded;
 }
 
 /// The vertical step of the resize: `(top (256 - wy) + bottom wy + 2^15) >> 16`, compiled for
