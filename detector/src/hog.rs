@@ -194,6 +194,41 @@ fn gradient_row_kernel_scalar(
 mod avx2 {
     use std::arch::x86_64::*;
 
+    /// [`super::score_windows`] with fused multiply-adds, 16 floats per step in two
+    /// accumulators (OpenCV's own SIMD dot products use FMA where the CPU has it).
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn score_windows_fma(hist: &[f32], svm: &[f32], shape: &super::ScoreShape, scores: &mut [f32]) {
+        let bias = svm[svm.len() - 1];
+        let column = shape.column;
+        let body = column / 16 * 16;
+        for (r, line) in scores.chunks_exact_mut(shape.cols.max(1)).enumerate().take(shape.rows) {
+            for (c, score) in line.iter_mut().enumerate() {
+                let base = c * shape.step.0 + r * shape.step.1;
+                let (mut acc0, mut acc1) = (_mm256_setzero_ps(), _mm256_setzero_ps());
+                let mut tail = 0.0f32;
+                for j in 0..shape.nbx {
+                    let start = base + j * shape.grid_column;
+                    let (a, b) = (&hist[start..start + column], &svm[j * column..(j + 1) * column]);
+                    let mut k = 0;
+                    while k < body {
+                        // SAFETY: k + 16 <= body <= column, the length of a and b.
+                        unsafe {
+                            let (pa, pb) = (a.as_ptr().add(k), b.as_ptr().add(k));
+                            acc0 = _mm256_fmadd_ps(_mm256_loadu_ps(pa), _mm256_loadu_ps(pb), acc0);
+                            acc1 = _mm256_fmadd_ps(_mm256_loadu_ps(pa.add(8)), _mm256_loadu_ps(pb.add(8)), acc1);
+                        }
+                        k += 16;
+                    }
+                    tail += a[body..].iter().zip(&b[body..]).map(|(x, y)| x * y).sum::<f32>();
+                }
+                let mut lanes = [0.0f32; 8];
+                // SAFETY: lanes holds 8 floats.
+                unsafe { _mm256_storeu_ps(lanes.as_mut_ptr(), _mm256_add_ps(acc0, acc1)) };
+                *score = lanes.iter().sum::<f32>() + tail + bias;
+            }
+        }
+    }
+
     /// Gradients of pixels `0..w / 8 * 8` (blue-first channel order, OpenCV's SIMD columns);
     /// returns the first pixel not done.
     #[target_feature(enable = "avx2")]
@@ -350,22 +385,28 @@ fn fill_planes(hog: &Hog, img: &ImageView, src: usize, pad: usize, out: &mut [f3
 }
 
 /// Where a level's windows are in its block grid (see [`Hog::window_scores`]).
-struct ScoreShape {
-    cols: usize,
-    rows: usize,
+pub(crate) struct ScoreShape {
+    pub(crate) cols: usize,
+    pub(crate) rows: usize,
     /// Block columns per window, and the length of one window column of blocks.
-    nbx: usize,
-    column: usize,
+    pub(crate) nbx: usize,
+    pub(crate) column: usize,
     /// Offsets (in floats) from one window to the next along x and along y.
-    step: (usize, usize),
+    pub(crate) step: (usize, usize),
     /// Length of one grid column.
-    grid_column: usize,
+    pub(crate) grid_column: usize,
 }
 
 /// Every window's score, `w . descriptor + bias`, row-major; compiled for AVX2 and SSE4.1 and
 /// chosen once per level (the dot products inline into it).
 #[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
 fn score_windows(hist: &[f32], svm: &[f32], shape: &ScoreShape, scores: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: AVX2 and FMA are present (checked above).
+        unsafe { avx2::score_windows_fma(hist, svm, shape, scores) };
+        return;
+    }
     let bias = svm[svm.len() - 1];
     let column = shape.column;
     for (r, line) in scores.chunks_exact_mut(shape.cols.max(1)).enumerate().take(shape.rows) {
