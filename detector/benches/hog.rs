@@ -1,5 +1,6 @@
 //! HOG speed on a 768x576 frame built from the real S2.L1 fixture windows: gradients of the
-//! whole frame, and every window's descriptor at stride 8 (the dense part of detection).
+//! whole frame, every window's descriptor at stride 8, the block grid both ways, window scores,
+//! and a whole multi-scale detection. `detector bench` measures real frames against OpenCV.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use crowdtrack_shared::data_paths::shared_data;
@@ -55,6 +56,18 @@ fn bench(c: &mut Criterion) {
     let mut scores = Vec::new();
     c.bench_function("SVM scores of every window, stride 8, 768x576", |b| {
         b.iter(|| hog.window_scores(&grid, (8, 8), &mut scores))
+    });
+    // What detection runs per level: the streaming block pass straight from the pixels.
+    let mut scratch = detector::dense::DenseScratch::default();
+    c.bench_function("streaming block pass 768x576 (gradients + blocks)", |b| {
+        b.iter(|| hog.image_block_grid(&img, (0, 0), &mut scratch, &mut grid))
+    });
+    // The whole multi-scale detection of a frame (pyramid, scores, grouping), one thread.
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let (mut ws, mut found) = (detector::multiscale::Workspace::default(), Vec::new());
+    let params = detector::multiscale::MultiScaleParams::default();
+    c.bench_function("detect_multi_scale 768x576, 1 thread", |b| {
+        b.iter(|| pool.install(|| detector::multiscale::detect_multi_scale(&hog, &img, &params, &mut ws, &mut found)))
     });
 }
 
