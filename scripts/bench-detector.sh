@@ -6,16 +6,10 @@
 # fastest run is the one least disturbed.
 #   scripts/bench-detector.sh [COUNT] [REPEAT] [ROUNDS]
 set -euo pipefail
-root="$(cd "$(dirname "$0")/.." && pwd)"
+source "$(dirname "$0")/lib/detector-setup.sh"
 count="${1:-10}"
 repeat="${2:-3}"
 rounds="${3:-3}"
-cd "$root"
-manifest="$(scripts/get-pets2009-s2l1.sh | tail -n 1)"
-frames="$(dirname "$manifest")/View_001/img"
-cargo build --release -q -p detector
-tmp="$(mktemp -d)"
-trap 'rm -rf "$tmp"' EXIT
 for k in 1 2; do
     for t in 1 2; do
         for r in $(seq "$rounds"); do

@@ -8,15 +8,8 @@
 # (libjpeg) and written as lossless PNG, since JPEG decoders differ in the last bit.
 #   scripts/quality-detector.sh [EVERY]      (default: every 16th frame)
 set -euo pipefail
-root="$(cd "$(dirname "$0")/.." && pwd)"
+source "$(dirname "$0")/lib/detector-setup.sh"
 every="${1:-16}"
-cd "$root"
-manifest="$(scripts/get-pets2009-s2l1.sh | tail -n 1)"
-frames="$(dirname "$manifest")/View_001/img"
-data="$root/../shared/data/pets2009"
-cargo build --release -q -p detector
-tmp="$(mktemp -d)"
-trap 'rm -rf "$tmp"' EXIT
 printf '%-8s %-7s %-5s %7s %9s %7s %8s %10s %9s\n' detector upscale foot frames detections people precision recall "dist (m)"
 mkdir "$tmp/png"
 scripts/opencv-python.sh - "$frames" "$every" "$tmp/png" <<'PY'

@@ -5,15 +5,8 @@
 # annotated people. OpenCV itself also loads the trained file and detects with it.
 #   scripts/train-detector.sh [OUT_MODEL]
 set -euo pipefail
-root="$(cd "$(dirname "$0")/.." && pwd)"
-cd "$root"
+source "$(dirname "$0")/lib/detector-setup.sh"
 model="${1:-$root/target/s2l1-trained.yml}"
-manifest="$(scripts/get-pets2009-s2l1.sh | tail -n 1)"
-frames="$(dirname "$manifest")/View_001/img"
-data="$root/../shared/data/pets2009"
-cargo build --release -q -p detector
-tmp="$(mktemp -d)"
-trap 'rm -rf "$tmp"' EXIT
 target/release/detector train --frames "$frames" --annotations "$data/annotations/PETS2009-S2L1.xml" \
     --first 1 --last 400 --upscale 2 --out "$model"
 mkdir "$tmp/test"

@@ -105,7 +105,7 @@ fn multi_view_run_delivers_every_frame_through_every_stage() {
 
     // The latency report covers 3 detectors, 3 trackers, the simulator and the fuser, each
     // having handled all 12 frames with nothing dropped, and every edge of the architecture.
-    let latency: Value = serde_json::from_str(&std::fs::read_to_string(out.join("latency.json")).unwrap()).unwrap();
+    let latency = read_latency(&out);
     let stages = latency["stages"].as_array().unwrap();
     assert_eq!(stages.len(), 8);
     for s in stages {
@@ -156,15 +156,13 @@ fn a_stage_is_swapped_by_editing_its_command() {
         std::fs::write(dir.path().join(format!("odd-{v}.csv")), odd).unwrap();
     }
     let pipeline = write_pipeline(dir.path(), &seq.manifest, "");
-    let text = std::fs::read_to_string(&pipeline).unwrap();
-    std::fs::write(
+    edit_pipeline(
         &pipeline,
-        text.replace(
+        &[(
             "stage replay-detector {common}\"",
             "stage replay-detector {common} --detections {pipeline_dir}/odd-{view}.csv\"",
-        ),
-    )
-    .unwrap();
+        )],
+    );
     let out = dir.path().join("out");
     let prefix = unique_prefix("swap");
     let o = run(&pipeline, &out, &prefix, &[]);
@@ -182,15 +180,16 @@ fn a_killed_stage_is_reported_by_name_and_everything_stops() {
     let dir = tempfile::tempdir().unwrap();
     let seq = generate_sequence(dir.path(), 20);
     let pipeline = write_pipeline(dir.path(), &seq.manifest, "");
-    let text = std::fs::read_to_string(&pipeline).unwrap();
-    std::fs::write(
+    edit_pipeline(
         &pipeline,
-        text.replace("--particles 16\"", "--particles 16\"\n").replace(
-            "stage replay-detector {common}\"",
-            "stage replay-detector {common} --die-after 5\"",
-        ),
-    )
-    .unwrap();
+        &[
+            ("--particles 16\"", "--particles 16\"\n"),
+            (
+                "stage replay-detector {common}\"",
+                "stage replay-detector {common} --die-after 5\"",
+            ),
+        ],
+    );
     let prefix = unique_prefix("kill");
     let o = run(&pipeline, &dir.path().join("out"), &prefix, &[]);
     let err = String::from_utf8_lossy(&o.stderr);
@@ -208,16 +207,18 @@ fn a_stage_that_never_becomes_ready_is_named() {
     let dir = tempfile::tempdir().unwrap();
     let seq = generate_sequence(dir.path(), 2);
     let pipeline = write_pipeline(dir.path(), &seq.manifest, "");
-    let text = std::fs::read_to_string(&pipeline)
-        .unwrap()
-        .replace("ready_timeout_s = 20", "ready_timeout_s = 1");
     // A real program that never opens the run's services (its $0 names the run, so the test
     // can see whether it was stopped).
-    let text = text.replace(
-        "command = \"{bin} stage constant-velocity {common} --samples 2\"",
-        "command = \"sh -c 'sleep 60' {prefix}\"",
+    edit_pipeline(
+        &pipeline,
+        &[
+            ("ready_timeout_s = 20", "ready_timeout_s = 1"),
+            (
+                "command = \"{bin} stage constant-velocity {common} --samples 2\"",
+                "command = \"sh -c 'sleep 60' {prefix}\"",
+            ),
+        ],
     );
-    std::fs::write(&pipeline, text).unwrap();
     let prefix = unique_prefix("ready");
     let o = run(&pipeline, &dir.path().join("out"), &prefix, &[]);
     let err = String::from_utf8_lossy(&o.stderr);
@@ -361,15 +362,17 @@ fn a_stalled_view_is_named_and_everything_stops() {
     let dir = tempfile::tempdir().unwrap();
     let seq = generate_sequence(dir.path(), 20);
     let pipeline = write_pipeline(dir.path(), &seq.manifest, "");
-    let text = std::fs::read_to_string(&pipeline)
-        .unwrap()
-        .replace("stall_timeout_s = 20", "stall_timeout_s = 1");
     // The detectors stay alive but stop handling frames after 4.
-    let text = text.replace(
-        "stage replay-detector {common}\"",
-        "stage replay-detector {common} --hang-after 4\"",
+    edit_pipeline(
+        &pipeline,
+        &[
+            ("stall_timeout_s = 20", "stall_timeout_s = 1"),
+            (
+                "stage replay-detector {common}\"",
+                "stage replay-detector {common} --hang-after 4\"",
+            ),
+        ],
     );
-    std::fs::write(&pipeline, text).unwrap();
     let prefix = unique_prefix("stall");
     let o = run(&pipeline, &dir.path().join("out"), &prefix, &[]);
     let err = String::from_utf8_lossy(&o.stderr);
@@ -394,32 +397,22 @@ fn the_crowd_sim_stage_fills_its_role_in_a_pipeline() {
     let dir = tempfile::tempdir().unwrap();
     let seq = generate_sequence(dir.path(), 10);
     let pipeline = write_pipeline(dir.path(), &seq.manifest, "");
-    let text = std::fs::read_to_string(&pipeline).unwrap().replace(
-        "{bin} stage constant-velocity {common} --samples 2",
-        "{bin_dir}/crowd-sim stage {common} --model orca --samples 8",
+    edit_pipeline(
+        &pipeline,
+        &[(
+            "{bin} stage constant-velocity {common} --samples 2",
+            "{bin_dir}/crowd-sim stage {common} --model orca --samples 8",
+        )],
     );
-    std::fs::write(&pipeline, text).unwrap();
     let out = dir.path().join("out");
     let prefix = unique_prefix("orca");
     let o = run(&pipeline, &out, &prefix, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(read_tracks(&out.join("tracks.csv")).len(), seq.truth.len());
-    let latency: Value = serde_json::from_str(&std::fs::read_to_string(out.join("latency.json")).unwrap()).unwrap();
-    let sim = latency["stages"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|s| s["stage"] == "crowd-sim")
-        .unwrap()
-        .clone();
+    let latency = read_latency(&out);
+    let sim = latency_entry(&latency, "stages", "stage", "crowd-sim");
     assert_eq!(sim["frames"], 10);
-    let samples = latency["edges"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|e| e["stream"] == "samples")
-        .unwrap()
-        .clone();
+    let samples = latency_entry(&latency, "edges", "stream", "samples");
     // Samples for frames 2-10 reach the fuser (the prediction for frame 11 may arrive after it ends).
     assert!(samples["latency"]["count"].as_u64().unwrap() >= 9, "{samples}");
     assert_clean(&prefix);
@@ -442,11 +435,13 @@ fn the_hog_detector_stage_detects_on_real_frames_in_shared_memory() {
     let manifest = dir.path().join("sequence.toml");
     std::fs::write(&manifest, text).unwrap();
     let pipeline = write_pipeline(dir.path(), &manifest, "");
-    let text = std::fs::read_to_string(&pipeline).unwrap().replace(
-        "{bin} stage replay-detector {common}",
-        "{bin_dir}/detector stage {common} --threads 1",
+    edit_pipeline(
+        &pipeline,
+        &[(
+            "{bin} stage replay-detector {common}",
+            "{bin_dir}/detector stage {common} --threads 1",
+        )],
     );
-    std::fs::write(&pipeline, text).unwrap();
     let out = dir.path().join("out");
     let prefix = unique_prefix("hog");
     let o = run(&pipeline, &out, &prefix, &[]);
@@ -487,14 +482,8 @@ fn the_hog_detector_stage_detects_on_real_frames_in_shared_memory() {
     let (ours, direct) = (boxes(&staged), boxes(&String::from_utf8_lossy(&cli.stdout)));
     assert!(ours.len() >= 8, "people are visible in every frame: {ours:?}");
     assert_eq!(ours, direct);
-    let latency: Value = serde_json::from_str(&std::fs::read_to_string(out.join("latency.json")).unwrap()).unwrap();
-    let det = latency["stages"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|s| s["stage"] == "detector-View_001")
-        .unwrap()
-        .clone();
+    let latency = read_latency(&out);
+    let det = latency_entry(&latency, "stages", "stage", "detector-View_001");
     assert_eq!(det["frames"], 8, "{det}");
     assert_eq!(det["dropped"], 0, "{det}");
     assert_clean(&prefix);

@@ -7,7 +7,7 @@ use crowd_sim::orca::Vec2;
 use crowd_sim::sampling::{Prediction, SamplingConfig};
 use crowdtrack_shared::messages::{GroundSample, Stamps, monotonic_ns};
 use crowdtrack_shared::sequence::SequenceManifest;
-use crowdtrack_shared::transport::{Flow, SamplesStream, StageArgs, StageRuntime, StreamKind, TracksStream};
+use crowdtrack_shared::transport::{Flow, SamplesStream, StageArgs, StageRuntime, TracksStream};
 
 #[derive(Debug, clap::Args)]
 pub struct StageCli {
@@ -67,18 +67,12 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
                 return Ok(Flow::Finish);
             }
             let start = monotonic_ns();
-            rt.edge(StreamKind::Tracks, None, h.frame, h.stamps.sent_ns, msg.received_ns)?;
+            rt.arrived(None, &msg)?;
             current.clear();
             current.extend(msg.records().iter().map(|t| (t.id, Vec2::new(t.x as f32, t.y as f32))));
             predictor.step(h.frame, &current, &mut prediction);
             let n = predictor.samples_per_pedestrian();
-            let stamps = Stamps {
-                source_ns: h.stamps.source_ns,
-                received_ns: msg.received_ns,
-                work_start_ns: start,
-                work_end_ns: monotonic_ns(),
-                sent_ns: 0,
-            };
+            let stamps = Stamps::work_done(h.stamps.source_ns, msg.received_ns, start);
             samples.send(h.frame + 1, prediction.positions.len(), stamps, |hdr, out| {
                 hdr.pedestrians = prediction.ids.len() as u32;
                 hdr.samples_per_pedestrian = n as u32;

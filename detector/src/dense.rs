@@ -39,6 +39,68 @@ fn axpy(y: &mut [f32], a: f32, x: &[f32]) {
     }
 }
 
+/// One gradient row's magnitude shares and first bins.
+struct Row<'a> {
+    m0: &'a [f32],
+    m1: &'a [f32],
+    b0: &'a [u8],
+}
+
+/// Folds one gradient row horizontally into per-block-column cell histograms (layout: per block
+/// column, `nbins + 1` bins x 2 cell columns; the wrap from the last bin to the first lands in
+/// the extra bin). Each cell-wide segment of the row is the first half of one block column and
+/// the second half of the one before. Even and odd pixels go to two copies (`fold`, `twin`),
+/// which halves the chains of read-modify-writes to one bin (neighbours often share one).
+fn fold_row(row: Row, wx: &[[f32; 2]], cw: usize, cols: usize, fold: &mut [f32], twin: &mut [f32]) {
+    let stride = fold.len() / cols;
+    for seg in 0..=cols {
+        let x0 = seg * cw;
+        let (m0, m1, b0) = (&row.m0[x0..x0 + cw], &row.m1[x0..x0 + cw], &row.b0[x0..x0 + cw]);
+        let (mut fold_first, mut fold_second) = halves(&mut *fold, seg, cols, stride);
+        let (mut twin_first, mut twin_second) = halves(&mut *twin, seg, cols, stride);
+        for u in 0..cw {
+            let (first, second) = if u % 2 == 0 {
+                (fold_first.as_deref_mut(), fold_second.as_deref_mut())
+            } else {
+                (twin_first.as_deref_mut(), twin_second.as_deref_mut())
+            };
+            let (o, m) = (2 * b0[u] as usize, (m0[u], m1[u]));
+            if let Some(col) = first {
+                add4(col, o, m, wx[u]);
+            }
+            if let Some(col) = second {
+                add4(col, o, m, wx[cw + u]);
+            }
+        }
+    }
+}
+
+/// The block columns segment `seg` is the first and the second half of; at the ends only one.
+type Halves<'a> = (Option<&'a mut [f32]>, Option<&'a mut [f32]>);
+
+fn halves(copy: &mut [f32], seg: usize, cols: usize, stride: usize) -> Halves<'_> {
+    if seg == 0 {
+        (Some(&mut copy[..stride]), None)
+    } else if seg == cols {
+        (None, Some(&mut copy[(seg - 1) * stride..seg * stride]))
+    } else {
+        let (before, this) = copy[(seg - 1) * stride..(seg + 1) * stride].split_at_mut(stride);
+        (Some(this), Some(before))
+    }
+}
+
+/// Adds one pixel's shares to bins b0 and b0 + 1 of both cell columns of one block column: four
+/// adjacent floats at `o` (clamped, which also lets the compiler drop the bounds check).
+#[inline(always)]
+fn add4(col: &mut [f32], o: usize, (m0, m1): (f32, f32), [f0, f1]: [f32; 2]) {
+    let o = o.min(col.len() - 4);
+    let dst: &mut [f32; 4] = (&mut col[o..o + 4]).try_into().expect("four floats");
+    let add = [m0 * f0, m0 * f1, m1 * f0, m1 * f1];
+    for k in 0..4 {
+        dst[k] += add[k];
+    }
+}
+
 impl Hog {
     /// Whether the block geometry is the separable one [`Hog::image_block_grid`] streams.
     fn separable(&self) -> bool {
@@ -122,54 +184,18 @@ impl Hog {
             // columns, four adjacent floats. Even and odd pixels go to two copies of the fold,
             // which halves the chains of read-modify-writes to one bin (neighbours often share one).
             let (fold, twin) = s.fold.split_at_mut(line);
-            // Bins b0 and b0 + 1 of both cell columns of one block column: four adjacent floats.
-            #[inline(always)]
-            fn add4(col: &mut [f32], o: usize, (m0, m1): (f32, f32), [f0, f1]: [f32; 2]) {
-                let o = o.min(col.len() - 4);
-                let dst: &mut [f32; 4] = (&mut col[o..o + 4]).try_into().expect("four floats");
-                let add = [m0 * f0, m0 * f1, m1 * f0, m1 * f1];
-                for k in 0..4 {
-                    dst[k] += add[k];
-                }
-            }
-            for seg in 0..=cols {
-                let x0 = seg * cw;
-                let (m0, m1, b0) = (&s.m0[x0..x0 + cw], &s.m1[x0..x0 + cw], &s.b0[x0..x0 + cw]);
-                // This segment is the first half of block column seg and the second half of
-                // seg - 1; at the ends only one of them exists.
-                #[allow(clippy::type_complexity)]
-                fn halves(
-                    copy: &mut [f32],
-                    seg: usize,
-                    cols: usize,
-                    stride: usize,
-                ) -> (Option<&mut [f32]>, Option<&mut [f32]>) {
-                    if seg == 0 {
-                        (Some(&mut copy[..stride]), None)
-                    } else if seg == cols {
-                        (None, Some(&mut copy[(seg - 1) * stride..seg * stride]))
-                    } else {
-                        let (before, this) = copy[(seg - 1) * stride..(seg + 1) * stride].split_at_mut(stride);
-                        (Some(this), Some(before))
-                    }
-                }
-                let (mut fold_first, mut fold_second) = halves(&mut *fold, seg, cols, stride);
-                let (mut twin_first, mut twin_second) = halves(&mut *twin, seg, cols, stride);
-                for u in 0..cw {
-                    let (first, second) = if u % 2 == 0 {
-                        (fold_first.as_deref_mut(), fold_second.as_deref_mut())
-                    } else {
-                        (twin_first.as_deref_mut(), twin_second.as_deref_mut())
-                    };
-                    let (o, m) = (2 * b0[u] as usize, (m0[u], m1[u]));
-                    if let Some(col) = first {
-                        add4(col, o, m, wx[u]);
-                    }
-                    if let Some(col) = second {
-                        add4(col, o, m, wx[cw + u]);
-                    }
-                }
-            }
+            fold_row(
+                Row {
+                    m0: &s.m0,
+                    m1: &s.m1,
+                    b0: &s.b0,
+                },
+                &wx,
+                cw,
+                cols,
+                fold,
+                twin,
+            );
             // Both copies into the row's fold, leaving them zeroed for the next row.
             let (fold, twin) = s.fold.split_at_mut(line);
             for ((out, a), b) in s.merged.iter_mut().zip(fold.iter_mut()).zip(twin.iter_mut()) {

@@ -49,14 +49,21 @@ pub struct Hog {
     blocks: Vec<(usize, usize, usize)>,
 }
 
+/// The coefficients of OpenCV's `atan_f32` polynomial (c, c^3, c^5, c^7), in degrees.
+const ATAN_POLY: [f32; 4] = {
+    const RAD2DEG: f32 = (180.0 / std::f64::consts::PI) as f32;
+    [
+        0.999_787_841_279_480_7_f64 as f32 * RAD2DEG,
+        -0.325_808_397_464_097_5_f64 as f32 * RAD2DEG,
+        0.155_578_651_846_328_1_f64 as f32 * RAD2DEG,
+        -0.044_326_555_547_921_28_f64 as f32 * RAD2DEG,
+    ]
+};
+
 /// OpenCV's `atan_f32` (the polynomial behind `fastAtan2`/`cartToPolar`), in degrees [0, 360).
 #[inline(always)]
 fn fast_atan_deg(y: f32, x: f32) -> f32 {
-    const RAD2DEG: f32 = (180.0 / std::f64::consts::PI) as f32;
-    let p1 = 0.999_787_841_279_480_7_f64 as f32 * RAD2DEG;
-    let p3 = -0.325_808_397_464_097_5_f64 as f32 * RAD2DEG;
-    let p5 = 0.155_578_651_846_328_1_f64 as f32 * RAD2DEG;
-    let p7 = -0.044_326_555_547_921_28_f64 as f32 * RAD2DEG;
+    let [p1, p3, p5, p7] = ATAN_POLY;
     let (ax, ay) = (x.abs(), y.abs());
     let eps = f64::EPSILON as f32;
     let c = ax.min(ay) / (ax.max(ay) + eps);
@@ -115,56 +122,43 @@ fn gradient_row_kernel(
     plane: usize,
     angle_scale: f32,
     nbins: f32,
-    out: GradientRow,
+    mut out: GradientRow,
 ) {
     let w = out.m0.len();
-    let (m0, m1, b0, b1) = (out.m0, &mut out.m1[..w], &mut out.b0[..w], &mut out.b1[..w]);
-    let [prev, cur, next] = rows;
-    // Left, right, up and down neighbours of channel c.
-    let taps = |c: usize| {
-        let (p, q, r) = (&prev[c * plane..], &cur[c * plane..], &next[c * plane..]);
-        (&q[..w], &q[2..w + 2], &p[1..w + 1], &r[1..w + 1])
-    };
     if channels == 1 {
-        let (l, r, u, d) = taps(0);
+        let [l, r, u, d] = taps(rows, plane, w, 0);
+        let (m0, m1, b0, b1) = (out.m0, &mut out.m1[..w], &mut out.b0[..w], &mut out.b1[..w]);
         for x in 0..w {
             let (a, b, h0, h1) = orientation(r[x] - l[x], d[x] - u[x], angle_scale, nbins);
             (m0[x], m1[x], b0[x], b1[x]) = (a, b, h0 as u8, h1 as u8);
         }
         return;
     }
-    let ((l0, r0, u0, d0), (l1, r1, u1, d1), (l2, r2, u2, d2)) = (taps(0), taps(1), taps(2));
+    let planes = [0, 1, 2].map(|c| taps(rows, plane, w, c));
     let mut start = 0;
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
-        let planes = [[l0, r0, u0, d0], [l1, r1, u1, d1], [l2, r2, u2, d2]];
         // SAFETY: AVX2 is present (checked above); the kernel reads and writes only below
         // `w / 8 * 8`, within every slice (all of length w).
-        start = unsafe { avx2::gradients_rgb(planes, angle_scale, nbins, m0, m1, b0, b1) };
+        start = unsafe { avx2::gradients_rgb(planes, angle_scale, nbins, &mut out) };
     }
-    let out = GradientRow { m0, m1, b0, b1 };
-    gradient_row_kernel_scalar(rows, plane, angle_scale, nbins, out, start);
+    gradient_rgb_scalar(planes, angle_scale, nbins, out, start);
 }
 
-/// The colour gradient of pixels `start..` of a row, one at a time (the reference for the
-/// vector kernel, and the tail it leaves).
+/// Left, right, up and down neighbours of channel `c` for the first `w` pixels of a row, each cut
+/// to length `w` so that loops over them carry no bounds checks.
+fn taps(rows: [&[f32]; 3], plane: usize, w: usize, c: usize) -> [&[f32]; 4] {
+    let [p, q, r] = rows.map(|s| &s[c * plane..]);
+    [&q[..w], &q[2..w + 2], &p[1..w + 1], &r[1..w + 1]]
+}
+
+/// The colour gradient of pixels `start..` of a row from each channel's [`taps`], one at a time
+/// (the reference for the vector kernel, and the tail it leaves).
 #[inline(always)]
-fn gradient_row_kernel_scalar(
-    rows: [&[f32]; 3],
-    plane: usize,
-    angle_scale: f32,
-    nbins: f32,
-    out: GradientRow,
-    start: usize,
-) {
+fn gradient_rgb_scalar(planes: [[&[f32]; 4]; 3], angle_scale: f32, nbins: f32, out: GradientRow, start: usize) {
     let w = out.m0.len();
     let (m0, m1, b0, b1) = (out.m0, &mut out.m1[..w], &mut out.b0[..w], &mut out.b1[..w]);
-    let [prev, cur, next] = rows;
-    let taps = |c: usize| {
-        let (p, q, r) = (&prev[c * plane..], &cur[c * plane..], &next[c * plane..]);
-        (&q[..w], &q[2..w + 2], &p[1..w + 1], &r[1..w + 1])
-    };
-    let ((l0, r0, u0, d0), (l1, r1, u1, d1), (l2, r2, u2, d2)) = (taps(0), taps(1), taps(2));
+    let [[l0, r0, u0, d0], [l1, r1, u1, d1], [l2, r2, u2, d2]] = planes;
     #[inline(always)]
     fn take(better: bool, a: (f32, f32, f32), b: (f32, f32, f32)) -> (f32, f32, f32) {
         (
@@ -232,21 +226,14 @@ mod avx2 {
     /// Gradients of pixels `0..w / 8 * 8` (blue-first channel order, OpenCV's SIMD columns);
     /// returns the first pixel not done.
     #[target_feature(enable = "avx2")]
-    #[allow(clippy::too_many_arguments)]
     pub(super) unsafe fn gradients_rgb(
         planes: [[&[f32]; 4]; 3],
         angle_scale: f32,
         nbins: f32,
-        m0: &mut [f32],
-        m1: &mut [f32],
-        b0: &mut [u8],
-        b1: &mut [u8],
+        out: &mut super::GradientRow,
     ) -> usize {
-        const RAD2DEG: f32 = (180.0 / std::f64::consts::PI) as f32;
-        let p1 = _mm256_set1_ps(0.999_787_841_279_480_7_f64 as f32 * RAD2DEG);
-        let p3 = _mm256_set1_ps(-0.325_808_397_464_097_5_f64 as f32 * RAD2DEG);
-        let p5 = _mm256_set1_ps(0.155_578_651_846_328_1_f64 as f32 * RAD2DEG);
-        let p7 = _mm256_set1_ps(-0.044_326_555_547_921_28_f64 as f32 * RAD2DEG);
+        let (m0, m1, b0, b1) = (&mut *out.m0, &mut *out.m1, &mut *out.b0, &mut *out.b1);
+        let [p1, p3, p5, p7] = super::ATAN_POLY.map(|p| _mm256_set1_ps(p));
         let eps = _mm256_set1_ps(f64::EPSILON as f32);
         let deg2rad = _mm256_set1_ps((std::f64::consts::PI / 180.0) as f32);
         let scale = _mm256_set1_ps(angle_scale);
@@ -796,7 +783,8 @@ mod tests {
                 hog.gradient_row([&rows[0], &rows[1], &rows[2]], 3, out);
             } else {
                 let angle_scale = (9.0 / std::f64::consts::PI) as f32;
-                gradient_row_kernel_scalar([&rows[0], &rows[1], &rows[2]], n, angle_scale, 9.0, out, 0);
+                let planes = [0, 1, 2].map(|c| taps([&rows[0], &rows[1], &rows[2]], n, w, c));
+                gradient_rgb_scalar(planes, angle_scale, 9.0, out, 0);
             }
             (m0, m1, b0, b1)
         };

@@ -48,16 +48,22 @@ impl LinearSvm {
     }
 }
 
-/// SplitMix64: a small seeded generator for the visiting order.
-struct SplitMix(u64);
+/// SplitMix64: a small seeded generator (the SVM's visiting order, training windows), so that
+/// trained models are reproducible byte for byte.
+pub struct SplitMix(pub u64);
 
 impl SplitMix {
-    fn next(&mut self) -> u64 {
+    pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
         z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
         z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1), 53 bits.
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
 }
 
@@ -80,7 +86,7 @@ pub fn train(samples: &[f32], dim: usize, positive: &[bool], params: &SvmParams)
     while epochs < params.max_epochs {
         epochs += 1;
         for i in (1..n).rev() {
-            order.swap(i, (rng.next() % (i as u64 + 1)) as usize);
+            order.swap(i, (rng.next_u64() % (i as u64 + 1)) as usize);
         }
         let (mut pg_max, mut pg_min) = (f64::NEG_INFINITY, f64::INFINITY);
         for &i in &order {
@@ -121,7 +127,7 @@ mod tests {
     fn separates_two_clouds_and_is_deterministic() {
         // Points around (2, 1) and (-1, -2), a few per side, some near the boundary.
         let mut rng = SplitMix(7);
-        let mut unit = || (rng.next() % 1000) as f32 / 1000.0 - 0.5;
+        let mut unit = || (rng.next_u64() % 1000) as f32 / 1000.0 - 0.5;
         let (mut xs, mut ys) = (Vec::new(), Vec::new());
         for i in 0..200 {
             let pos = i % 2 == 0;

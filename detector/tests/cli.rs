@@ -1,6 +1,7 @@
 //! The `detector` command line on real S2.L1 frames: `detect --json` lines, `evaluate` against
 //! the annotations on the ground plane, and clear errors for bad input.
 
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use crowdtrack_shared::annotations::read_tracks;
@@ -13,22 +14,51 @@ fn detector(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
-#[test]
-fn detect_writes_json_lines_and_evaluate_scores_them() {
+/// The cached real S2.L1 View_001 frames (scripts/get-pets2009-s2l1.sh).
+fn s2l1_frames() -> PathBuf {
     let manifest = pets2009_s2l1_manifest();
     assert!(
         manifest.exists(),
         "{} is missing: run scripts/get-pets2009-s2l1.sh",
         manifest.display()
     );
-    let dir = tempfile::tempdir().unwrap();
-    let img = manifest.parent().unwrap().join("View_001/img");
-    let frames = dir.path().join("img");
-    std::fs::create_dir(&frames).unwrap();
-    for f in [1, 101, 201] {
-        let name = format!("{f:06}.jpg");
-        std::fs::copy(img.join(&name), frames.join(&name)).unwrap();
+    manifest.parent().unwrap().join("View_001/img")
+}
+
+/// A folder `dir/name` holding copies of these S2.L1 frames.
+fn copy_frames(dir: &Path, name: &str, frames: impl IntoIterator<Item = u32>) -> PathBuf {
+    let (img, out) = (s2l1_frames(), dir.join(name));
+    std::fs::create_dir(&out).unwrap();
+    for f in frames {
+        let file = format!("{f:06}.jpg");
+        std::fs::copy(img.join(&file), out.join(&file)).unwrap();
     }
+    out
+}
+
+/// `detector evaluate` of `detections` against the S2.L1 annotations through View_001.
+fn evaluate(detections: &Path, extra: &[&str]) -> std::process::Output {
+    let (annotations, calibration) = (
+        shared_data("pets2009/annotations/PETS2009-S2L1.xml"),
+        shared_data("pets2009/calibration/View_001.xml"),
+    );
+    let mut args = vec![
+        "evaluate",
+        "--detections",
+        detections.to_str().unwrap(),
+        "--annotations",
+        annotations.to_str().unwrap(),
+        "--calibration",
+        calibration.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    detector(&args)
+}
+
+#[test]
+fn detect_writes_json_lines_and_evaluate_scores_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let frames = copy_frames(dir.path(), "img", [1, 101, 201]);
     let out = dir.path().join("dets.jsonl");
     let o = detector(&[
         "detect",
@@ -59,7 +89,6 @@ fn detect_writes_json_lines_and_evaluate_scores_them() {
     // The annotations themselves as detections: every person found, at distance 0; moved 300
     // pixels to the side (metres away on the ground), none.
     let annotations = shared_data("pets2009/annotations/PETS2009-S2L1.xml");
-    let calibration = shared_data("pets2009/calibration/View_001.xml");
     let (table, _) = read_tracks(&annotations).unwrap();
     let write = |shift: f64| {
         let path = dir.path().join(format!("truth{shift}.jsonl"));
@@ -78,17 +107,8 @@ fn detect_writes_json_lines_and_evaluate_scores_them() {
         std::fs::write(&path, text).unwrap();
         path
     };
-    let eval = |path: &std::path::Path| -> serde_json::Value {
-        let o = detector(&[
-            "evaluate",
-            "--detections",
-            path.to_str().unwrap(),
-            "--annotations",
-            annotations.to_str().unwrap(),
-            "--calibration",
-            calibration.to_str().unwrap(),
-            "--json",
-        ]);
+    let eval = |path: &Path| -> serde_json::Value {
+        let o = evaluate(path, &["--json"]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         serde_json::from_slice(&o.stdout).unwrap()
     };
@@ -120,15 +140,7 @@ fn bad_input_names_the_file() {
         "{\"frame\": 1, \"boxes\": []}\n{\"frame\": 2, \"boxes\": [[1, 2]]}\n",
     )
     .unwrap();
-    let o = detector(&[
-        "evaluate",
-        "--detections",
-        lines.to_str().unwrap(),
-        "--annotations",
-        shared_data("pets2009/annotations/PETS2009-S2L1.xml").to_str().unwrap(),
-        "--calibration",
-        shared_data("pets2009/calibration/View_001.xml").to_str().unwrap(),
-    ]);
+    let o = evaluate(&lines, &[]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("d.jsonl:2"), "{err}");
@@ -144,13 +156,7 @@ fn bad_input_names_the_file() {
 
 #[test]
 fn train_writes_a_model_that_finds_people_in_unseen_frames() {
-    let manifest = pets2009_s2l1_manifest();
-    assert!(
-        manifest.exists(),
-        "{} is missing: run scripts/get-pets2009-s2l1.sh",
-        manifest.display()
-    );
-    let img = manifest.parent().unwrap().join("View_001/img");
+    let img = s2l1_frames();
     let dir = tempfile::tempdir().unwrap();
     let annotations = shared_data("pets2009/annotations/PETS2009-S2L1.xml");
     let model = dir.path().join("trained.yml");
@@ -202,12 +208,7 @@ fn train_writes_a_model_that_finds_people_in_unseen_frames() {
     // Unseen frames, 2x as trained. A model this small (20 frames, 3 mining rounds) already finds
     // most people with few false alarms; one round leaves precision near 0.2, a broken model
     // finds none or boxes everywhere (precision ~0.01).
-    let test = dir.path().join("test");
-    std::fs::create_dir(&test).unwrap();
-    for f in (401..=441).step_by(10) {
-        let name = format!("{f:06}.jpg");
-        std::fs::copy(img.join(&name), test.join(&name)).unwrap();
-    }
+    let test = copy_frames(dir.path(), "test", (401..=441).step_by(10));
     let dets = dir.path().join("dets.jsonl");
     let o = detector(&[
         "detect",
@@ -222,18 +223,7 @@ fn train_writes_a_model_that_finds_people_in_unseen_frames() {
         dets.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = detector(&[
-        "evaluate",
-        "--detections",
-        dets.to_str().unwrap(),
-        "--annotations",
-        annotations.to_str().unwrap(),
-        "--calibration",
-        shared_data("pets2009/calibration/View_001.xml").to_str().unwrap(),
-        "--foot",
-        "0.875",
-        "--json",
-    ]);
+    let o = evaluate(&dets, &["--foot", "0.875", "--json"]);
     let q: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     eprintln!("{q}");
     assert!(

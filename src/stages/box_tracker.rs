@@ -1,10 +1,8 @@
 //! `crowdtrack stage box-tracker`: the frame-tracker role without a motion model: every
 //! identified box becomes a tracker whose particles all sit at its feet.
 
-use crowdtrack_shared::messages::{Particle, monotonic_ns};
-use crowdtrack_shared::transport::{
-    DetectionsStream, FeedbackStream, Flow, ParticlesStream, StageArgs, StageRuntime, StreamKind,
-};
+use crowdtrack_shared::messages::{Particle, Stamps, monotonic_ns};
+use crowdtrack_shared::transport::{DetectionsStream, FeedbackStream, Flow, ParticlesStream, StageArgs, StageRuntime};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -27,14 +25,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let outcome = rt.run(&[detections.listener(), feedback.listener()], |_| {
         while let Some(fb) = feedback.receive()? {
             if !fb.is_end() {
-                let h = fb.header();
-                rt.edge(
-                    StreamKind::Feedback,
-                    Some(view),
-                    h.frame,
-                    h.stamps.sent_ns,
-                    fb.received_ns,
-                )?;
+                rt.arrived(Some(view), &fb)?;
             }
         }
         while let Some(msg) = detections.receive()? {
@@ -44,19 +35,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 return Ok(Flow::Finish);
             }
             let start = monotonic_ns();
-            rt.edge(
-                StreamKind::Detections,
-                Some(view),
-                h.frame,
-                h.stamps.sent_ns,
-                msg.received_ns,
-            )?;
+            rt.arrived(Some(view), &msg)?;
             let boxes = msg.records();
             let trackers = boxes.iter().filter(|d| d.id >= 0).count();
             particles.send(
                 h.frame,
                 trackers * n as usize,
-                super::stamps(h.stamps.source_ns, msg.received_ns, start),
+                Stamps::work_done(h.stamps.source_ns, msg.received_ns, start),
                 |hdr, out| {
                     hdr.trackers = trackers as u32;
                     hdr.particles_per_tracker = n;

@@ -1,8 +1,8 @@
 //! `crowdtrack stage constant-velocity`: the crowd-sim role without a crowd model: each
 //! pedestrian's next position is its current one plus its last velocity.
 
-use crowdtrack_shared::messages::{GroundSample, monotonic_ns};
-use crowdtrack_shared::transport::{Flow, SamplesStream, StageArgs, StageRuntime, StreamKind, TracksStream};
+use crowdtrack_shared::messages::{GroundSample, Stamps, monotonic_ns};
+use crowdtrack_shared::transport::{Flow, SamplesStream, StageArgs, StageRuntime, TracksStream};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -28,13 +28,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 return Ok(Flow::Finish);
             }
             let start = monotonic_ns();
-            rt.edge(StreamKind::Tracks, None, h.frame, h.stamps.sent_ns, msg.received_ns)?;
+            rt.arrived(None, &msg)?;
             let people = msg.records();
             // Samples for the next frame.
             samples.send(
                 h.frame + 1,
                 people.len() * n as usize,
-                super::stamps(h.stamps.source_ns, msg.received_ns, start),
+                Stamps::work_done(h.stamps.source_ns, msg.received_ns, start),
                 |hdr, out| {
                     hdr.pedestrians = people.len() as u32;
                     hdr.samples_per_pedestrian = n;

@@ -6,10 +6,10 @@ use std::collections::{BTreeMap, HashMap};
 
 use anyhow::Context;
 use crowdtrack_shared::geometry::{GroundPoint, ImagePoint, TsaiCamera};
-use crowdtrack_shared::messages::{Feedback, Track, monotonic_ns};
+use crowdtrack_shared::messages::{Feedback, Stamps, Track, monotonic_ns};
 use crowdtrack_shared::sequence::SequenceManifest;
 use crowdtrack_shared::transport::{
-    FeedbackStream, Flow, Inbox, Outbox, ParticlesStream, Received, SamplesStream, StageArgs, StageRuntime, StreamKind,
+    FeedbackStream, Flow, Inbox, Outbox, ParticlesStream, Received, SamplesStream, StageArgs, StageRuntime,
     TracksStream,
 };
 
@@ -63,7 +63,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         while let Some(s) = samples.receive()? {
             if !s.is_end() {
                 let h = s.header().stream;
-                rt.edge(StreamKind::Samples, None, h.frame, h.stamps.sent_ns, s.received_ns)?;
+                rt.arrived(None, &s)?;
                 pending_samples.insert(h.frame, s);
             }
         }
@@ -73,13 +73,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     continue;
                 }
                 let h = msg.header().stream;
-                rt.edge(
-                    StreamKind::Particles,
-                    Some(v as u16),
-                    h.frame,
-                    h.stamps.sent_ns,
-                    msg.received_ns,
-                )?;
+                rt.arrived(Some(v as u16), &msg)?;
                 first_frame.get_or_insert(h.frame);
                 pending
                     .entry(h.frame)
@@ -147,7 +141,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             for t in &fused {
                 last_position.insert(t.id, (t.x, t.y));
             }
-            let stamps = super::stamps(source_ns, received_ns, start);
+            let stamps = Stamps::work_done(source_ns, received_ns, start);
             tracks.send(frame, fused.len(), stamps, |_, out| out.copy_from_slice(&fused))?;
             for (v, out) in feedback.iter().enumerate() {
                 // Project once into a reused buffer, then send what is visible in this view.

@@ -10,7 +10,6 @@ mod feet_fuser;
 mod replay_detector;
 
 use clap::Subcommand;
-use crowdtrack_shared::messages::Stamps;
 
 #[derive(Debug, Subcommand)]
 pub enum StageCommand {
@@ -30,17 +29,6 @@ pub fn run(cmd: StageCommand) -> anyhow::Result<()> {
         StageCommand::BoxTracker(a) => box_tracker::run(a),
         StageCommand::FeetFuser(a) => feet_fuser::run(a),
         StageCommand::ConstantVelocity(a) => constant_velocity::run(a),
-    }
-}
-
-/// Stamps for an output derived from an input received at `received_ns`.
-fn stamps(source_ns: u64, received_ns: u64, work_start_ns: u64) -> Stamps {
-    Stamps {
-        source_ns,
-        received_ns,
-        work_start_ns,
-        work_end_ns: crowdtrack_shared::messages::monotonic_ns(),
-        sent_ns: 0,
     }
 }
 

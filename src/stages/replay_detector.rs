@@ -4,10 +4,10 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use crowdtrack_shared::annotations::read_tracks;
-use crowdtrack_shared::messages::{Detection, monotonic_ns};
+use crowdtrack_shared::messages::{Detection, Stamps, monotonic_ns};
 use crowdtrack_shared::sequence::SequenceManifest;
 use crowdtrack_shared::transport::{
-    ConfidenceStream, DetectionsStream, Flow, FramesStream, StageArgs, StageError, StageRuntime, StreamKind,
+    ConfidenceStream, DetectionsStream, Flow, FramesStream, StageArgs, StageError, StageRuntime,
 };
 
 #[derive(Debug, clap::Args)]
@@ -61,13 +61,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 return Ok(Flow::Finish);
             }
             let start = monotonic_ns();
-            rt.edge(
-                StreamKind::Frames,
-                Some(view),
-                frame,
-                h.stream.stamps.sent_ns,
-                msg.received_ns,
-            )?;
+            rt.arrived(Some(view), &msg)?;
             if msg.records().len() != (h.stride * h.height) as usize {
                 return Err(StageError::stage(format!(
                     "frame {frame}: {} bytes for a {}x{} frame",
@@ -77,7 +71,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 )));
             }
             let boxes = table.frame(frame);
-            let stamps = super::stamps(h.stream.stamps.source_ns, msg.received_ns, start);
+            let stamps = Stamps::work_done(h.stream.stamps.source_ns, msg.received_ns, start);
             detections.send(frame, boxes.len(), stamps, |_, out| {
                 for (d, r) in out.iter_mut().zip(boxes) {
                     let Some(b) = r.bbox else { continue };

@@ -178,3 +178,29 @@ pub fn read_tracks(path: &Path) -> Vec<(u32, i64, f64, f64)> {
 pub fn ground(x: f64, y: f64) -> GroundPoint {
     GroundPoint::new(x, y)
 }
+
+/// Rewrites a pipeline file with each `(from, to)` replaced; every `from` must occur.
+pub fn edit_pipeline(path: &Path, edits: &[(&str, &str)]) {
+    let mut text = std::fs::read_to_string(path).unwrap();
+    for (from, to) in edits {
+        assert!(text.contains(from), "{} has no `{from}`", path.display());
+        text = text.replace(from, to);
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+/// A run's `DIR/latency.json`.
+pub fn read_latency(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("latency.json")).unwrap()).unwrap()
+}
+
+/// The entry of `latency[list]` (`stages` or `edges`) whose `key` is `value`.
+pub fn latency_entry(latency: &serde_json::Value, list: &str, key: &str, value: &str) -> serde_json::Value {
+    latency[list]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e[key] == value)
+        .unwrap_or_else(|| panic!("no {list} entry with {key} = {value}: {latency}"))
+        .clone()
+}

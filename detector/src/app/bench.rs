@@ -56,7 +56,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let picked: Vec<&frames::FrameFile> = (0..count).map(|i| &files[i * files.len() / count]).collect();
     let decoded = picked
         .iter()
-        .map(|f| frames::load(&f.path, 1))
+        .map(|f| frames::load(&f.path))
         .collect::<anyhow::Result<Vec<Rgb>>>()?;
     let mut rows = Vec::new();
     let progress = indicatif::ProgressBar::new((args.upscale.len() * args.threads.len() * count) as u64);
@@ -64,11 +64,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         let images: Vec<Rgb> = decoded
             .iter()
             .map(|f| {
-                let mut big = Rgb {
-                    width: 0,
-                    height: 0,
-                    data: Vec::new(),
-                };
+                let mut big = Rgb::default();
                 frames::upscale_into(&f.data, f.width, f.height, k, &mut big);
                 big
             })

@@ -57,19 +57,11 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
     };
     let pool = pool(args.threads)?;
     let progress = indicatif::ProgressBar::new(files.len() as u64);
-    let (mut ws, mut found, mut big) = (
-        Workspace::default(),
-        Vec::<Detection>::new(),
-        Rgb {
-            width: 0,
-            height: 0,
-            data: Vec::new(),
-        },
-    );
+    let (mut ws, mut found, mut big) = (Workspace::default(), Vec::<Detection>::new(), Rgb::default());
     let (mut boxes, mut detect_s) = (0usize, 0.0f64);
     let k = args.upscale;
     for f in &files {
-        let frame = frames::load(&f.path, 1)?;
+        let frame = frames::load(&f.path)?;
         frames::upscale_into(&frame.data, frame.width, frame.height, k, &mut big);
         let img = ImageView {
             width: big.width,

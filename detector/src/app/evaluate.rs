@@ -92,10 +92,9 @@ pub fn evaluate(args: &EvaluateArgs) -> anyhow::Result<Quality> {
         let costs: Vec<f64> = truth
             .iter()
             .flat_map(|t| {
-                found.iter().map(move |f| match f {
-                    Some(f) if f.distance(t) <= args.dist => f.distance(t),
-                    _ => f64::NAN,
-                })
+                found
+                    .iter()
+                    .map(move |f| f.map(|f| f.distance(t)).filter(|&d| d <= args.dist).unwrap_or(f64::NAN))
             })
             .collect();
         let pairs = match_min_cost(truth.len(), found.len(), &costs);

@@ -43,31 +43,28 @@ pub fn list(dir: &Path) -> anyhow::Result<Vec<FrameFile>> {
         .collect())
 }
 
-/// An RGB frame, upscaled `upscale` times by pixel duplication (OpenCV's INTER_NEAREST at an
-/// integer factor: the one upscale both sides reproduce bit for bit).
+/// An RGB frame, rows packed.
+#[derive(Default)]
 pub struct Rgb {
     pub width: usize,
     pub height: usize,
     pub data: Vec<u8>,
 }
 
-/// Decodes `path` to RGB and upscales it; the error names the file.
-pub fn load(path: &Path, upscale: usize) -> anyhow::Result<Rgb> {
+/// Decodes `path` to RGB; the error names the file.
+pub fn load(path: &Path) -> anyhow::Result<Rgb> {
     let img = image::open(path)
         .with_context(|| format!("{}: cannot decode image", path.display()))?
         .to_rgb8();
-    let (w, h) = (img.width() as usize, img.height() as usize);
-    let src = img.into_raw();
-    let mut out = Rgb {
-        width: w,
-        height: h,
-        data: Vec::new(),
-    };
-    upscale_into(&src, w, h, upscale, &mut out);
-    Ok(out)
+    Ok(Rgb {
+        width: img.width() as usize,
+        height: img.height() as usize,
+        data: img.into_raw(),
+    })
 }
 
-/// Pixel duplication of an RGB image into `out` (resized as needed).
+/// Pixel duplication of an RGB image into `out` (resized as needed): OpenCV's INTER_NEAREST at
+/// an integer factor, the one upscale both sides reproduce bit for bit.
 pub fn upscale_into(src: &[u8], w: usize, h: usize, k: usize, out: &mut Rgb) {
     let k = k.max(1);
     out.width = w * k;

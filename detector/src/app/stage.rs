@@ -12,9 +12,7 @@
 
 use anyhow::Context;
 use crowdtrack_shared::messages::{Detection as DetectionRecord, PixelFormat, Stamps, monotonic_ns};
-use crowdtrack_shared::transport::{
-    ConfidenceStream, DetectionsStream, Flow, FramesStream, StageArgs, StageRuntime, StreamKind,
-};
+use crowdtrack_shared::transport::{ConfidenceStream, DetectionsStream, Flow, FramesStream, StageArgs, StageRuntime};
 use detector::confidence::{ConfidenceMap, ConfidenceParams};
 use detector::hog::ImageView;
 use detector::multiscale::{Detection, Workspace, detect_with_confidence};
@@ -85,11 +83,7 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
     let detections = rt.outbox::<DetectionsStream>(Some(view), 64)?;
     let confidence = rt.outbox::<ConfidenceStream>(Some(view), 96 * 72)?;
     let (mut ws, mut found, mut map) = (Workspace::default(), Vec::<Detection>::new(), ConfidenceMap::default());
-    let mut big = Rgb {
-        width: 0,
-        height: 0,
-        data: Vec::new(),
-    };
+    let mut big = Rgb::default();
     let (mut handled, mut bad) = (0u64, 0u64);
     rt.ready()?;
     let outcome = rt.run(&[frames.listener()], |_| {
@@ -102,13 +96,7 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
                 return Ok(Flow::Finish);
             }
             let start = monotonic_ns();
-            rt.edge(
-                StreamKind::Frames,
-                Some(view),
-                frame,
-                h.stream.stamps.sent_ns,
-                msg.received_ns,
-            )?;
+            rt.arrived(Some(view), &msg)?;
             let pixels = msg.records();
             match check_frame(h.width, h.height, h.pixel_format, h.stride, pixels.len()) {
                 Ok(channels) => {
@@ -140,9 +128,7 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
                         &found,
                         &map,
                         k,
-                        h.stream.stamps.source_ns,
-                        msg.received_ns,
-                        start,
+                        Stamps::work_done(h.stream.stamps.source_ns, msg.received_ns, start),
                     )?;
                 }
                 Err(why) => {
@@ -159,9 +145,7 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
                         &[],
                         &map,
                         1.0,
-                        h.stream.stamps.source_ns,
-                        msg.received_ns,
-                        start,
+                        Stamps::work_done(h.stream.stamps.source_ns, msg.received_ns, start),
                     )?;
                 }
             }
@@ -179,7 +163,6 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
 }
 
 /// Publishes one frame's detections (in the frame's pixels: image boxes divided by `k`) and map.
-#[allow(clippy::too_many_arguments)]
 fn send(
     detections: &crowdtrack_shared::transport::Outbox<DetectionsStream>,
     confidence: &crowdtrack_shared::transport::Outbox<ConfidenceStream>,
@@ -187,17 +170,8 @@ fn send(
     found: &[Detection],
     map: &ConfidenceMap,
     k: f32,
-    source_ns: u64,
-    received_ns: u64,
-    start: u64,
+    stamps: Stamps,
 ) -> Result<(), crowdtrack_shared::transport::StageError> {
-    let stamps = Stamps {
-        source_ns,
-        received_ns,
-        work_start_ns: start,
-        work_end_ns: monotonic_ns(),
-        sent_ns: 0,
-    };
     detections.send(frame, found.len(), stamps, |_, out| {
         for (r, d) in out.iter_mut().zip(found) {
             *r = DetectionRecord {

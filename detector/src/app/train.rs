@@ -11,7 +11,7 @@ use crowdtrack_shared::geometry::BBox;
 use detector::hog::{Hog, ImageView};
 use detector::model::HogModel;
 use detector::multiscale::{Detection, MultiScaleParams, Workspace, detect_multi_scale};
-use detector::svm::{LinearSvm, SvmParams, train};
+use detector::svm::{LinearSvm, SplitMix, SvmParams, train};
 use detector::windows::{sample_window, window_around};
 use rayon::prelude::*;
 
@@ -65,25 +65,17 @@ pub struct TrainArgs {
 /// One training frame at its own size (windows are cut from it with coordinates divided by the
 /// upscale; mining upscales it on the fly), and its people's windows in upscaled pixels.
 struct TrainFrame {
+    frame: u32,
     image: Rgb,
     people: Vec<BBox>,
+    /// Whether positives and random negatives come from it (every `--every`th frame), and
+    /// whether hard negatives are mined in it (every `--mine-every`th).
+    samples: bool,
+    mine: bool,
 }
 
 fn overlaps_person(b: &BBox, people: &[BBox], max_iou: f64) -> bool {
     people.iter().any(|p| b.iou(p) > max_iou)
-}
-
-/// SplitMix64 for the negative windows.
-struct Rng(u64);
-
-impl Rng {
-    fn unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
 }
 
 /// A window to describe: frame index, region (x, y, w, h) in upscaled pixels, mirrored.
@@ -145,18 +137,17 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
     let (ww, wh) = (model.win_size.0 as f64, model.win_size.1 as f64);
     let margin = 16.0 / 128.0;
     let k = args.upscale as f64;
-    eprintln!("loading {} frames", in_range.len());
     // Only the frames used for samples or mining.
-    let in_range: Vec<&frames::FrameFile> = in_range
+    let nth = |f: &frames::FrameFile, n: usize| ((f.frame - args.first) as usize).is_multiple_of(n);
+    let used: Vec<&frames::FrameFile> = in_range
         .into_iter()
-        .enumerate()
-        .filter(|(i, _)| i % args.every == 0 || i % args.mine_every == 0)
-        .map(|(_, f)| f)
+        .filter(|f| nth(f, args.every) || nth(f, args.mine_every))
         .collect();
-    let frames: Vec<TrainFrame> = in_range
+    eprintln!("loading {} frames", used.len());
+    let frames: Vec<TrainFrame> = used
         .par_iter()
         .map(|f| {
-            let image = frames::load(&f.path, 1)?;
+            let image = frames::load(&f.path)?;
             let people = table
                 .frame(f.frame)
                 .iter()
@@ -166,18 +157,20 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
                     BBox::new(x, y, w, h)
                 })
                 .collect();
-            Ok(TrainFrame { image, people })
+            Ok(TrainFrame {
+                frame: f.frame,
+                image,
+                people,
+                samples: nth(f, args.every),
+                mine: nth(f, args.mine_every),
+            })
         })
         .collect::<anyhow::Result<_>>()?;
-    let frame_numbers: Vec<u32> = in_range.iter().map(|f| f.frame).collect();
-    // Positives (and mirror images) and random negatives from every `every`th frame.
-    let mut rng = Rng(args.seed);
+    // Positives (and mirror images) and random negatives.
+    let mut rng = SplitMix(args.seed);
     let (mut pos, mut neg) = (Vec::new(), Vec::new());
-    for (i, f) in frames.iter().enumerate() {
-        if !(frame_numbers[i].abs_diff(args.first) as usize).is_multiple_of(args.every) {
-            continue;
-        }
-        for b in table.frame(frame_numbers[i]).iter().filter_map(|r| r.bbox) {
+    for (i, f) in frames.iter().enumerate().filter(|(_, f)| f.samples) {
+        for b in table.frame(f.frame).iter().filter_map(|r| r.bbox) {
             let inside =
                 b.x >= 0.0 && b.y >= 0.0 && b.x + b.w <= f.image.width as f64 && b.y + b.h <= f.image.height as f64;
             if b.h >= args.min_height && inside {
@@ -230,7 +223,13 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
         ..SvmParams::default()
     };
     let mut svm = train(&samples, dim, &labels, &params);
-    let mut rounds_report = vec![(0usize, svm.epochs, training_accuracy(&svm, &samples, dim, &labels))];
+    // Per round: hard negatives added, samples, SVM epochs, training accuracy.
+    let mut rounds_report = vec![(
+        0,
+        labels.len(),
+        svm.epochs,
+        training_accuracy(&svm, &samples, dim, &labels),
+    )];
     for round in 1..=args.rounds {
         model.svm_detector = svm.detector_vector();
         let current = Hog::new(model.clone());
@@ -238,19 +237,12 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
             group_threshold: 0,
             ..MultiScaleParams::default()
         };
-        let progress = indicatif::ProgressBar::new(frames.len().div_ceil(args.mine_every) as u64);
+        let progress = indicatif::ProgressBar::new(frames.iter().filter(|f| f.mine).count() as u64);
         // (score, frame index, region) of every hit away from the people.
         let mut hard: Vec<(f32, WindowRef)> = Vec::new();
         let (mut ws, mut found) = (Workspace::default(), Vec::<Detection>::new());
-        let mut big = Rgb {
-            width: 0,
-            height: 0,
-            data: Vec::new(),
-        };
-        for (i, f) in frames.iter().enumerate() {
-            if !(frame_numbers[i].abs_diff(args.first) as usize).is_multiple_of(args.mine_every) {
-                continue;
-            }
+        let mut big = Rgb::default();
+        for (i, f) in frames.iter().enumerate().filter(|(_, f)| f.mine) {
             frames::upscale_into(&f.image.data, f.image.width, f.image.height, args.upscale, &mut big);
             let view = ImageView {
                 width: big.width,
@@ -280,6 +272,7 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
         svm = train(&samples, dim, &labels, &params);
         rounds_report.push((
             windows.len(),
+            labels.len(),
             svm.epochs,
             training_accuracy(&svm, &samples, dim, &labels),
         ));
@@ -294,9 +287,7 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
         "SVM epochs",
         "training accuracy",
     ]);
-    let mut total = pos.len() + neg.len();
-    for (r, &(added, epochs, acc)) in rounds_report.iter().enumerate() {
-        total += if r == 0 { 0 } else { added };
+    for (r, &(added, total, epochs, acc)) in rounds_report.iter().enumerate() {
         t.add_row(vec![
             r.to_string(),
             added.to_string(),

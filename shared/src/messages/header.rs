@@ -23,6 +23,20 @@ pub struct Stamps {
     pub sent_ns: u64,
 }
 
+impl Stamps {
+    /// Stamps for an output derived from an input that left its source at `source_ns` and was
+    /// received at `received_ns`, by work that started at `work_start_ns` and ends now.
+    pub fn work_done(source_ns: u64, received_ns: u64, work_start_ns: u64) -> Stamps {
+        Stamps {
+            source_ns,
+            received_ns,
+            work_start_ns,
+            work_end_ns: super::monotonic_ns(),
+            sent_ns: 0,
+        }
+    }
+}
+
 /// The header every stream shares: which run, view and frame, and when.
 #[repr(C)]
 #[derive(ZeroCopySend, Clone, Copy, Debug, Default, PartialEq, Eq)]

@@ -13,8 +13,8 @@ use iceoryx2::waitset::WaitSetRunResult;
 use thiserror::Error;
 
 use super::names::{RunPrefix, RunPrefixError};
-use super::ports::{Inbox, Outbox, TransportError, open_node};
-use super::streams::{Stream, StreamKind, TimingStream};
+use super::ports::{Inbox, Outbox, Received, TransportError, open_node};
+use super::streams::{Header, Stream, StreamKind, TimingStream};
 use crate::messages::{Stamps, TimingKind, TimingRecord, monotonic_ns};
 
 /// How long a send waits for a full receiver queue before reporting it as stalled.
@@ -208,6 +208,13 @@ impl StageRuntime {
                 ..Self::at(frame, sent_ns, received_ns)
             },
         )
+    }
+
+    /// Records the edge a received message travelled: its stream, `view`, frame and send time
+    /// from its header, and when it was taken off the queue.
+    pub fn arrived<S: Stream>(&self, view: Option<u16>, msg: &Received<S>) -> Result<(), StageError> {
+        let h = msg.header().stream();
+        self.edge(S::KIND, view, h.frame, h.stamps.sent_ns, msg.received_ns)
     }
 
     /// Reports a clean finish: `frames` handled, `dropped` input messages lost.
