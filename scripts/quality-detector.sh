@@ -31,7 +31,7 @@ for k in 1 2; do
             python3 - "$who" "$k" "$foot" "$tmp/q.json" <<'PY'
 import json, sys
 q = json.load(open(sys.argv[4]))
-print(f"{sys.argv[1]:<8} {sys.argv[2]:<7} {sys.argv[3]:<5} {q['frames']:>7} {q['detections']:>9} {q['people']:>7} {q['precision']:>8.3f} {q['recall']:>10.3f} {q['mean_matched_distance_m']:>9.3f}")
+print(f"{sys.argv[1]:<8} {sys.argv[2]:<7} {sys.argv[3]:<5} {q['frames']:>7} {q['detections']:>9} {q['people']:>7} {q['precision']:>8.3f} {q['recall']:>10.3f} {q['mean_matched_distance']:>9.3f}")
 PY
         done
     done

@@ -24,6 +24,6 @@ import json, sys
 q = json.load(open(sys.argv[2]))
 name = {"default": "OpenCV default model", "trained": "trained S2.L1 1-400", "trained-0.3": "trained, hit threshold -0.3",
         "opencv-trained": "trained, run by OpenCV"}[sys.argv[1]]
-print(f"{name:<26} {q['frames']:>7} {q['detections']:>10} {q['people']:>7} {q['precision']:>9.3f} {q['recall']:>7.3f} {q['mean_matched_distance_m']:>9.3f}")
+print(f"{name:<26} {q['frames']:>7} {q['detections']:>10} {q['people']:>7} {q['precision']:>9.3f} {q['recall']:>7.3f} {q['mean_matched_distance']:>9.3f}")
 PY
 done

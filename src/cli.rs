@@ -30,6 +30,10 @@ pub enum Command {
     /// Runs a pipeline over a recorded sequence: stages as processes over shared memory.
     #[command(after_help = RUN_EXAMPLES)]
     Run(RunArgs),
+    /// Renders a multi-view sequence with exact ground truth from a real ground truth or an
+    /// ORCA crowd, through real PETS 2009 calibrations or a generated ring of cameras.
+    #[command(after_help = crate::commands::synth::EXAMPLES)]
+    Synth(crate::commands::synth::SynthArgs),
     /// Measuring tools.
     #[command(subcommand)]
     Bench(BenchCommand),

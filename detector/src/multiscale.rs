@@ -32,6 +32,28 @@ pub struct MultiScaleParams {
     pub group_threshold: usize,
     /// groupRectangles' eps.
     pub eps: f64,
+    /// Greedy non-maximum suppression instead of groupRectangles (`None`: OpenCV's grouping).
+    /// Keeps neighbours in dense crowds, which grouping merges or drops.
+    pub nms: Option<Nms>,
+}
+
+/// How two boxes' overlap is measured for non-maximum suppression.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Overlap {
+    /// Intersection over union: the usual measure.
+    Iou,
+    /// Intersection over the smaller box's area: a box nested in a stronger one (the same
+    /// person at another scale) is suppressed even when their IoU is small, while neighbours
+    /// side by side in a crowd survive.
+    MinArea,
+}
+
+/// Non-maximum suppression: a box is dropped when it overlaps a stronger kept box by more than
+/// `threshold`, measured by `overlap`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Nms {
+    pub threshold: f64,
+    pub overlap: Overlap,
 }
 
 impl Default for MultiScaleParams {
@@ -42,6 +64,7 @@ impl Default for MultiScaleParams {
             scale0: 1.05,
             group_threshold: 2,
             eps: 0.2,
+            nms: None,
         }
     }
 }
@@ -257,10 +280,41 @@ pub fn detect_with_confidence(
             m.max_with(&level.map);
         }
     }
-    if params.group_threshold == 0 {
+    if let Some(nms) = params.nms {
+        non_maximum_suppression(&ws.hits, &nms, out);
+    } else if params.group_threshold == 0 {
         out.extend_from_slice(&ws.hits);
     } else {
         group_rectangles(&ws.hits, params.group_threshold, params.eps, out);
+    }
+}
+
+fn overlap(a: &Detection, b: &Detection, how: Overlap) -> f64 {
+    let (x0, y0) = (a.x.max(b.x), a.y.max(b.y));
+    let (x1, y1) = ((a.x + a.w).min(b.x + b.w), (a.y + a.h).min(b.y + b.h));
+    let inter = ((x1 - x0).max(0) as f64) * ((y1 - y0).max(0) as f64);
+    let (area_a, area_b) = (a.w as f64 * a.h as f64, b.w as f64 * b.h as f64);
+    let base = match how {
+        Overlap::Iou => area_a + area_b - inter,
+        Overlap::MinArea => area_a.min(area_b),
+    };
+    if base > 0.0 { inter / base } else { 0.0 }
+}
+
+/// Greedy non-maximum suppression: boxes by falling score (ties: input order), each kept
+/// unless it overlaps a kept one by more than `nms.threshold`. Appends the kept boxes to `out`.
+pub fn non_maximum_suppression(rects: &[Detection], nms: &Nms, out: &mut Vec<Detection>) {
+    let mut order: Vec<usize> = (0..rects.len()).collect();
+    order.sort_by(|&a, &b| rects[b].score.total_cmp(&rects[a].score).then(a.cmp(&b)));
+    let start = out.len();
+    for i in order {
+        let r = rects[i];
+        if out[start..]
+            .iter()
+            .all(|k| overlap(k, &r, nms.overlap) <= nms.threshold)
+        {
+            out.push(r);
+        }
     }
 }
 
@@ -407,5 +461,54 @@ pub fn group_rectangles(rects: &[Detection], threshold: usize, eps: f64, out: &m
         if !inside_stronger {
             out.push(r1);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn non_maximum_suppression_keeps_the_best_of_each_overlapping_set() {
+        let d = |x: i32, y: i32, score: f32| Detection {
+            x,
+            y,
+            w: 64,
+            h: 128,
+            score,
+        };
+        let hits = [d(0, 0, 1.0), d(4, 4, 2.0), d(60, 0, 0.5), d(200, 0, 0.1), d(62, 2, 0.7)];
+        let iou = |threshold| Nms {
+            threshold,
+            overlap: Overlap::Iou,
+        };
+        let mut out = vec![d(999, 999, 9.0)];
+        non_maximum_suppression(&hits, &iou(0.3), &mut out);
+        assert_eq!(out, vec![d(999, 999, 9.0), d(4, 4, 2.0), d(62, 2, 0.7), d(200, 0, 0.1)]);
+        // Only identical boxes overlap by more than 0.99.
+        out.clear();
+        non_maximum_suppression(&[d(0, 0, 1.0), d(0, 0, 0.5), d(1, 0, 0.2)], &iou(0.99), &mut out);
+        assert_eq!(out, vec![d(0, 0, 1.0), d(1, 0, 0.2)]);
+        // A box nested in a stronger one: IoU 0.25 keeps it, the smaller area's share drops it.
+        let (big, small) = (
+            Detection {
+                x: 0,
+                y: 0,
+                w: 128,
+                h: 256,
+                score: 2.0,
+            },
+            d(32, 64, 1.0),
+        );
+        out.clear();
+        non_maximum_suppression(&[big, small], &iou(0.5), &mut out);
+        assert_eq!(out.len(), 2);
+        out.clear();
+        let min_area = Nms {
+            threshold: 0.8,
+            overlap: Overlap::MinArea,
+        };
+        non_maximum_suppression(&[big, small], &min_area, &mut out);
+        assert_eq!(out, vec![big]);
     }
 }

@@ -116,7 +116,7 @@ fn detect_writes_json_lines_and_evaluate_scores_them() {
     assert!(exact["people"].as_u64().unwrap() >= 10, "{exact}");
     assert_eq!(exact["matched"], exact["people"]);
     assert_eq!(exact["precision"], 1.0);
-    assert!(exact["mean_matched_distance_m"].as_f64().unwrap() < 1e-9);
+    assert!(exact["mean_matched_distance"].as_f64().unwrap() < 1e-9);
     let far = eval(&write(300.0));
     assert_eq!(far["matched"], 0, "{far}");
 
@@ -229,5 +229,98 @@ fn train_writes_a_model_that_finds_people_in_unseen_frames() {
     assert!(
         q["recall"].as_f64().unwrap() >= 0.7 && q["precision"].as_f64().unwrap() >= 0.7,
         "{q}"
+    );
+}
+
+#[test]
+fn evaluate_in_the_image_standardises_boxes_and_excuses_hidden_people() {
+    let dir = tempfile::tempdir().unwrap();
+    // Three people in frame 1: tight boxes, the third one mostly hidden (visibility 0.2).
+    let gt = dir.path().join("gt.txt");
+    std::fs::write(
+        &gt,
+        "1,1,100,100,30,90,1,1,1.0\n1,2,300,100,36,96,1,1,0.8\n1,3,500,100,30,90,1,1,0.2\n",
+    )
+    .unwrap();
+    // HOG windows around persons 1 and 3 (person = middle 75% of the window's height, width
+    // unknown: standardised to 0.41 of the height), a false alarm, and a window shifted so far
+    // that IoU < 0.5.
+    let window = |x: f64, y: f64, h: f64, dx: f64| {
+        let wh = h / 0.75;
+        [x + dx - wh / 4.0 + 15.0, y - wh / 8.0, wh / 2.0, wh, 1.0]
+    };
+    let dets = dir.path().join("d.jsonl");
+    let boxes = vec![
+        window(100.0, 100.0, 90.0, 0.0),
+        window(500.0, 100.0, 90.0, 0.0),
+        [650.0, 50.0, 64.0, 128.0, 1.0],
+        window(300.0, 100.0, 96.0, 40.0),
+    ];
+    std::fs::write(&dets, format!("{}\n", serde_json::json!({"frame": 1, "boxes": boxes}))).unwrap();
+    let run = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec![
+            "evaluate",
+            "--detections",
+            dets.to_str().unwrap(),
+            "--annotations",
+            gt.to_str().unwrap(),
+            "--iou",
+            "0.5",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let o = detector(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let all = run(&[]);
+    assert_eq!(
+        (all["people"].as_u64(), all["matched"].as_u64()),
+        (Some(3), Some(2)),
+        "{all}"
+    );
+    assert_eq!(all["detections"], 4);
+    assert!(all["mean_matched_distance"].as_f64().unwrap() < 0.05, "{all}");
+    // Person 3 need not be found: its detection is neither a hit nor a false alarm.
+    let visible = run(&["--min-visibility", "0.5"]);
+    assert_eq!(
+        (visible["people"].as_u64(), visible["matched"].as_u64()),
+        (Some(2), Some(1)),
+        "{visible}"
+    );
+    assert_eq!(visible["detections"], 3);
+    assert_eq!(visible["precision"], 1.0 / 3.0);
+    // Without --iou the ground plane needs a calibration.
+    let o = detector(&[
+        "evaluate",
+        "--detections",
+        dets.to_str().unwrap(),
+        "--annotations",
+        gt.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--calibration"));
+}
+
+#[test]
+fn train_wants_one_annotation_file_per_frame_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let o = detector(&[
+        "train",
+        "--frames",
+        d,
+        "--frames",
+        d,
+        "--annotations",
+        "a.txt",
+        "--out",
+        "m.yml",
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("give one --annotations per --frames (2 --frames, 1 --annotations)"),
+        "{err}"
     );
 }

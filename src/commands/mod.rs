@@ -2,6 +2,7 @@
 
 mod eval;
 mod ground_truth;
+pub mod synth;
 
 use crate::cli::{Cli, Command};
 
@@ -11,6 +12,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Eval(args) => eval::run(&args),
         Command::GroundTruth(args) => ground_truth::run(&args),
         Command::Run(args) => run_pipeline(&args),
+        Command::Synth(args) => synth::run(&args),
         Command::Stage(cmd) => crate::stages::run(cmd),
         Command::Bench(crate::cli::BenchCommand::Transport(args)) => bench_transport(&args),
         Command::Bench(crate::cli::BenchCommand::TransportReceiver(args)) => crate::bench::transport::receive(&args),

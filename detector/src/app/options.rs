@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use detector::hog::Hog;
 use detector::model::HogModel;
-use detector::multiscale::MultiScaleParams;
+use detector::multiscale::{MultiScaleParams, Nms, Overlap};
 
 /// The model file and OpenCV's detectMultiScale parameters (OpenCV's defaults).
 #[derive(Debug, Clone, clap::Args)]
@@ -26,6 +26,21 @@ pub struct DetectorOptions {
     /// groupRectangles' minimum neighbours (OpenCV's finalThreshold); 0 keeps every hit.
     #[arg(long, default_value_t = 2)]
     pub group_threshold: usize,
+    /// Non-maximum suppression instead of groupRectangles: drop a box overlapping a stronger
+    /// one by more than this (for dense crowds, where grouping merges or drops neighbours).
+    #[arg(long, value_name = "OVERLAP")]
+    pub nms: Option<f64>,
+    /// How --nms measures overlap: `iou`, or `min-area` (intersection over the smaller box:
+    /// drops the same person found at another scale, keeps neighbours side by side).
+    #[arg(long, value_enum, default_value = "iou")]
+    pub nms_overlap: NmsOverlap,
+}
+
+/// Overlap measure of --nms.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum NmsOverlap {
+    Iou,
+    MinArea,
 }
 
 impl DetectorOptions {
@@ -55,6 +70,13 @@ impl DetectorOptions {
             win_stride: (self.win_stride, self.win_stride),
             scale0: self.scale,
             group_threshold: self.group_threshold,
+            nms: self.nms.map(|threshold| Nms {
+                threshold,
+                overlap: match self.nms_overlap {
+                    NmsOverlap::Iou => Overlap::Iou,
+                    NmsOverlap::MinArea => Overlap::MinArea,
+                },
+            }),
             ..MultiScaleParams::default()
         }
     }

@@ -19,12 +19,17 @@ use super::frames::{self, Rgb};
 
 #[derive(Debug, clap::Args)]
 pub struct TrainArgs {
-    /// Folder of frames (.jpg/.png, numbered by the digits in their names).
-    #[arg(long, value_name = "DIR")]
-    pub frames: PathBuf,
+    /// Folder of frames (.jpg/.png, numbered by the digits in their names). Repeat it, with one
+    /// --annotations each in the same order, to train on several views or sequences.
+    #[arg(long, value_name = "DIR", required = true)]
+    pub frames: Vec<PathBuf>,
     /// People in those frames: PETS 2009 XML or MOTChallenge CSV boxes.
-    #[arg(long, value_name = "FILE")]
-    pub annotations: PathBuf,
+    #[arg(long, value_name = "FILE", required = true)]
+    pub annotations: Vec<PathBuf>,
+    /// Only people at least this visible (MOT17 visibility column) are positives; all are kept
+    /// out of the negatives.
+    #[arg(long, value_name = "V", default_value_t = 0.0)]
+    pub min_visibility: f64,
     /// First and last frame used (inclusive, MOTChallenge numbering).
     #[arg(long, default_value_t = 1)]
     pub first: u32,
@@ -65,9 +70,11 @@ pub struct TrainArgs {
 /// One training frame at its own size (windows are cut from it with coordinates divided by the
 /// upscale; mining upscales it on the fly), and its people's windows in upscaled pixels.
 struct TrainFrame {
-    frame: u32,
     image: Rgb,
+    /// Every annotated person's window, in upscaled pixels (kept out of the negatives).
     people: Vec<BBox>,
+    /// The annotated boxes (frame pixels) good enough to be positives.
+    positives: Vec<BBox>,
     /// Whether positives and random negatives come from it (every `--every`th frame), and
     /// whether hard negatives are mined in it (every `--mine-every`th).
     samples: bool,
@@ -115,62 +122,68 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
         args.upscale >= 1 && args.every >= 1 && args.mine_every >= 1,
         "--upscale, --every and --mine-every must be at least 1"
     );
-    let (table, _) =
-        read_tracks(&args.annotations).with_context(|| format!("annotations {}", args.annotations.display()))?;
-    let files = frames::list(&args.frames)?;
-    let last = args.last.unwrap_or(u32::MAX);
-    let in_range: Vec<&frames::FrameFile> = files
-        .iter()
-        .filter(|f| f.frame >= args.first && f.frame <= last)
-        .collect();
-    if in_range.is_empty() {
-        bail!(
-            "{}: no frames numbered {}..={}",
-            args.frames.display(),
-            args.first,
-            last
-        );
-    }
+    anyhow::ensure!(
+        args.frames.len() == args.annotations.len(),
+        "give one --annotations per --frames ({} --frames, {} --annotations)",
+        args.frames.len(),
+        args.annotations.len()
+    );
     let mut model = HogModel::default();
     model.svm_detector.clear();
     let hog = Hog::new(model.clone());
     let (ww, wh) = (model.win_size.0 as f64, model.win_size.1 as f64);
     let margin = 16.0 / 128.0;
     let k = args.upscale as f64;
-    // Only the frames used for samples or mining.
+    let last = args.last.unwrap_or(u32::MAX);
+    // Only the frames used for samples or mining, from every source.
     let nth = |f: &frames::FrameFile, n: usize| ((f.frame - args.first) as usize).is_multiple_of(n);
-    let used: Vec<&frames::FrameFile> = in_range
-        .into_iter()
-        .filter(|f| nth(f, args.every) || nth(f, args.mine_every))
-        .collect();
-    eprintln!("loading {} frames", used.len());
-    let frames: Vec<TrainFrame> = used
-        .par_iter()
-        .map(|f| {
-            let image = frames::load(&f.path)?;
-            let people = table
-                .frame(f.frame)
-                .iter()
-                .filter_map(|r| r.bbox)
-                .map(|b| {
-                    let (x, y, w, h) = window_around((b.x * k, b.y * k, b.w * k, b.h * k), ww / wh, margin);
-                    BBox::new(x, y, w, h)
+    let mut frames: Vec<TrainFrame> = Vec::new();
+    for (dir, annotations) in args.frames.iter().zip(&args.annotations) {
+        let (table, _) = read_tracks(annotations).with_context(|| format!("annotations {}", annotations.display()))?;
+        let files = frames::list(dir)?;
+        let used: Vec<&frames::FrameFile> = files
+            .iter()
+            .filter(|f| f.frame >= args.first && f.frame <= last)
+            .filter(|f| nth(f, args.every) || nth(f, args.mine_every))
+            .collect();
+        if used.is_empty() {
+            bail!("{}: no frames numbered {}..={}", dir.display(), args.first, last);
+        }
+        eprintln!("loading {} frames of {}", used.len(), dir.display());
+        let loaded: Vec<TrainFrame> = used
+            .par_iter()
+            .map(|f| {
+                let image = frames::load(&f.path)?;
+                let rows = table.frame(f.frame);
+                let people = rows
+                    .iter()
+                    .filter_map(|r| r.bbox)
+                    .map(|b| {
+                        let (x, y, w, h) = window_around((b.x * k, b.y * k, b.w * k, b.h * k), ww / wh, margin);
+                        BBox::new(x, y, w, h)
+                    })
+                    .collect();
+                let positives = rows
+                    .iter()
+                    .filter(|r| r.visibility.is_none_or(|v| v >= args.min_visibility))
+                    .filter_map(|r| r.bbox)
+                    .collect();
+                Ok(TrainFrame {
+                    image,
+                    people,
+                    positives,
+                    samples: nth(f, args.every),
+                    mine: nth(f, args.mine_every),
                 })
-                .collect();
-            Ok(TrainFrame {
-                frame: f.frame,
-                image,
-                people,
-                samples: nth(f, args.every),
-                mine: nth(f, args.mine_every),
             })
-        })
-        .collect::<anyhow::Result<_>>()?;
+            .collect::<anyhow::Result<_>>()?;
+        frames.extend(loaded);
+    }
     // Positives (and mirror images) and random negatives.
     let mut rng = SplitMix(args.seed);
     let (mut pos, mut neg) = (Vec::new(), Vec::new());
     for (i, f) in frames.iter().enumerate().filter(|(_, f)| f.samples) {
-        for b in table.frame(f.frame).iter().filter_map(|r| r.bbox) {
+        for b in &f.positives {
             let inside =
                 b.x >= 0.0 && b.y >= 0.0 && b.x + b.w <= f.image.width as f64 && b.y + b.h <= f.image.height as f64;
             if b.h >= args.min_height && inside {
@@ -200,7 +213,11 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
     if pos.is_empty() {
         bail!(
             "{}: no annotated person of at least {} px in frames {}..={}",
-            args.annotations.display(),
+            args.annotations
+                .iter()
+                .map(|a| a.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
             args.min_height,
             args.first,
             last

@@ -46,6 +46,22 @@ pub struct TsaiExtrinsic {
     pub rz: f64,
 }
 
+impl TsaiExtrinsic {
+    /// The Tsai angles and translation of a world-to-camera rotation `r` and translation `t`
+    /// (mm): the inverse of the rotation [`TsaiCamera::new`] builds (`r7 = -sin ry`,
+    /// `r8 = cos ry sin rx`, `r9 = cos rx cos ry`, `r1 = cos ry cos rz`, `r4 = cos ry sin rz`).
+    pub fn from_rotation(r: &Matrix3<f64>, t: &Vector3<f64>) -> Self {
+        TsaiExtrinsic {
+            tx: t.x,
+            ty: t.y,
+            tz: t.z,
+            rx: r[(2, 1)].atan2(r[(2, 2)]),
+            ry: (-r[(2, 0)]).clamp(-1.0, 1.0).asin(),
+            rz: r[(1, 0)].atan2(r[(0, 0)]),
+        }
+    }
+}
+
 /// A calibrated PETS 2009 camera: world (mm, ground plane z = 0) <-> pixels, with kappa1
 /// radial distortion.
 #[derive(Clone, Debug)]
@@ -155,6 +171,71 @@ impl TsaiCamera {
             return None;
         }
         Some(centre + ray_world * t)
+    }
+
+    /// The viewing ray of a pixel in world coordinates: the camera centre (mm) and a unit
+    /// direction, distortion removed. Renderers cast it against scene geometry.
+    pub fn pixel_ray(&self, pixel: &ImagePoint) -> (Point3<f64>, Vector3<f64>) {
+        let (xd, yd) = self.pixel_to_sensor(pixel);
+        let (xu, yu) = self.undistort_sensor(xd, yd);
+        let dir = self.rotation.transpose() * Vector3::new(xu, yu, self.intrinsic.focal);
+        (self.centre(), dir.normalize())
+    }
+
+    /// A world point (mm) in camera coordinates: `R world + T` (z is the depth along the
+    /// optical axis).
+    pub fn world_to_camera(&self, world: &Point3<f64>) -> Vector3<f64> {
+        self.rotation * world.coords + self.translation
+    }
+
+    /// Projects a point given in camera coordinates (mm) to a pixel, distortion included;
+    /// `None` behind the camera or beyond the distortion model's reach.
+    pub fn camera_to_pixel(&self, c: &Vector3<f64>) -> Option<ImagePoint> {
+        if c.z <= 0.0 {
+            return None;
+        }
+        let f = self.intrinsic.focal;
+        let (xd, yd) = self.distort_sensor(f * c.x / c.z, f * c.y / c.z)?;
+        Some(self.sensor_to_pixel(xd, yd))
+    }
+
+    /// Horizontal focal length in pixels (`sx f / dpx`): the size in pixels of 1 mm at 1 mm depth.
+    pub fn focal_px(&self) -> f64 {
+        self.intrinsic.sx * self.intrinsic.focal / self.geometry.dpx
+    }
+
+    /// The calibration in the PETS 2009 XML layout, which [`Self::from_xml_str`] reads back.
+    pub fn to_xml(&self) -> String {
+        let g = &self.geometry;
+        let i = &self.intrinsic;
+        let e = &self.extrinsic;
+        format!(
+            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Camera name=\"{}\">\n\
+             \t<Geometry width=\"{}\" height=\"{}\" ncx=\"{:.10e}\" nfx=\"{:.10e}\" dx=\"{:.10e}\" dy=\"{:.10e}\" dpx=\"{:.10e}\" dpy=\"{:.10e}\"/>\n\
+             \t<Intrinsic focal=\"{:.10e}\" kappa1=\"{:.10e}\" cx=\"{:.10e}\" cy=\"{:.10e}\" sx=\"{:.10e}\"/>\n\
+             \t<Extrinsic tx=\"{:.10e}\" ty=\"{:.10e}\" tz=\"{:.10e}\" rx=\"{:.10e}\" ry=\"{:.10e}\" rz=\"{:.10e}\"/>\n\
+             </Camera>\n",
+            self.name,
+            g.width,
+            g.height,
+            g.ncx,
+            g.nfx,
+            g.dx,
+            g.dy,
+            g.dpx,
+            g.dpy,
+            i.focal,
+            i.kappa1,
+            i.cx,
+            i.cy,
+            i.sx,
+            e.tx,
+            e.ty,
+            e.tz,
+            e.rx,
+            e.ry,
+            e.rz
+        )
     }
 
     /// Projects a ground-plane point (metres) to a pixel, distortion included.
@@ -270,6 +351,29 @@ fn distorted_radius(ru: f64, k: f64) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn real_calibrations_survive_angles_and_xml_round_trips() {
+        for v in 1..=4 {
+            let path = crate::data_paths::shared_data(&format!("pets2009/calibration/View_00{v}.xml"));
+            let cam = TsaiCamera::from_xml_file(&path).unwrap();
+            let e = TsaiExtrinsic::from_rotation(cam.rotation(), cam.translation());
+            let again = TsaiCamera::new(cam.name.clone(), cam.geometry, cam.intrinsic, e);
+            assert!((again.rotation() - cam.rotation()).amax() < 1e-12, "{path:?}");
+            let read = TsaiCamera::from_xml_str(&cam.to_xml(), "written.xml").unwrap();
+            assert_eq!(read.name, cam.name);
+            let p = Point3::new(1234.0, -5678.0, 900.0);
+            let (a, b) = (cam.world_to_pixel(&p).unwrap(), read.world_to_pixel(&p).unwrap());
+            assert!((a.x - b.x).abs() < 1e-6 && (a.y - b.y).abs() < 1e-6, "{a:?} {b:?}");
+            // The pixel ray passes through the world point it came from.
+            let (c, d) = cam.pixel_ray(&a);
+            let to_p = (p - c).normalize();
+            assert!((to_p - d).norm() < 1e-6, "{to_p:?} {d:?}");
+            let cc = cam.world_to_camera(&p);
+            let q = cam.camera_to_pixel(&cc).unwrap();
+            assert!((q.x - a.x).abs() < 1e-9 && (q.y - a.y).abs() < 1e-9);
+        }
+    }
 
     #[test]
     fn distorted_radius_solves_the_cubic_for_both_signs_of_kappa() {

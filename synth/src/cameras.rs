@@ -1,0 +1,157 @@
+//! Generated cameras (a ring looking at the area, written in the PETS Tsai format) and the
+//! check that a camera sees the people at all.
+
+use crowdtrack_shared::geometry::{GroundPoint, TsaiCamera, TsaiExtrinsic, TsaiGeometry, TsaiIntrinsic};
+use nalgebra::{Matrix3, Vector3};
+
+use crate::SynthError;
+use crate::trajectory::Area;
+
+/// A ring of `count` cameras around `area`, each `distance_m` from its centre (horizontally)
+/// and `height_m` up, looking at the centre, with the narrowest field of view that still shows
+/// the whole area at head height.
+#[derive(Clone, Copy, Debug)]
+pub struct RingSpec {
+    pub count: usize,
+    pub area: Area,
+    pub distance_m: f64,
+    pub height_m: f64,
+    pub width: u32,
+    pub height: u32,
+}
+
+/// Sensor pixel pitch of generated cameras, mm (any value works: focal length scales with it).
+const PITCH_MM: f64 = 0.01;
+
+/// Builds the ring; camera k is named `View_00{k+1}`.
+pub fn ring(spec: &RingSpec) -> Result<Vec<TsaiCamera>, SynthError> {
+    if spec.count == 0 {
+        return Err(SynthError::BadArgument("--cameras: at least one camera".into()));
+    }
+    if !(spec.height_m > 0.5 && spec.distance_m > 0.0) {
+        return Err(SynthError::BadArgument(format!(
+            "cameras {:.1} m up and {:.1} m away cannot look down at the area",
+            spec.height_m, spec.distance_m
+        )));
+    }
+    let (cx, cy) = spec.area.centre();
+    let mut out = Vec::with_capacity(spec.count);
+    for k in 0..spec.count {
+        let angle = std::f64::consts::FRAC_PI_4 + k as f64 * std::f64::consts::TAU / spec.count as f64;
+        let centre = Vector3::new(
+            (cx + spec.distance_m * angle.cos()) * 1000.0,
+            (cy + spec.distance_m * angle.sin()) * 1000.0,
+            spec.height_m * 1000.0,
+        );
+        let target = Vector3::new(cx * 1000.0, cy * 1000.0, 0.0);
+        let forward = (target - centre).normalize();
+        let right = forward.cross(&Vector3::z()).normalize();
+        let down = forward.cross(&right);
+        let r = Matrix3::from_rows(&[right.transpose(), down.transpose(), forward.transpose()]);
+        let t = -(r * centre);
+        // Fit the focal length: every area corner, at the feet and 2 m up, inside the image.
+        let mut tan_x: f64 = 0.0;
+        let mut tan_y: f64 = 0.0;
+        for [x, y] in spec.area.corners() {
+            for z in [0.0, 2000.0] {
+                let c = r * Vector3::new(x * 1000.0, y * 1000.0, z) + t;
+                if c.z <= 0.0 {
+                    return Err(SynthError::BadArgument(format!(
+                        "camera {} at {:.1} m cannot see the whole area: a corner is behind it (move it farther away)",
+                        k + 1,
+                        spec.distance_m
+                    )));
+                }
+                tan_x = tan_x.max((c.x / c.z).abs());
+                tan_y = tan_y.max((c.y / c.z).abs());
+            }
+        }
+        let focal_px = 0.95 * (spec.width as f64 / 2.0 / tan_x).min(spec.height as f64 / 2.0 / tan_y);
+        let (w, h) = (spec.width as f64, spec.height as f64);
+        out.push(TsaiCamera::new(
+            format!("View_{:03}", k + 1),
+            TsaiGeometry {
+                width: w,
+                height: h,
+                ncx: w,
+                nfx: w,
+                dx: PITCH_MM,
+                dy: PITCH_MM,
+                dpx: PITCH_MM,
+                dpy: PITCH_MM,
+            },
+            TsaiIntrinsic {
+                focal: focal_px * PITCH_MM,
+                kappa1: 0.0,
+                cx: w / 2.0,
+                cy: h / 2.0,
+                sx: 1.0,
+            },
+            TsaiExtrinsic::from_rotation(&r, &t),
+        ));
+    }
+    Ok(out)
+}
+
+/// Fails unless at least one of `positions` (ground, metres) projects into `camera`'s image.
+pub fn check_sees(camera: &TsaiCamera, positions: &[[f64; 2]]) -> Result<usize, SynthError> {
+    let seen = positions
+        .iter()
+        .filter(|p| {
+            camera
+                .ground_to_pixel(&GroundPoint::new(p[0], p[1]))
+                .is_some_and(|q| camera.in_image(&q))
+        })
+        .count();
+    if seen == 0 {
+        return Err(SynthError::CameraMissesArea {
+            camera: camera.name.clone(),
+            positions: positions.len(),
+            width: camera.width(),
+            height: camera.height(),
+        });
+    }
+    Ok(seen)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ring_cameras_look_at_the_area_from_around_it() {
+        let spec = RingSpec {
+            count: 4,
+            area: Area::square(16.0),
+            distance_m: 16.0,
+            height_m: 7.0,
+            width: 768,
+            height: 576,
+        };
+        let cams = ring(&spec).unwrap();
+        assert_eq!(cams.len(), 4);
+        for c in &cams {
+            let centre = c.ground_to_pixel(&GroundPoint::new(0.0, 0.0)).unwrap();
+            assert!(
+                (centre.x - 384.0).abs() < 1e-6 && (centre.y - 288.0).abs() < 1e-6,
+                "{centre:?}"
+            );
+            for [x, y] in spec.area.corners() {
+                let p = c.ground_to_pixel(&GroundPoint::new(x, y)).unwrap();
+                assert!(c.in_image(&p), "{} {p:?}", c.name);
+            }
+            let up = c.centre();
+            assert!((up.z - 7000.0).abs() < 1e-6 && (up.x.hypot(up.y) - 16000.0).abs() < 1e-6);
+            // Written and read back in the PETS format, the camera projects the same.
+            let again = TsaiCamera::from_xml_str(&c.to_xml(), "ring.xml").unwrap();
+            let q = again.ground_to_pixel(&GroundPoint::new(3.0, -2.0)).unwrap();
+            let p = c.ground_to_pixel(&GroundPoint::new(3.0, -2.0)).unwrap();
+            assert!((p.x - q.x).abs() < 1e-6 && (p.y - q.y).abs() < 1e-6);
+        }
+        let far = check_sees(&cams[0], &[[500.0, 500.0]]).unwrap_err();
+        assert!(
+            far.to_string().contains("View_001: the camera does not see the area"),
+            "{far}"
+        );
+    }
+}

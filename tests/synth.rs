@@ -1,0 +1,279 @@
+//! `crowdtrack synth` end to end: the S2.L2 twin through the real calibrations, a simulated
+//! crowd through generated cameras, clear errors, and a launcher run on a synthetic sequence.
+
+mod common;
+
+use std::path::Path;
+
+use common::*;
+use crowdtrack_shared::annotations::{read_ground_csv, read_mot_csv};
+use crowdtrack_shared::geometry::{ImagePoint, TsaiCamera};
+use crowdtrack_shared::sequence::{SequenceManifest, frame_dimensions};
+
+fn calibrations() -> String {
+    (1..=3)
+        .map(|v| {
+            shared_data(&format!("pets2009/calibration/View_00{v}.xml"))
+                .display()
+                .to_string()
+        })
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+fn twin(out: &Path, frames: u32) -> serde_json::Value {
+    let gt = shared_data("pets2009/mot/PETS09-S2L2/gt/gt.txt");
+    let o = crowdtrack(&[
+        "synth",
+        "--from-gt",
+        gt.to_str().unwrap(),
+        "--calibrations",
+        &calibrations(),
+        "--frames",
+        &frames.to_string(),
+        "--seed",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+#[test]
+fn the_s2l2_twin_has_frames_and_ground_truth_that_agree() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("twin");
+    let report = twin(&out, 8);
+    assert_eq!(report["frames"], 8);
+    let m = SequenceManifest::load(out.join("sequence.toml")).unwrap();
+    assert_eq!(
+        m.views.iter().map(|v| v.name.as_str()).collect::<Vec<_>>(),
+        ["View_001", "View_002", "View_003"]
+    );
+    assert_eq!(m.last_frame, 8);
+    let ground = read_ground_csv(m.ground_truth.as_ref().unwrap()).unwrap();
+    // The twin stands where S2.L2's people stand (positions smoothed over 5 frames).
+    let real = read_mot_csv(shared_data("pets2009/mot/PETS09-S2L2/gt/gt.txt")).unwrap();
+    for r in ground.rows() {
+        let g = r.ground.unwrap();
+        let same = real.frame(r.frame).iter().find(|q| q.id == r.id).unwrap();
+        assert!(g.distance(&same.ground.unwrap()) < 0.5, "{r:?}");
+    }
+    for (k, v) in m.views.iter().enumerate() {
+        assert_eq!(frame_dimensions(&v.frames.join("000008.jpg")).unwrap(), (768, 576));
+        let cam = TsaiCamera::from_xml_file(&v.calibration).unwrap();
+        let boxes = read_mot_csv(v.annotations.as_ref().unwrap()).unwrap();
+        assert_eq!(boxes.len() as u64, report["views"][k]["boxes"].as_u64().unwrap());
+        let (mut checked, mut sum) = (0, 0.0);
+        for b in boxes.rows().iter().filter(|b| b.visibility.unwrap() > 0.9) {
+            // A fully visible box's bottom centre is its person's feet on the ground.
+            let bb = b.bbox.unwrap();
+            if bb.y + bb.h >= 575.0 {
+                continue;
+            }
+            let feet = cam
+                .pixel_to_ground(&ImagePoint::new(bb.x + bb.w / 2.0, bb.y + bb.h))
+                .unwrap();
+            let truth = ground
+                .frame(b.frame)
+                .iter()
+                .find(|g| g.id == b.id)
+                .unwrap()
+                .ground
+                .unwrap();
+            // Walking feet spread about 0.3 m either side of the body, and a pixel is up to
+            // 0.2 m on the far side of View_003.
+            let d = feet.distance(&truth);
+            assert!(d < 0.7, "{}: {b:?} feet {feet:?} truth {truth:?}", v.name);
+            checked += 1;
+            sum += d;
+        }
+        assert!(checked > 50, "{}: {checked}", v.name);
+        assert!(
+            sum / (checked as f64) < 0.25,
+            "{}: mean {}",
+            v.name,
+            sum / checked as f64
+        );
+    }
+}
+
+#[test]
+fn a_simulated_crowd_is_seen_by_a_ring_of_generated_cameras() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("crowd");
+    let o = crowdtrack(&[
+        "synth",
+        "--crowd",
+        "10",
+        "--cameras",
+        "4",
+        "--area",
+        "12",
+        "--frames",
+        "5",
+        "--seed",
+        "9",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = SequenceManifest::load(out.join("sequence.toml")).unwrap();
+    assert_eq!(m.views.len(), 4);
+    for v in &m.views {
+        TsaiCamera::from_xml_file(&v.calibration).unwrap();
+        let boxes = read_mot_csv(v.annotations.as_ref().unwrap()).unwrap();
+        // Everyone is inside the area, and every camera sees the whole area.
+        assert_eq!(boxes.len(), 50, "{}", v.name);
+    }
+    assert_eq!(read_ground_csv(out.join("ground_truth.csv")).unwrap().len(), 50);
+}
+
+#[test]
+fn bad_arguments_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    // A camera looking somewhere else.
+    let text = std::fs::read_to_string(shared_data("pets2009/calibration/View_001.xml")).unwrap();
+    let away = dir.path().join("away.xml");
+    std::fs::write(&away, text.replace("tx=\"8.2873214225e+02\"", "tx=\"9.0e+07\"")).unwrap();
+    let gt = shared_data("pets2009/mot/PETS09-S2L2/gt/gt.txt");
+    let out = dir.path().join("o");
+    let o = crowdtrack(&[
+        "synth",
+        "--from-gt",
+        gt.to_str().unwrap(),
+        "--calibrations",
+        away.to_str().unwrap(),
+        "--frames",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("View_001: the camera does not see the area"), "{err}");
+    // A ground truth with nobody in it.
+    let empty = dir.path().join("empty.csv");
+    std::fs::write(&empty, "frame,id,x,y\n").unwrap();
+    let o = crowdtrack(&[
+        "synth",
+        "--from-gt",
+        empty.to_str().unwrap(),
+        "--cameras",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("empty.csv: the ground truth has no people"), "{err}");
+    // Neither motion nor cameras.
+    let o = crowdtrack(&["synth", "--out", out.to_str().unwrap()]);
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("--from-gt"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = crowdtrack(&["synth", "--crowd", "5", "--out", out.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--calibrations A.xml,B.xml,... or --cameras C"));
+    let o = crowdtrack(&[
+        "synth",
+        "--from-gt",
+        gt.to_str().unwrap(),
+        "--cameras",
+        "2",
+        "--frames",
+        "900",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("--frames 900"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
+fn the_launcher_runs_a_pipeline_on_a_synthetic_sequence() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("twin");
+    twin(&out, 12);
+    let pipeline = write_pipeline(dir.path(), &out.join("sequence.toml"), "");
+    let prefix = unique_prefix("synth");
+    let run_out = dir.path().join("run");
+    let o = crowdtrack(&[
+        "run",
+        pipeline.to_str().unwrap(),
+        "--out",
+        run_out.to_str().unwrap(),
+        "--prefix",
+        &prefix,
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(summary["frames"], 12);
+    assert_eq!(summary["latency"]["frames_dropped"], 0);
+    assert!(leftovers(&prefix).is_empty(), "shared memory left behind");
+    // The replayed ground-truth boxes, fused over three views, land on the twin's ground truth.
+    let o = crowdtrack(&[
+        "eval",
+        "--gt",
+        out.join("ground_truth.csv").to_str().unwrap(),
+        "--hyp",
+        run_out.join("tracks.csv").to_str().unwrap(),
+        "--dist",
+        "1.0",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let e: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let mota = e["mota"].as_f64().unwrap();
+    assert!(mota > 0.7, "{e}");
+}
+
+/// `detector detect` then `detector evaluate --iou 0.5` on one view of a sequence: (precision, recall).
+fn detectability(seq: &Path, view: &str, upscale: u32, every: u32) -> (f64, f64) {
+    let detector = Path::new(env!("CARGO_BIN_EXE_crowdtrack")).with_file_name("detector");
+    let dets = seq.join(format!("{view}.jsonl"));
+    let o = std::process::Command::new(&detector)
+        .args(["detect", "--frames"])
+        .arg(seq.join(view).join("img"))
+        .args(["--upscale", &upscale.to_string(), "--every", &every.to_string()])
+        .args(["--nms", "0.8", "--nms-overlap", "min-area", "--json", "--out"])
+        .arg(&dets)
+        .output()
+        .expect("the detector binary is built (cargo test --workspace)");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = std::process::Command::new(&detector)
+        .args(["evaluate", "--detections"])
+        .arg(&dets)
+        .arg("--annotations")
+        .arg(seq.join(view).join("gt.txt"))
+        .args(["--iou", "0.5", "--min-visibility", "0.5", "--json"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let q: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    (q["precision"].as_f64().unwrap(), q["recall"].as_f64().unwrap())
+}
+
+#[test]
+fn opencvs_people_model_finds_the_twins_people() {
+    // The bar: at least 80% of the people who are at least half visible are found, at a
+    // precision of at least 80%, in each of the twin's three views (OpenCV's default model at
+    // 2x, boxes matched in the image at IoU 0.5 after standardising their aspect ratio).
+    // The whole twin, every 6th frame: its first 24 frames alone are harder than the average in
+    // View_002 (recall 0.69 there: small people in a tight group).
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("twin");
+    twin(&out, 436);
+    for (view, upscale) in [("View_001", 2), ("View_002", 2), ("View_003", 2)] {
+        let (p, r) = detectability(&out, view, upscale, 6);
+        eprintln!("{view} at {upscale}x: precision {p:.3}, recall {r:.3}");
+        assert!(p >= 0.8 && r >= 0.8, "{view}: precision {p:.3}, recall {r:.3}");
+    }
+}
