@@ -185,7 +185,7 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
         })?;
     }
     let mut provenance = vec![format!(
-        "written by crowdtrack synth {}",
+        "written by crowdtrack {}",
         std::env::args().skip(1).collect::<Vec<_>>().join(" ")
     )];
     provenance.push(format!("seed {}; occluders (x, y metres): {}", args.seed, {

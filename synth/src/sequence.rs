@@ -214,7 +214,7 @@ fn manifest_text(spec: &SequenceSpec, names: &[String]) -> String {
         s.push_str(&format!("# {line}\n"));
     }
     s.push_str(&format!(
-        "name = {}\nfps = {}\nfirst_frame = 1\nlast_frame = {}\npedestrian_radius_m = 0.5\nground_truth = \"ground_truth.csv\"\n",
+        "name = {}\nfps = {:?}\nfirst_frame = 1\nlast_frame = {}\npedestrian_radius_m = 0.5\nground_truth = \"ground_truth.csv\"\n",
         toml_string(&spec.name),
         spec.trajectories.fps,
         spec.trajectories.frames
