@@ -277,3 +277,35 @@ fn opencvs_people_model_finds_the_twins_people() {
         assert!(p >= 0.8 && r >= 0.8, "{view}: precision {p:.3}, recall {r:.3}");
     }
 }
+
+#[test]
+fn pets_xml_boxes_are_placed_on_the_ground_through_a_calibration() {
+    // S2.L2's XML boxes through View_001's calibration give the same crowd as gt.txt's metres.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("xml");
+    let xml = shared_data("pets2009/annotations/PETS2009-S2L2.xml");
+    let v1 = shared_data("pets2009/calibration/View_001.xml");
+    let o = crowdtrack(&[
+        "synth",
+        "--from-gt",
+        xml.to_str().unwrap(),
+        "--calibrations",
+        v1.to_str().unwrap(),
+        "--frames",
+        "4",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let ground = read_ground_csv(out.join("ground_truth.csv")).unwrap();
+    let metres = read_mot_csv(shared_data("pets2009/mot/PETS09-S2L2/gt/gt.txt")).unwrap();
+    let mut n = 0;
+    for r in ground.rows() {
+        if let Some(m) = metres.frame(r.frame).iter().find(|q| q.id == r.id) {
+            assert!(r.ground.unwrap().distance(&m.ground.unwrap()) < 0.6, "{r:?} {m:?}");
+            n += 1;
+        }
+    }
+    assert!(n > 60, "{n}");
+}

@@ -47,6 +47,10 @@ pub struct SynthArgs {
     /// Height of generated cameras, metres.
     #[arg(long, default_value_t = 8.0)]
     pub camera_height: f64,
+    /// Angle of generated cameras' optical axes below the horizon, degrees (default: each aims
+    /// at the area's centre).
+    #[arg(long)]
+    pub camera_tilt: Option<f64>,
     /// Horizontal distance of generated cameras from the area's centre, metres (default: the
     /// area's half diagonal plus 6 m).
     #[arg(long)]
@@ -180,6 +184,7 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
             area,
             distance_m: args.camera_distance.unwrap_or(half_diag + 6.0),
             height_m: args.camera_height,
+            tilt_deg: args.camera_tilt,
             width: args.width,
             height: args.height,
         })?;

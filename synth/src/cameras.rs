@@ -8,14 +8,16 @@ use crate::SynthError;
 use crate::trajectory::Area;
 
 /// A ring of `count` cameras around `area`, each `distance_m` from its centre (horizontally)
-/// and `height_m` up, looking at the centre, with the narrowest field of view that still shows
-/// the whole area at head height.
+/// and `height_m` up, facing the centre and looking down at the centre (or `tilt_deg` below the
+/// horizon), with the narrowest field of view that still shows the whole area at head height.
 #[derive(Clone, Copy, Debug)]
 pub struct RingSpec {
     pub count: usize,
     pub area: Area,
     pub distance_m: f64,
     pub height_m: f64,
+    /// Angle of the optical axis below the horizon, degrees (`None`: aimed at the centre).
+    pub tilt_deg: Option<f64>,
     pub width: u32,
     pub height: u32,
 }
@@ -44,7 +46,19 @@ pub fn ring(spec: &RingSpec) -> Result<Vec<TsaiCamera>, SynthError> {
             spec.height_m * 1000.0,
         );
         let target = Vector3::new(cx * 1000.0, cy * 1000.0, 0.0);
-        let forward = (target - centre).normalize();
+        let forward = match spec.tilt_deg {
+            None => (target - centre).normalize(),
+            Some(t) => {
+                if !(0.0..90.0).contains(&t) {
+                    return Err(SynthError::BadArgument(format!(
+                        "--camera-tilt {t}: the tilt must be at least 0 and under 90 degrees"
+                    )));
+                }
+                let h = Vector3::new(target.x - centre.x, target.y - centre.y, 0.0).normalize();
+                let t = t.to_radians();
+                Vector3::new(h.x * t.cos(), h.y * t.cos(), -t.sin())
+            }
+        };
         let right = forward.cross(&Vector3::z()).normalize();
         let down = forward.cross(&right);
         let r = Matrix3::from_rows(&[right.transpose(), down.transpose(), forward.transpose()]);
@@ -125,6 +139,7 @@ mod tests {
             area: Area::square(16.0),
             distance_m: 16.0,
             height_m: 7.0,
+            tilt_deg: None,
             width: 768,
             height: 576,
         };
@@ -148,6 +163,21 @@ mod tests {
             let p = c.ground_to_pixel(&GroundPoint::new(3.0, -2.0)).unwrap();
             assert!((p.x - q.x).abs() < 1e-6 && (p.y - q.y).abs() < 1e-6);
         }
+        // A given tilt: the horizon's height in the image follows it.
+        let tilted = ring(&RingSpec {
+            tilt_deg: Some(30.0),
+            ..spec
+        })
+        .unwrap();
+        let axis = tilted[0].rotation().row(2);
+        assert!((axis[2] + 0.5).abs() < 1e-9, "30 degrees down: {axis:?}");
+        assert!(
+            ring(&RingSpec {
+                tilt_deg: Some(95.0),
+                ..spec
+            })
+            .is_err()
+        );
         let far = check_sees(&cams[0], &[[500.0, 500.0]]).unwrap_err();
         assert!(
             far.to_string().contains("View_001: the camera does not see the area"),

@@ -35,6 +35,7 @@ fn one_camera(area: Area) -> synth::render::ViewRenderer {
         area,
         distance_m: 12.0,
         height_m: 5.0,
+        tilt_deg: None,
         width: 320,
         height: 240,
     })
@@ -125,6 +126,7 @@ fn spec(seed: u64) -> SequenceSpec {
         area,
         distance_m: 12.0,
         height_m: 6.0,
+        tilt_deg: None,
         width: 256,
         height: 192,
     })
