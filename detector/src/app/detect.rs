@@ -38,6 +38,17 @@ pub struct DetectArgs {
     /// Write here instead of standard output.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
+    /// Report the person inside each window instead of the window: the middle 75% of its
+    /// height (OpenCV's people windows have 16/128 margins) and 60% of its width, which is what
+    /// tight annotations and trackers scored against them expect.
+    #[arg(long)]
+    pub person_boxes: bool,
+}
+
+/// The person a detection window holds: margins of 1/8 of the height above and below, 1/5 of
+/// the width each side.
+pub fn person_box([x, y, w, h, score]: [f64; 5]) -> [f64; 5] {
+    [x + 0.2 * w, y + 0.125 * h, 0.6 * w, 0.75 * h, score]
 }
 
 pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
@@ -74,31 +85,25 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
         detect_s += t.elapsed().as_secs_f64();
         boxes += found.len();
         let s = 1.0 / k as f64;
+        let list = found.iter().map(|d| {
+            let b = [
+                d.x as f64 * s,
+                d.y as f64 * s,
+                d.w as f64 * s,
+                d.h as f64 * s,
+                d.score as f64,
+            ];
+            if args.person_boxes { person_box(b) } else { b }
+        });
         if args.json {
-            let list: Vec<[f64; 5]> = found
-                .iter()
-                .map(|d| {
-                    [
-                        d.x as f64 * s,
-                        d.y as f64 * s,
-                        d.w as f64 * s,
-                        d.h as f64 * s,
-                        d.score as f64,
-                    ]
-                })
-                .collect();
+            let list: Vec<[f64; 5]> = list.collect();
             writeln!(out, "{}", serde_json::json!({"frame": f.frame, "boxes": list}))?;
         } else {
-            for d in &found {
+            for b in list {
                 writeln!(
                     out,
                     "{},-1,{},{},{},{},{:.6},-1,-1,-1",
-                    f.frame,
-                    d.x as f64 * s,
-                    d.y as f64 * s,
-                    d.w as f64 * s,
-                    d.h as f64 * s,
-                    d.score
+                    f.frame, b[0], b[1], b[2], b[3], b[4]
                 )?;
             }
         }
@@ -113,4 +118,15 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
         pool.current_num_threads()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_person_box_is_the_windows_middle() {
+        // A 64x128 window at (100, 50): the person is 38.4 x 96, its feet 16 px above the bottom.
+        let p = super::person_box([100.0, 50.0, 64.0, 128.0, 2.5]);
+        assert_eq!(p, [112.8, 66.0, 38.4, 96.0, 2.5]);
+        assert_eq!(p[1] + p[3], 50.0 + 128.0 - 16.0);
+    }
 }

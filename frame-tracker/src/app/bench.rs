@@ -1,0 +1,107 @@
+//! `frame-tracker bench`: time per frame with N people walking across a 768x576 image, one
+//! detection each per frame (a few missing), on one core.
+
+use frame_tracker::{Detection, FrameTracker};
+
+use super::ConfigArgs;
+
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    #[arg(long, default_value_t = 40)]
+    pub targets: usize,
+    #[arg(long, default_value_t = 300)]
+    pub frames: u32,
+    #[command(flatten)]
+    pub config: ConfigArgs,
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(serde::Serialize)]
+struct Report {
+    targets: usize,
+    particles: usize,
+    frames: u32,
+    mean_live_targets: f64,
+    ms_per_frame_mean: f64,
+    ms_per_frame_p50: f64,
+    ms_per_frame_max: f64,
+}
+
+/// The people of the benchmark: on a grid, walking at different speeds, bouncing off the edges.
+pub fn detections(n: usize, frame: u32, out: &mut Vec<Detection>) {
+    out.clear();
+    for k in 0..n {
+        // Every 10th frame person k's detection is missing (k-dependent), as detectors miss.
+        if (frame as usize + k).is_multiple_of(10) {
+            continue;
+        }
+        let (col, row) = ((k % 8) as f32, (k / 8) as f32);
+        let h = 60.0 + 8.0 * row;
+        let speed = 0.5 + 0.1 * (k % 5) as f32;
+        let span = 700.0 - 30.0;
+        let t = (col * 85.0 + speed * frame as f32) % (2.0 * span);
+        let x = 15.0 + if t < span { t } else { 2.0 * span - t };
+        let y = 120.0 + 90.0 * row;
+        out.push(Detection {
+            x: x - 0.2 * h,
+            y: y - h,
+            w: 0.4 * h,
+            h,
+            score: 1.0,
+        });
+    }
+}
+
+pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
+    let config = args.config.config()?;
+    let particles = config.particles;
+    let mut tracker = FrameTracker::new(config, 768, 576);
+    let mut dets = Vec::new();
+    let mut times = Vec::with_capacity(args.frames as usize);
+    let mut live = 0usize;
+    for f in 1..=args.frames {
+        detections(args.targets, f, &mut dets);
+        let start = std::time::Instant::now();
+        let (out, _) = tracker.step(f, &dets, None, None);
+        std::hint::black_box(out);
+        times.push(start.elapsed().as_secs_f64() * 1000.0);
+        live += tracker.targets().len();
+    }
+    // The first frames start the targets; measure the steady state.
+    let steady: Vec<f64> = times[(times.len() / 10).min(10)..].to_vec();
+    let mut sorted = steady.clone();
+    sorted.sort_by(f64::total_cmp);
+    let r = Report {
+        targets: args.targets,
+        particles,
+        frames: args.frames,
+        mean_live_targets: live as f64 / args.frames as f64,
+        ms_per_frame_mean: steady.iter().sum::<f64>() / steady.len() as f64,
+        ms_per_frame_p50: sorted[sorted.len() / 2],
+        ms_per_frame_max: *sorted.last().unwrap(),
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+    } else {
+        let mut t = comfy_table::Table::new();
+        t.set_header(vec![
+            "targets",
+            "particles",
+            "live targets (mean)",
+            "ms/frame mean",
+            "p50",
+            "max",
+        ]);
+        t.add_row(vec![
+            r.targets.to_string(),
+            r.particles.to_string(),
+            format!("{:.1}", r.mean_live_targets),
+            format!("{:.3}", r.ms_per_frame_mean),
+            format!("{:.3}", r.ms_per_frame_p50),
+            format!("{:.3}", r.ms_per_frame_max),
+        ]);
+        println!("{t}");
+    }
+    Ok(())
+}

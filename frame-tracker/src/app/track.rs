@@ -1,0 +1,133 @@
+//! `frame-tracker track`: MOTChallenge detections in, MOTChallenge tracks out.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::{Context, bail};
+use crowdtrack_shared::annotations::{TrackRow, read_mot_csv, write_mot_csv};
+use crowdtrack_shared::geometry::BBox;
+use frame_tracker::{Detection, FrameTracker};
+
+use super::ConfigArgs;
+
+pub const EXAMPLES: &str = "\
+Examples:
+  frame-tracker track --detections ../shared/data/pets2009/mot/PETS09-S2L2/det/det.txt --out s2l2.txt
+  crowdtrack eval --gt ../shared/data/pets2009/mot/PETS09-S2L2/gt/gt.txt --hyp s2l2.txt --iou 0.5
+  frame-tracker track --detections det.txt --out tracks.txt --assignment hungarian --min-score 10";
+
+#[derive(Debug, clap::Args)]
+pub struct TrackArgs {
+    /// MOTChallenge detections: frame,-1,x,y,w,h,score[,...].
+    #[arg(long, value_name = "FILE")]
+    pub detections: PathBuf,
+    /// Where to write MOTChallenge tracks (frame,id,x,y,w,h,1,-1,-1,-1).
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// Image size (targets leaving it stop).
+    #[arg(long, default_value_t = 768)]
+    pub width: u32,
+    #[arg(long, default_value_t = 576)]
+    pub height: u32,
+    /// Last frame (default: the last frame with a detection).
+    #[arg(long)]
+    pub last_frame: Option<u32>,
+    #[command(flatten)]
+    pub config: ConfigArgs,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(serde::Serialize)]
+struct Summary {
+    frames: u32,
+    detections: usize,
+    associated: usize,
+    tracks: usize,
+    track_rows: usize,
+    seconds: f64,
+    ms_per_frame: f64,
+}
+
+pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
+    let config = args.config.config()?;
+    let table = read_mot_csv(&args.detections).with_context(|| format!("detections {}", args.detections.display()))?;
+    if table.is_empty() {
+        bail!("{}: no detections", args.detections.display());
+    }
+    let last = args
+        .last_frame
+        .unwrap_or_else(|| table.rows().iter().map(|r| r.frame).max().unwrap_or(1));
+    let mut tracker = FrameTracker::new(config, args.width, args.height);
+    let mut rows: Vec<TrackRow> = Vec::new();
+    let mut dets: Vec<Detection> = Vec::new();
+    let (mut n_det, mut n_assoc) = (0, 0);
+    let start = std::time::Instant::now();
+    for frame in 1..=last {
+        dets.clear();
+        dets.extend(table.frame(frame).iter().filter_map(|r| {
+            r.bbox.map(|b| Detection {
+                x: b.x as f32,
+                y: b.y as f32,
+                w: b.w as f32,
+                h: b.h as f32,
+                score: r.confidence as f32,
+            })
+        }));
+        let (out, stats) = tracker.step(frame, &dets, None, None);
+        n_det += stats.detections;
+        n_assoc += stats.associated;
+        for t in out {
+            let b = t.bbox;
+            rows.push(TrackRow::with_box(
+                frame,
+                t.id,
+                BBox::new(b.x as f64, b.y as f64, b.w as f64, b.h as f64),
+            ));
+        }
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    let mut file = std::io::BufWriter::new(
+        std::fs::File::create(&args.out).with_context(|| format!("creating {}", args.out.display()))?,
+    );
+    write_mot_csv(&mut file, &rows).with_context(|| format!("writing {}", args.out.display()))?;
+    file.flush()
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    let mut ids: Vec<i64> = rows.iter().map(|r| r.id).collect();
+    ids.sort_unstable();
+    ids.dedup();
+    let s = Summary {
+        frames: last,
+        detections: n_det,
+        associated: n_assoc,
+        tracks: ids.len(),
+        track_rows: rows.len(),
+        seconds,
+        ms_per_frame: 1000.0 * seconds / last as f64,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&s)?);
+    } else {
+        let mut t = comfy_table::Table::new();
+        t.set_header(vec![
+            "frames",
+            "detections",
+            "associated",
+            "tracks",
+            "track rows",
+            "ms / frame",
+        ]);
+        t.add_row(vec![
+            s.frames.to_string(),
+            s.detections.to_string(),
+            s.associated.to_string(),
+            s.tracks.to_string(),
+            s.track_rows.to_string(),
+            format!("{:.3}", s.ms_per_frame),
+        ]);
+        println!("{t}");
+        eprintln!("tracks written to {}", args.out.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,159 @@
+//! Data association (Eqs. 3-4): the matching score of a detection for a tracker, its gating by
+//! size and position (a cone along the velocity for fast targets), and the assignment.
+
+use crowdtrack_shared::eval::match_min_cost;
+
+use crate::config::{Assignment, TrackerConfig};
+use crate::detection::Detection;
+use crate::motion::Particle;
+
+/// An unnormalised Gaussian: 1 at 0.
+#[inline]
+pub fn gauss(d: f32, sigma: f32) -> f32 {
+    (-0.5 * (d / sigma) * (d / sigma)).exp()
+}
+
+/// What association needs of a tracker: its predicted foot point, velocity, box height and
+/// particles.
+pub struct TrackerView<'a> {
+    pub foot: [f32; 2],
+    pub velocity: [f32; 2],
+    pub height: f32,
+    pub particles: &'a [Particle],
+}
+
+/// Eq. 4: size term times position term; the position term is a cone along the velocity when
+/// the target moves faster than `tau_v`.
+pub fn gate(tr: &TrackerView, d: &Detection, c: &TrackerConfig) -> f32 {
+    let size = gauss((tr.height - d.h) / tr.height, c.sigma_size);
+    let f = d.foot();
+    let (dx, dy) = (f[0] - tr.foot[0], f[1] - tr.foot[1]);
+    let speed = tr.velocity[0].hypot(tr.velocity[1]);
+    let sigma = c.sigma_gate * tr.height;
+    let position = if speed < c.tau_v * tr.height {
+        gauss(dx.hypot(dy), sigma)
+    } else {
+        // Distance from the detection to the line along the velocity; the cone widens ahead.
+        let (ux, uy) = (tr.velocity[0] / speed, tr.velocity[1] / speed);
+        let along = dx * ux + dy * uy;
+        let across = (dx * uy - dy * ux).abs();
+        if along < 0.0 {
+            gauss(dx.hypot(dy), sigma)
+        } else {
+            // Narrow at the target, widening ahead; beyond twice this frame's expected
+            // displacement the gate falls off as the slow target's does.
+            let width = c.sigma_cone * tr.height + c.cone_slope * along;
+            gauss(across, width) * gauss((along - 2.0 * speed).max(0.0), sigma)
+        }
+    };
+    size * position
+}
+
+/// Eq. 3: `g(tr, d) * (c_tr(d) + alpha * mean_p p_N(d - p))`. The particles' support is their
+/// mean rather than their sum so that alpha does not depend on the particle count.
+pub fn score(tr: &TrackerView, d: &Detection, classifier: f32, c: &TrackerConfig) -> f32 {
+    let g = gate(tr, d, c);
+    if g < 1e-6 {
+        return 0.0;
+    }
+    let f = d.foot();
+    let sigma = c.sigma_particle * tr.height;
+    let support = if tr.particles.is_empty() {
+        0.0
+    } else {
+        tr.particles
+            .iter()
+            .map(|p| gauss((f[0] - p.x).hypot(f[1] - p.y), sigma))
+            .sum::<f32>()
+            / tr.particles.len() as f32
+    };
+    g * (classifier + c.alpha * support)
+}
+
+/// Pairs (tracker, detection) associated from the `trackers x detections` score matrix: greedy
+/// as the paper (best remaining pair while above tau) or Hungarian (most pairs above tau, then
+/// the largest total score).
+pub fn assign(scores: &[f32], trackers: usize, detections: usize, c: &TrackerConfig, out: &mut Vec<(usize, usize)>) {
+    out.clear();
+    if trackers == 0 || detections == 0 {
+        return;
+    }
+    match c.assignment {
+        Assignment::Greedy => {
+            let mut order: Vec<usize> = (0..scores.len()).filter(|&k| scores[k] > c.tau).collect();
+            order.sort_by(|&a, &b| scores[b].total_cmp(&scores[a]).then(a.cmp(&b)));
+            let (mut used_t, mut used_d) = (vec![false; trackers], vec![false; detections]);
+            for k in order {
+                let (t, d) = (k / detections, k % detections);
+                if !used_t[t] && !used_d[d] {
+                    used_t[t] = true;
+                    used_d[d] = true;
+                    out.push((t, d));
+                }
+            }
+        }
+        Assignment::Hungarian => {
+            let costs: Vec<f64> = scores
+                .iter()
+                .map(|&s| if s > c.tau { -(s as f64) } else { f64::NAN })
+                .collect();
+            out.extend(match_min_cost(trackers, detections, &costs));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn det(fx: f32, fy: f32, h: f32) -> Detection {
+        Detection {
+            x: fx - 0.2 * h,
+            y: fy - h,
+            w: 0.4 * h,
+            h,
+            score: 1.0,
+        }
+    }
+
+    #[test]
+    fn gating_rejects_far_and_wrongly_sized_detections() {
+        let c = TrackerConfig::default();
+        let still = TrackerView {
+            foot: [100.0, 200.0],
+            velocity: [0.0, 0.0],
+            height: 80.0,
+            particles: &[],
+        };
+        let near = gate(&still, &det(104.0, 202.0, 82.0), &c);
+        assert!(near > 0.9, "{near}");
+        assert!(gate(&still, &det(260.0, 200.0, 80.0), &c) < 1e-3, "far");
+        assert!(gate(&still, &det(100.0, 200.0, 40.0), &c) < 0.05, "half the size");
+        // A fast target: a detection ahead along the velocity passes, one as far to the side
+        // does not.
+        let fast = TrackerView {
+            velocity: [10.0, 0.0],
+            ..still
+        };
+        let ahead = gate(&fast, &det(140.0, 200.0, 80.0), &c);
+        let aside = gate(&fast, &det(100.0, 240.0, 80.0), &c);
+        assert!(ahead > 0.5 && aside < 0.05, "ahead {ahead} aside {aside}");
+        assert!(
+            gate(&still, &det(140.0, 200.0, 80.0), &c) < ahead,
+            "the cone reaches further ahead"
+        );
+    }
+
+    #[test]
+    fn greedy_and_hungarian_assignments_differ_where_greedy_is_suboptimal() {
+        // Tracker 0 likes both detections, tracker 1 only detection 0.
+        let scores = [0.9, 0.8, 0.7, 0.0];
+        let mut c = TrackerConfig::default();
+        let mut out = Vec::new();
+        assign(&scores, 2, 2, &c, &mut out);
+        assert_eq!(out, vec![(0, 0)]);
+        c.assignment = Assignment::Hungarian;
+        assign(&scores, 2, 2, &c, &mut out);
+        assert_eq!(out, vec![(0, 1), (1, 0)]);
+    }
+}

@@ -1,0 +1,42 @@
+//! `frame-tracker`: the per-view tracker's command line: track public detections without a
+//! pipeline, and measure its speed.
+
+mod app;
+
+use clap::{Parser, Subcommand};
+
+/// Per-view tracking-by-detection (particle filters, association, observation model).
+#[derive(Debug, Parser)]
+#[command(name = "frame-tracker", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Tracks MOTChallenge detections (no pixels: the classifier and confidence terms are off)
+    /// and writes MOTChallenge tracks.
+    #[command(after_help = app::track::EXAMPLES)]
+    Track(app::track::TrackArgs),
+    /// Time per frame of the tracker with N targets of M particles (synthetic detections).
+    #[command(
+        after_help = "Examples:\n  frame-tracker bench\n  frame-tracker bench --targets 40 --particles 100 --frames 500 --json"
+    )]
+    Bench(app::bench::BenchArgs),
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let r = match cli.command {
+        Command::Track(a) => app::track::run(&a),
+        Command::Bench(a) => app::bench::run(&a),
+    };
+    match r {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

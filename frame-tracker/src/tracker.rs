@@ -1,0 +1,371 @@
+//! One view's tracker: every frame, predict each target, associate detections, weigh and
+//! resample particles, then start targets from detection chains and stop lost or duplicate ones.
+
+use crate::association::{TrackerView, assign, gauss, score};
+use crate::config::TrackerConfig;
+use crate::detection::Detection;
+use crate::motion::resample;
+use crate::observation::{ConfidenceMap, Observation, PatchScore, occlusion_term, weigh};
+use crate::target::Target;
+
+/// A reported target in one frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackOutput {
+    pub id: i64,
+    /// Box around the estimate (foot point at its bottom centre).
+    pub bbox: Detection,
+    /// Frames since the last associated detection (0: associated this frame).
+    pub missed: u32,
+}
+
+/// An unassociated detection chain that may become a target.
+struct Candidate {
+    last: Detection,
+    first_foot: [f32; 2],
+    hits: u32,
+    extended: bool,
+}
+
+/// What a frame's step reports besides the tracks.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepStats {
+    pub detections: usize,
+    pub associated: usize,
+    pub started: usize,
+    pub stopped: usize,
+}
+
+/// The frame tracker of one view.
+pub struct FrameTracker {
+    config: TrackerConfig,
+    targets: Vec<Target>,
+    candidates: Vec<Candidate>,
+    next_id: i64,
+    /// Image size: targets whose foot leaves it by more than a box height stop.
+    width: f32,
+    height: f32,
+    // Per-frame buffers, reused.
+    dets: Vec<Detection>,
+    scores: Vec<f32>,
+    pairs: Vec<(usize, usize)>,
+    det_of: Vec<Option<usize>>,
+    taken: Vec<bool>,
+    associated_feet: Vec<[f32; 2]>,
+    weights: Vec<f32>,
+    out: Vec<TrackOutput>,
+}
+
+impl FrameTracker {
+    pub fn new(config: TrackerConfig, width: u32, height: u32) -> FrameTracker {
+        FrameTracker {
+            config,
+            targets: Vec::new(),
+            candidates: Vec::new(),
+            next_id: 1,
+            width: width as f32,
+            height: height as f32,
+            dets: Vec::new(),
+            scores: Vec::new(),
+            pairs: Vec::new(),
+            det_of: Vec::new(),
+            taken: Vec::new(),
+            associated_feet: Vec::new(),
+            weights: Vec::new(),
+            out: Vec::new(),
+        }
+    }
+
+    pub fn config(&self) -> &TrackerConfig {
+        &self.config
+    }
+
+    /// The live targets (particles and weights of the last update included).
+    pub fn targets(&self) -> &[Target] {
+        &self.targets
+    }
+
+    /// Starts a target with a given id at a box (the paper's manual initialisation from
+    /// annotations, which gives a person the same id in every view).
+    pub fn add_target(&mut self, id: i64, frame: u32, d: &Detection) {
+        self.targets.push(Target::new(id, frame, d, [0.0, 0.0], &self.config));
+        self.next_id = self.next_id.max(id + 1);
+    }
+
+    /// Feedback (the last step of the paper's Section III.C): reweights target `id`'s particles
+    /// with a Gaussian around `foot` (the fused ground position projected into this view) and
+    /// resamples. Returns whether the target exists.
+    pub fn feedback(&mut self, id: i64, foot: [f32; 2]) -> bool {
+        let sigma_share = self.config.sigma_feedback;
+        let Some(t) = self.targets.iter_mut().find(|t| t.id == id) else {
+            return false;
+        };
+        let sigma = sigma_share * t.height;
+        t.weights.clear();
+        for p in &t.particles {
+            t.weights.push(gauss((p.x - foot[0]).hypot(p.y - foot[1]), sigma));
+        }
+        let weights = std::mem::take(&mut t.weights);
+        {
+            let (particles, scratch, rng) = t.particles_and_scratch();
+            resample(particles, &weights, scratch, rng);
+        }
+        t.weights = weights;
+        t.estimate = crate::motion::mean(&t.particles, &vec![1.0; t.particles.len()]);
+        true
+    }
+
+    /// One frame: `detections` of this frame, optional confidence map and per-target classifier.
+    /// Returns the reported targets.
+    pub fn step(
+        &mut self,
+        frame: u32,
+        detections: &[Detection],
+        confidence: Option<&dyn ConfidenceMap>,
+        classifier: Option<&dyn PatchScore>,
+    ) -> (&[TrackOutput], StepStats) {
+        let c = &self.config;
+        self.dets.clear();
+        self.dets.extend(
+            detections
+                .iter()
+                .filter(|d| d.score >= c.min_detection_score && d.h > 1.0),
+        );
+        let mut stats = StepStats {
+            detections: self.dets.len(),
+            ..StepStats::default()
+        };
+        for t in &mut self.targets {
+            t.predict(c);
+        }
+        // Association (Eqs. 3-4).
+        let (nt, nd) = (self.targets.len(), self.dets.len());
+        self.scores.clear();
+        for t in &self.targets {
+            let view = TrackerView {
+                foot: [t.estimate.x, t.estimate.y],
+                velocity: [t.estimate.u, t.estimate.v],
+                height: t.height,
+                particles: &t.particles,
+            };
+            for d in &self.dets {
+                self.scores.push(score(&view, d, 0.0, c));
+            }
+        }
+        assign(&self.scores, nt, nd, c, &mut self.pairs);
+        self.det_of.clear();
+        self.det_of.resize(nt, None);
+        self.taken.clear();
+        self.taken.resize(nd, false);
+        for &(t, d) in &self.pairs {
+            self.det_of[t] = Some(d);
+            self.taken[d] = true;
+        }
+        stats.associated = self.pairs.len();
+        self.associated_feet.clear();
+        for (t, d) in self.det_of.iter().enumerate() {
+            if d.is_some() {
+                self.associated_feet
+                    .push([self.targets[t].estimate.x, self.targets[t].estimate.y]);
+            }
+        }
+        // Observation (Eqs. 5-6), estimate, resampling.
+        for (k, t) in self.targets.iter_mut().enumerate() {
+            let det = self.det_of[k].map(|d| self.dets[d]);
+            let foot = [t.estimate.x, t.estimate.y];
+            let obs = Observation {
+                detection: det.map(|d| d.foot()),
+                occlusion: occlusion_term(foot, det.is_some(), &self.associated_feet, c.sigma_particle * t.height),
+                confidence,
+                classifier: classifier.map(|cl| (cl, t.id)),
+            };
+            weigh(&t.particles, &obs, t.height, c, &mut self.weights);
+            std::mem::swap(&mut t.weights, &mut self.weights);
+            t.update();
+            match det {
+                Some(d) => t.associated(&d),
+                None => t.missed += 1,
+            }
+        }
+        // Duplicates: the younger of two targets overlapping for a while stops.
+        for i in 0..self.targets.len() {
+            let mut overlapping = false;
+            for j in 0..self.targets.len() {
+                let older = self.targets[j].born < self.targets[i].born
+                    || (self.targets[j].born == self.targets[i].born && j < i);
+                if j != i && older && self.targets[i].bbox().iou(&self.targets[j].bbox()) > c.duplicate_iou {
+                    overlapping = true;
+                    break;
+                }
+            }
+            let t = &mut self.targets[i];
+            t.overlapping = if overlapping { t.overlapping + 1 } else { 0 };
+        }
+        let before = self.targets.len();
+        let (w, h) = (self.width, self.height);
+        self.targets.retain(|t| {
+            let margin = t.height;
+            let inside =
+                t.estimate.x > -margin && t.estimate.x < w + margin && t.estimate.y > 0.0 && t.estimate.y < h + margin;
+            t.missed <= c.max_missed && t.overlapping < c.duplicate_frames && inside
+        });
+        stats.stopped = before - self.targets.len();
+        // Initialisation from detection chains of unassociated detections.
+        for cand in &mut self.candidates {
+            cand.extended = false;
+        }
+        for (k, d) in self.dets.iter().enumerate() {
+            if self.taken[k] {
+                continue;
+            }
+            // Not a second target on someone already tracked.
+            if self.targets.iter().any(|t| t.bbox().iou(d) > 0.5) {
+                continue;
+            }
+            let best = self
+                .candidates
+                .iter_mut()
+                .filter(|cd| !cd.extended)
+                .map(|cd| (cd.last.iou(d), cd))
+                .filter(|(iou, _)| *iou >= c.init_iou)
+                .max_by(|a, b| a.0.total_cmp(&b.0));
+            match best {
+                Some((_, cd)) => {
+                    cd.last = *d;
+                    cd.hits += 1;
+                    cd.extended = true;
+                }
+                None => self.candidates.push(Candidate {
+                    last: *d,
+                    first_foot: d.foot(),
+                    hits: 1,
+                    extended: true,
+                }),
+            }
+        }
+        self.candidates.retain(|cd| cd.extended);
+        let mut k = 0;
+        while k < self.candidates.len() {
+            if self.candidates[k].hits >= c.init_frames {
+                let cd = self.candidates.swap_remove(k);
+                let f = cd.last.foot();
+                let n = (cd.hits - 1).max(1) as f32;
+                let v = [(f[0] - cd.first_foot[0]) / n, (f[1] - cd.first_foot[1]) / n];
+                let id = self.next_id;
+                self.next_id += 1;
+                let mut t = Target::new(id, frame, &cd.last, v, c);
+                t.tracked = cd.hits;
+                self.targets.push(t);
+                stats.started += 1;
+            } else {
+                k += 1;
+            }
+        }
+        self.out.clear();
+        for t in &self.targets {
+            if t.missed <= c.report_missed {
+                self.out.push(TrackOutput {
+                    id: t.id,
+                    bbox: t.bbox(),
+                    missed: t.missed,
+                });
+            }
+        }
+        (&self.out, stats)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn person(x: f32, y: f32) -> Detection {
+        Detection {
+            x: x - 15.0,
+            y: y - 80.0,
+            w: 30.0,
+            h: 80.0,
+            score: 1.0,
+        }
+    }
+
+    #[test]
+    fn a_moving_person_is_started_followed_and_stopped() {
+        let mut tr = FrameTracker::new(TrackerConfig::default(), 768, 576);
+        let mut first_seen = None;
+        for f in 1..=45u32 {
+            let (x, y) = (100.0 + 4.0 * f as f32, 300.0 + 1.0 * f as f32);
+            // Detections until frame 30, then none.
+            let dets = if f <= 30 { vec![person(x, y)] } else { vec![] };
+            let (out, _) = tr.step(f, &dets, None, None);
+            if (4..=30).contains(&f) {
+                assert_eq!(out.len(), 1, "frame {f}");
+                let b = out[0].bbox;
+                let foot = b.foot();
+                assert!(
+                    (foot[0] - x).abs() < 4.0 && (foot[1] - y).abs() < 4.0,
+                    "frame {f}: {foot:?} vs {x},{y}"
+                );
+                first_seen.get_or_insert(out[0].id);
+                assert_eq!(Some(out[0].id), first_seen, "one id throughout");
+            }
+            if f < 4 {
+                assert!(out.is_empty(), "not before {} frames", tr.config().init_frames);
+            }
+            if f == 31 {
+                // Coasting on its velocity, still reported.
+                assert_eq!(out.len(), 1, "frame {f}");
+                assert!((out[0].bbox.foot()[0] - x).abs() < 10.0);
+            }
+        }
+        assert!(
+            tr.targets().is_empty(),
+            "stopped after max_missed frames without detections"
+        );
+    }
+
+    #[test]
+    fn lone_false_alarms_never_become_targets() {
+        let mut tr = FrameTracker::new(TrackerConfig::default(), 768, 576);
+        for f in 1..=20u32 {
+            // A detection in a different place every frame.
+            let d = person(50.0 + 37.0 * (f % 7) as f32, 200.0 + 53.0 * (f % 5) as f32);
+            let (out, _) = tr.step(f, &[d], None, None);
+            assert!(out.is_empty(), "frame {f}");
+        }
+    }
+
+    #[test]
+    fn feedback_pulls_particles_towards_the_fed_position() {
+        let mut tr = FrameTracker::new(TrackerConfig::default(), 768, 576);
+        tr.add_target(7, 1, &person(300.0, 300.0));
+        tr.step(1, &[person(300.0, 300.0)], None, None);
+        let mean_x = |tr: &FrameTracker| {
+            let t = &tr.targets()[0];
+            t.particles.iter().map(|p| p.x).sum::<f32>() / t.particles.len() as f32
+        };
+        let before = mean_x(&tr);
+        assert!(tr.feedback(7, [before + 6.0, 300.0]));
+        let after = mean_x(&tr);
+        assert!(after - before > 1.0 && after < before + 6.0, "{before} -> {after}");
+        assert!(!tr.feedback(8, [0.0, 0.0]));
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_tracks() {
+        let run = || {
+            let mut tr = FrameTracker::new(TrackerConfig::default(), 768, 576);
+            let mut all = Vec::new();
+            for f in 1..=15u32 {
+                let dets = [
+                    person(100.0 + 5.0 * f as f32, 300.0),
+                    person(500.0, 200.0 + 3.0 * f as f32),
+                ];
+                all.extend(tr.step(f, &dets, None, None).0.iter().copied());
+            }
+            all
+        };
+        let a = run();
+        assert!(a.len() > 20);
+        assert_eq!(a, run());
+    }
+}
