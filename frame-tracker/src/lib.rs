@@ -10,6 +10,7 @@
 //! box), the point the ground plane and the fuser care about.
 
 pub mod association;
+pub mod boosting;
 pub mod config;
 pub mod detection;
 pub mod motion;
