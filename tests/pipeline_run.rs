@@ -488,3 +488,55 @@ fn the_hog_detector_stage_detects_on_real_frames_in_shared_memory() {
     assert_eq!(det["dropped"], 0, "{det}");
     assert_clean(&prefix);
 }
+
+#[test]
+fn the_single_view_pipeline_tracks_real_s2l1_frames() {
+    // pipelines/pets2009-s2l1-single-view.toml on the first 40 real frames: HOG detector stage
+    // -> frame-tracker stage publishing its own ground-plane tracks, and View_001.txt.
+    use crowdtrack_shared::annotations::{TrackTable, feet_on_ground, read_ground_csv, read_mot_csv, read_pets_xml};
+    use crowdtrack_shared::eval::{EvalOptions, Measure, evaluate};
+    let cached = crowdtrack_shared::data_paths::pets2009_s2l1_manifest();
+    assert!(
+        cached.exists(),
+        "{} is missing: run scripts/get-pets2009-s2l1.sh",
+        cached.display()
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let frames = 40;
+    let text = std::fs::read_to_string(&cached)
+        .unwrap()
+        .replace("last_frame = 795", &format!("last_frame = {frames}"));
+    let manifest = dir.path().join("sequence.toml");
+    std::fs::write(&manifest, text).unwrap();
+    let pipeline = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("pipelines/pets2009-s2l1-single-view.toml");
+    let out = dir.path().join("out");
+    let prefix = unique_prefix("single");
+    let o = run(&pipeline, &out, &prefix, &["--sequence", manifest.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_clean(&prefix);
+    let gt = read_pets_xml(shared_data("pets2009/annotations/PETS2009-S2L1.xml")).unwrap();
+    let gt = TrackTable::from_rows(gt.rows().iter().filter(|r| r.frame <= frames).cloned().collect());
+    let camera =
+        crowdtrack_shared::geometry::TsaiCamera::from_xml_file(shared_data("pets2009/calibration/View_001.xml"))
+            .unwrap();
+    let (gt_ground, _) = feet_on_ground(&gt, &camera);
+    let tracks = read_ground_csv(out.join("tracks.csv")).unwrap();
+    let ground = evaluate(
+        &gt_ground,
+        &tracks,
+        &Measure::Euclidean { max_m: 1.0 },
+        &EvalOptions::default(),
+    )
+    .unwrap();
+    let boxes = read_mot_csv(out.join("View_001.txt")).unwrap();
+    let image = evaluate(&gt, &boxes, &Measure::Iou { min_iou: 0.5 }, &EvalOptions::default()).unwrap();
+    eprintln!("ground MOTA {:.3}, image MOTA {:.3}", ground.mota, image.mota);
+    // Measured 0.558 and 0.429 on these 40 frames (targets start after 4 frames of detections,
+    // which costs the first frames; the whole sequence gives 0.82 and 0.74).
+    assert!(ground.mota > 0.5, "ground-plane MOTA {}", ground.mota);
+    assert!(image.mota > 0.35, "image MOTA {}", image.mota);
+    let latency = read_latency(&out);
+    let tr = latency_entry(&latency, "stages", "stage", "tracker-View_001");
+    assert_eq!(tr["frames"], frames, "{tr}");
+    assert_eq!(tr["dropped"], 0, "{tr}");
+}

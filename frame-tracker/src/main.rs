@@ -24,6 +24,11 @@ enum Command {
         after_help = "Examples:\n  frame-tracker bench\n  frame-tracker bench --targets 40 --particles 100 --frames 500 --json"
     )]
     Bench(app::bench::BenchArgs),
+    /// The pipeline's frame-tracker stage for one view (started by `crowdtrack run`).
+    #[command(
+        after_help = "Example (in a pipeline file):\n  command = \"{bin_dir}/frame-tracker stage {common} --hog-windows --publish-tracks --out {out}/{view}.txt\""
+    )]
+    Stage(app::stage::StageCli),
 }
 
 fn main() -> std::process::ExitCode {
@@ -31,6 +36,7 @@ fn main() -> std::process::ExitCode {
     let r = match cli.command {
         Command::Track(a) => app::track::run(&a),
         Command::Bench(a) => app::bench::run(&a),
+        Command::Stage(a) => app::stage::run(&a),
     };
     match r {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -76,8 +76,11 @@ impl Target {
         (c.sigma_position * self.height * k, c.sigma_velocity * self.height * k)
     }
 
-    /// Eqs. 1-2 for every particle.
+    /// Resamples by the last weights (so that the previous frame's weights are its observation
+    /// alone and the new ones will be this frame's alone), then Eqs. 1-2 for every particle.
     pub fn predict(&mut self, c: &TrackerConfig) {
+        resample(&mut self.particles, &self.weights, &mut self.scratch, &mut self.rng);
+        self.weights.fill(1.0);
         let (sp, sv) = self.sigmas(c);
         propagate(&mut self.particles, sp, sv, &mut self.rng);
         let n = self.particles.len() as f32;
@@ -89,11 +92,22 @@ impl Target {
         });
     }
 
-    /// The weights are set: estimate from them, then resample (every frame: the next weights
-    /// are the next observation's likelihood alone).
+    /// The weights are set: the estimate is their weighted mean. The particles and weights stay
+    /// as they are until the next prediction resamples them (they are what the fuser gets).
     pub fn update(&mut self) {
         self.estimate = mean(&self.particles, &self.weights);
-        resample(&mut self.particles, &self.weights, &mut self.scratch, &mut self.rng);
+    }
+
+    /// Multiplies the weights by `factor(particle)` and re-estimates (feedback).
+    pub fn reweigh(&mut self, factor: impl Fn(&Particle) -> f32) {
+        let total: f32 = self.weights.iter().sum();
+        if !(total > 0.0 && total.is_finite()) {
+            self.weights.fill(1.0);
+        }
+        for (w, p) in self.weights.iter_mut().zip(&self.particles) {
+            *w *= factor(p);
+        }
+        self.estimate = mean(&self.particles, &self.weights);
     }
 
     /// An associated detection: size follows it, counters move on.
@@ -113,14 +127,5 @@ impl Target {
             h: self.height,
             score: 1.0,
         }
-    }
-
-    pub fn rng(&mut self) -> &mut StdRng {
-        &mut self.rng
-    }
-
-    /// Particles and their scratch buffer, for feedback resampling.
-    pub fn particles_and_scratch(&mut self) -> (&mut Vec<Particle>, &mut Vec<Particle>, &mut StdRng) {
-        (&mut self.particles, &mut self.scratch, &mut self.rng)
     }
 }

@@ -4,7 +4,6 @@
 use crate::association::{TrackerView, assign, gauss, score};
 use crate::config::TrackerConfig;
 use crate::detection::Detection;
-use crate::motion::resample;
 use crate::observation::{ConfidenceMap, Observation, PatchScore, occlusion_term, weigh};
 use crate::target::Target;
 
@@ -92,25 +91,15 @@ impl FrameTracker {
     }
 
     /// Feedback (the last step of the paper's Section III.C): reweights target `id`'s particles
-    /// with a Gaussian around `foot` (the fused ground position projected into this view) and
-    /// resamples. Returns whether the target exists.
+    /// with a Gaussian around `foot` (the fused ground position projected into this view); the
+    /// next prediction resamples them. Returns whether the target exists.
     pub fn feedback(&mut self, id: i64, foot: [f32; 2]) -> bool {
         let sigma_share = self.config.sigma_feedback;
         let Some(t) = self.targets.iter_mut().find(|t| t.id == id) else {
             return false;
         };
         let sigma = sigma_share * t.height;
-        t.weights.clear();
-        for p in &t.particles {
-            t.weights.push(gauss((p.x - foot[0]).hypot(p.y - foot[1]), sigma));
-        }
-        let weights = std::mem::take(&mut t.weights);
-        {
-            let (particles, scratch, rng) = t.particles_and_scratch();
-            resample(particles, &weights, scratch, rng);
-        }
-        t.weights = weights;
-        t.estimate = crate::motion::mean(&t.particles, &vec![1.0; t.particles.len()]);
+        t.reweigh(|p| gauss((p.x - foot[0]).hypot(p.y - foot[1]), sigma));
         true
     }
 
@@ -343,10 +332,13 @@ mod tests {
             let t = &tr.targets()[0];
             t.particles.iter().map(|p| p.x).sum::<f32>() / t.particles.len() as f32
         };
-        let before = mean_x(&tr);
+        let before = tr.targets()[0].estimate.x;
         assert!(tr.feedback(7, [before + 6.0, 300.0]));
-        let after = mean_x(&tr);
+        let after = tr.targets()[0].estimate.x;
         assert!(after - before > 1.0 && after < before + 6.0, "{before} -> {after}");
+        // The next prediction resamples around the pulled estimate.
+        tr.step(2, &[], None, None);
+        assert!(mean_x(&tr) - before > 1.0, "{} vs {before}", mean_x(&tr));
         assert!(!tr.feedback(8, [0.0, 0.0]));
     }
 

@@ -1,6 +1,7 @@
 //! The subcommands.
 
 pub mod bench;
+pub mod stage;
 pub mod track;
 
 use anyhow::Context;
