@@ -58,6 +58,9 @@ pub struct TrackerConfig {
     pub sigma_particle: f32,
     /// Detections scoring below this are ignored.
     pub min_detection_score: f32,
+    /// Start targets automatically from detection chains (false: only the targets given with
+    /// their ids, the paper's manual initialisation from annotations).
+    pub auto_init: bool,
     /// Automatic initialisation: a new target needs a detection chain of this many consecutive
     /// frames (Breitenstein: "detections that persist for a few frames"; 4 chosen on S2.L1
     /// with our HOG detections, where 2-3 started targets on false alarms).
@@ -102,6 +105,7 @@ impl Default for TrackerConfig {
             cone_slope: 0.5,
             sigma_particle: 0.3,
             min_detection_score: f32::NEG_INFINITY,
+            auto_init: true,
             init_frames: 4,
             init_iou: 0.4,
             max_missed: 10,

@@ -199,11 +199,14 @@ impl FrameTracker {
         });
         stats.stopped = before - self.targets.len();
         // Initialisation from detection chains of unassociated detections.
-        for cand in &mut self.candidates {
+        if !c.auto_init {
+            self.candidates.clear();
+        }
+        for cand in self.candidates.iter_mut() {
             cand.extended = false;
         }
         for (k, d) in self.dets.iter().enumerate() {
-            if self.taken[k] {
+            if self.taken[k] || !c.auto_init {
                 continue;
             }
             // Not a second target on someone already tracked.
@@ -310,6 +313,22 @@ mod tests {
             tr.targets().is_empty(),
             "stopped after max_missed frames without detections"
         );
+    }
+
+    #[test]
+    fn manual_initialisation_keeps_the_given_ids_and_starts_nothing_else() {
+        let c = TrackerConfig {
+            auto_init: false,
+            ..TrackerConfig::default()
+        };
+        let mut tr = FrameTracker::new(c, 768, 576);
+        tr.add_target(42, 1, &person(200.0, 300.0));
+        for f in 1..=10u32 {
+            let dets = [person(200.0 + 3.0 * f as f32, 300.0), person(600.0, 300.0)];
+            let (out, _) = tr.step(f, &dets, None, None);
+            assert_eq!(out.iter().map(|o| o.id).collect::<Vec<_>>(), vec![42], "frame {f}");
+            assert!((out[0].bbox.foot()[0] - (200.0 + 3.0 * f as f32)).abs() < 4.0);
+        }
     }
 
     #[test]

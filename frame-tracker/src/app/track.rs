@@ -4,7 +4,7 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::{Context, bail};
-use crowdtrack_shared::annotations::{TrackRow, read_mot_csv, write_mot_csv};
+use crowdtrack_shared::annotations::{TrackRow, read_mot_csv, read_tracks, write_mot_csv};
 use crowdtrack_shared::geometry::BBox;
 use frame_tracker::{Detection, FrameTracker};
 
@@ -32,6 +32,10 @@ pub struct TrackArgs {
     /// Last frame (default: the last frame with a detection).
     #[arg(long)]
     pub last_frame: Option<u32>,
+    /// The paper's manual initialisation: start a target with each annotated id (PETS XML or
+    /// MOTChallenge gt) at its first annotated box, and no others.
+    #[arg(long, value_name = "FILE")]
+    pub init_from: Option<PathBuf>,
     #[command(flatten)]
     pub config: ConfigArgs,
     /// Print the summary as JSON.
@@ -51,7 +55,19 @@ struct Summary {
 }
 
 pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
-    let config = args.config.config()?;
+    let mut config = args.config.config()?;
+    let init = match &args.init_from {
+        Some(p) => {
+            config.auto_init = false;
+            Some(
+                read_tracks(p)
+                    .with_context(|| format!("--init-from {}", p.display()))?
+                    .0,
+            )
+        }
+        None => None,
+    };
+    let mut started = std::collections::HashSet::new();
     let table = read_mot_csv(&args.detections).with_context(|| format!("detections {}", args.detections.display()))?;
     if table.is_empty() {
         bail!("{}: no detections", args.detections.display());
@@ -75,6 +91,21 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
                 score: r.confidence as f32,
             })
         }));
+        if let Some(init) = &init {
+            for r in init.frame(frame) {
+                if let (Some(b), true) = (r.bbox, !started.contains(&r.id)) {
+                    started.insert(r.id);
+                    let d = Detection {
+                        x: b.x as f32,
+                        y: b.y as f32,
+                        w: b.w as f32,
+                        h: b.h as f32,
+                        score: 1.0,
+                    };
+                    tracker.add_target(r.id, frame, &d);
+                }
+            }
+        }
         let (out, stats) = tracker.step(frame, &dets, None, None);
         n_det += stats.detections;
         n_assoc += stats.associated;
