@@ -17,44 +17,50 @@ const INTEGRAL_LEN: usize = (GRID_W + 1) * (GRID_H + 1);
 /// A patch resampled to the grid, with per-channel integral images for O(1) rectangle sums
 /// (fixed size: no allocation per patch).
 pub struct Patch {
-    /// (GRID_W + 1) x (GRID_H + 1) integrals of R, G, B and grey, row-major.
-    integral: [[f32; INTEGRAL_LEN]; 4],
+    /// (GRID_W + 1) x (GRID_H + 1) integrals of R, G and B, row-major (grey is their mean, so
+    /// its rectangle sums follow from theirs).
+    integral: [[f32; INTEGRAL_LEN]; 3],
 }
 
 impl Patch {
     /// Samples box (x, y, w, h) of an RGB image (nearest pixel per grid cell centre; outside
     /// the image: the nearest edge pixel).
     pub fn from_rgb(rgb: &[u8], width: usize, height: usize, b: [f32; 4]) -> Patch {
-        let stride = GRID_W + 1;
-        let mut integral = [[0.0f32; INTEGRAL_LEN]; 4];
+        const S: usize = GRID_W + 1;
+        let mut integral = [[0.0f32; INTEGRAL_LEN]; 3];
+        // Source columns of the grid's cells, once per patch.
+        let mut cols = [0usize; GRID_W];
+        for (gx, c) in cols.iter_mut().enumerate() {
+            *c = 3 * (b[0] + (gx as f32 + 0.5) * b[2] / GRID_W as f32).clamp(0.0, width as f32 - 1.0) as usize;
+        }
+        const K: f32 = 1.0 / 255.0;
         for gy in 0..GRID_H {
             let sy = (b[1] + (gy as f32 + 0.5) * b[3] / GRID_H as f32).clamp(0.0, height as f32 - 1.0) as usize;
-            let mut row = [0.0f32; 4];
-            for gx in 0..GRID_W {
-                let sx = (b[0] + (gx as f32 + 0.5) * b[2] / GRID_W as f32).clamp(0.0, width as f32 - 1.0) as usize;
-                let p = &rgb[3 * (sy * width + sx)..3 * (sy * width + sx) + 3];
-                let v = [
-                    p[0] as f32,
-                    p[1] as f32,
-                    p[2] as f32,
-                    (p[0] as f32 + p[1] as f32 + p[2] as f32) / 3.0,
-                ];
-                for c in 0..4 {
-                    row[c] += v[c] / 255.0;
-                    integral[c][(gy + 1) * stride + gx + 1] = integral[c][gy * stride + gx + 1] + row[c];
+            let row_px = &rgb[sy * width * 3..(sy + 1) * width * 3];
+            let mut acc = [0.0f32; 3];
+            let (above, here) = (gy * S, (gy + 1) * S);
+            for (gx, &c) in cols.iter().enumerate() {
+                let p = &row_px[c..c + 3];
+                for ch in 0..3 {
+                    acc[ch] += p[ch] as f32 * K;
+                    integral[ch][here + gx + 1] = integral[ch][above + gx + 1] + acc[ch];
                 }
             }
         }
         Patch { integral }
     }
 
-    /// Mean of channel `c` over grid cells [x0, x1) x [y0, y1).
+    /// Mean of channel `c` (0-2: R, G, B; 3: grey) over grid cells [x0, x1) x [y0, y1).
     fn mean(&self, c: usize, r: [u8; 4]) -> f32 {
         let s = GRID_W + 1;
-        let i = &self.integral[c];
         let (x0, y0, x1, y1) = (r[0] as usize, r[1] as usize, r[2] as usize, r[3] as usize);
-        let sum = i[y1 * s + x1] - i[y0 * s + x1] - i[y1 * s + x0] + i[y0 * s + x0];
-        sum / ((x1 - x0) * (y1 - y0)) as f32
+        let sum = |i: &[f32; INTEGRAL_LEN]| i[y1 * s + x1] - i[y0 * s + x1] - i[y1 * s + x0] + i[y0 * s + x0];
+        let total = if c == 3 {
+            (sum(&self.integral[0]) + sum(&self.integral[1]) + sum(&self.integral[2])) / 3.0
+        } else {
+            sum(&self.integral[c])
+        };
+        total / ((x1 - x0) * (y1 - y0)) as f32
     }
 }
 
@@ -105,9 +111,6 @@ struct Weak {
     mean: [f32; 2],
     var: [f32; 2],
     seen: [u32; 2],
-    /// Importance-weighted correct and wrong counts (the selector's error estimate).
-    correct: f32,
-    wrong: f32,
 }
 
 impl Weak {
@@ -117,8 +120,6 @@ impl Weak {
             mean: [0.0; 2],
             var: [0.01; 2],
             seen: [0; 2],
-            correct: 1.0,
-            wrong: 1.0,
         }
     }
 
@@ -141,13 +142,10 @@ impl Weak {
         self.mean[k] += gain * delta;
         self.var[k] = ((1.0 - gain) * (self.var[k] + gain * delta * delta)).max(1e-4);
     }
-
-    fn error(&self) -> f32 {
-        self.wrong / (self.correct + self.wrong)
-    }
 }
 
-/// Classifier sizes: Grabner and Bischof use 50 selectors over a pool of 250 features.
+/// Classifier sizes (Grabner and Bischof use 50 selectors over a pool of 250 features; the
+/// tracker's defaults are in its config).
 #[derive(Clone, Copy, Debug)]
 pub struct BoostingParams {
     pub selectors: usize,
@@ -163,69 +161,95 @@ impl Default for BoostingParams {
     }
 }
 
-/// One target's online boosting classifier.
+/// One selector: its own error estimate of every weak classifier of the pool (importance
+/// weighted counts of right and wrong answers), the one it chose and its vote weight.
+#[derive(Clone)]
+struct Selector {
+    correct: Vec<f32>,
+    wrong: Vec<f32>,
+    chosen: usize,
+    alpha: f32,
+}
+
+/// One target's online boosting classifier. The weak classifiers form one pool shared by every
+/// selector (features are computed and class models updated once per sample, as in Grabner and
+/// Bischof's implementation); error estimates are per selector, since each sees the sample
+/// with its own importance.
 pub struct OnlineBoosting {
-    /// Each selector's own copy of the pool's weak classifiers (their errors depend on the
-    /// importance the selector sees).
-    selectors: Vec<Vec<Weak>>,
-    chosen: Vec<usize>,
-    alpha: Vec<f32>,
+    pool: Vec<Weak>,
+    selectors: Vec<Selector>,
     rng: StdRng,
-    /// Feature values of the sample being learnt (reused).
+    /// Feature values and votes of the sample being learnt (reused).
     values: Vec<f32>,
+    votes: Vec<f32>,
 }
 
 impl OnlineBoosting {
     pub fn new(params: BoostingParams, seed: u64) -> OnlineBoosting {
         let mut rng = StdRng::seed_from_u64(seed);
         let pool: Vec<Weak> = (0..params.pool).map(|_| Weak::new(Feature::random(&mut rng))).collect();
+        let selector = Selector {
+            correct: vec![1.0; params.pool],
+            wrong: vec![1.0; params.pool],
+            chosen: 0,
+            alpha: 0.0,
+        };
         OnlineBoosting {
-            selectors: vec![pool; params.selectors],
-            chosen: vec![0; params.selectors],
-            alpha: vec![0.0; params.selectors],
+            pool,
+            selectors: vec![selector; params.selectors],
             rng,
-            values: Vec::new(),
+            values: Vec::with_capacity(params.pool),
+            votes: Vec::with_capacity(params.pool),
         }
     }
 
     /// One online boosting update with a labelled patch (positive: the target).
     pub fn update(&mut self, patch: &Patch, positive: bool) {
         let y = if positive { 1.0 } else { -1.0 };
+        self.values.clear();
+        self.votes.clear();
+        for w in &mut self.pool {
+            let v = w.feature.value(patch);
+            w.learn(v, positive);
+            self.values.push(v);
+            self.votes.push(w.classify(v));
+        }
         let mut lambda = 1.0f32;
-        for s in 0..self.selectors.len() {
-            self.values.clear();
-            let pool = &mut self.selectors[s];
-            let mut best = (0, f32::INFINITY);
-            let mut worst = (0, -1.0f32);
-            for (i, w) in pool.iter_mut().enumerate() {
-                let v = w.feature.value(patch);
-                w.learn(v, positive);
-                if w.classify(v) == y {
-                    w.correct += lambda;
+        // The weak classifier the first selector (importance 1: the plain error) finds worst,
+        // as (index, wrong, total); compared by cross-multiplication, no divisions.
+        let mut worst = (usize::MAX, 0.0f32, 1.0f32);
+        for (k, s) in self.selectors.iter_mut().enumerate() {
+            let mut best = (0usize, 1.0f32, 1.0f32);
+            for i in 0..self.pool.len() {
+                if self.votes[i] == y {
+                    s.correct[i] += lambda;
                 } else {
-                    w.wrong += lambda;
+                    s.wrong[i] += lambda;
                 }
-                let e = w.error();
-                if e < best.1 {
-                    best = (i, e);
+                let (wr, tot) = (s.wrong[i], s.correct[i] + s.wrong[i]);
+                if wr * best.2 < best.1 * tot {
+                    best = (i, wr, tot);
                 }
-                if e > worst.1 {
-                    worst = (i, e);
+                if k == 0 && wr * worst.2 > worst.1 * tot {
+                    worst = (i, wr, tot);
                 }
-                self.values.push(v);
             }
-            let (i, e) = best;
-            let e = e.clamp(1e-4, 0.5 - 1e-4);
-            self.chosen[s] = i;
-            self.alpha[s] = 0.5 * ((1.0 - e) / e).ln();
-            if pool[i].classify(self.values[i]) == y {
-                lambda *= 1.0 / (2.0 * (1.0 - e));
+            let (i, e) = (best.0, (best.1 / best.2).clamp(1e-4, 0.5 - 1e-4));
+            s.chosen = i;
+            s.alpha = 0.5 * ((1.0 - e) / e).ln();
+            lambda *= if self.votes[i] == y {
+                1.0 / (2.0 * (1.0 - e))
             } else {
-                lambda *= 1.0 / (2.0 * e);
-            }
-            // Exchange the worst weak classifier for a new random one.
-            if worst.0 != i {
-                pool[worst.0] = Weak::new(Feature::random(&mut self.rng));
+                1.0 / (2.0 * e)
+            };
+        }
+        // Exchange it for a new random one unless a selector uses it.
+        let i = worst.0;
+        if i != usize::MAX && self.selectors.iter().all(|s| s.chosen != i) {
+            self.pool[i] = Weak::new(Feature::random(&mut self.rng));
+            for s in &mut self.selectors {
+                s.correct[i] = 1.0;
+                s.wrong[i] = 1.0;
             }
         }
     }
@@ -233,16 +257,17 @@ impl OnlineBoosting {
     /// Confidence that `patch` is the target, in [0, 1]: the boosted vote
     /// `sum alpha_n h_n(x) / sum alpha_n` mapped from [-1, 1].
     pub fn score(&self, patch: &Patch) -> f32 {
-        let total: f32 = self.alpha.iter().sum();
+        let total: f32 = self.selectors.iter().map(|s| s.alpha).sum();
         if total <= 0.0 {
             return 0.5;
         }
         let vote: f32 = self
             .selectors
             .iter()
-            .zip(&self.chosen)
-            .zip(&self.alpha)
-            .map(|((pool, &i), &a)| a * pool[i].classify(pool[i].feature.value(patch)))
+            .map(|s| {
+                let w = &self.pool[s.chosen];
+                s.alpha * w.classify(w.feature.value(patch))
+            })
             .sum();
         0.5 * (1.0 + vote / total)
     }

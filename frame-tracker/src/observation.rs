@@ -13,12 +13,6 @@ pub trait ConfidenceMap {
     fn at(&self, x: f32, y: f32) -> f32;
 }
 
-/// Each target's own classifier: the score of target `id`'s classifier for the patch a
-/// particle stands for (`c_tr(p)`), in [0, 1].
-pub trait PatchScore {
-    fn score(&self, id: i64, p: &Particle) -> f32;
-}
-
 /// Eq. 6: 1 for an associated target; otherwise the closeness (p_N of the distance) to the
 /// nearest associated target, or 0 when no target is associated.
 pub fn occlusion_term(foot: [f32; 2], associated: bool, associated_feet: &[[f32; 2]], sigma: f32) -> f32 {
@@ -38,15 +32,16 @@ pub struct Observation<'a> {
     /// p_o(tr) of Eq. 6.
     pub occlusion: f32,
     pub confidence: Option<&'a dyn ConfidenceMap>,
-    /// The classifiers and this target's id.
-    pub classifier: Option<(&'a dyn PatchScore, i64)>,
+    /// The target's classifier score of each particle's patch (`c_tr(p)`, in [0, 1]), in
+    /// particle order.
+    pub classifier: Option<&'a [f32]>,
 }
 
 /// Eq. 5 for every particle into `weights`; the target's box height scales the Gaussian.
 pub fn weigh(particles: &[Particle], obs: &Observation, height: f32, c: &TrackerConfig, weights: &mut Vec<f32>) {
     weights.clear();
     let sigma = c.sigma_detection * height;
-    for p in particles {
+    for (k, p) in particles.iter().enumerate() {
         let mut w = 0.0;
         if let Some(d) = obs.detection {
             w += c.beta * gauss((p.x - d[0]).hypot(p.y - d[1]), sigma);
@@ -54,8 +49,8 @@ pub fn weigh(particles: &[Particle], obs: &Observation, height: f32, c: &Tracker
         if let Some(map) = obs.confidence {
             w += c.gamma * map.at(p.x, p.y) * obs.occlusion;
         }
-        if let Some((cls, id)) = obs.classifier {
-            w += c.eta * cls.score(id, p);
+        if let Some(cls) = obs.classifier {
+            w += c.eta * cls[k];
         }
         weights.push(w);
     }

@@ -27,6 +27,8 @@ pub struct Target {
     pub overlapping: u32,
     /// Frame the target started.
     pub born: u32,
+    /// Its online boosting classifier (when tracking with pixels).
+    pub classifier: Option<crate::boosting::OnlineBoosting>,
     rng: StdRng,
     scratch: Vec<Particle>,
 }
@@ -65,6 +67,7 @@ impl Target {
             missed: 0,
             overlapping: 0,
             born: frame,
+            classifier: None,
             rng,
             scratch: Vec::with_capacity(c.particles),
         }

@@ -2,9 +2,10 @@
 //! resample particles, then start targets from detection chains and stop lost or duplicate ones.
 
 use crate::association::{TrackerView, assign, gauss, score};
+use crate::boosting::{BoostingParams, OnlineBoosting, Patch};
 use crate::config::TrackerConfig;
 use crate::detection::Detection;
-use crate::observation::{ConfidenceMap, Observation, PatchScore, occlusion_term, weigh};
+use crate::observation::{ConfidenceMap, Observation, occlusion_term, weigh};
 use crate::target::Target;
 
 /// A reported target in one frame.
@@ -15,6 +16,62 @@ pub struct TrackOutput {
     pub bbox: Detection,
     /// Frames since the last associated detection (0: associated this frame).
     pub missed: u32,
+}
+
+/// Particles' classifier patches are taken at positions rounded to this many pixels (a fraction
+/// of a classifier grid cell for people 24 pixels wide or more).
+const PATCH_QUANTUM_PX: f32 = 2.0;
+
+/// A frame's pixels: packed RGB, row-major.
+#[derive(Clone, Copy)]
+pub struct Pixels<'a> {
+    pub rgb: &'a [u8],
+    pub width: usize,
+    pub height: usize,
+}
+
+impl Pixels<'_> {
+    fn patch(&self, b: [f32; 4]) -> Patch {
+        Patch::from_rgb(self.rgb, self.width, self.height, b)
+    }
+}
+
+fn box_of(d: &Detection) -> [f32; 4] {
+    [d.x, d.y, d.w, d.h]
+}
+
+/// Trains target `t`'s classifier on its box (positive) and background around it: the box
+/// shifted by one width to either side and by half its height up, and the boxes of `others`.
+fn train_classifier(t: &mut Target, px: &Pixels, others: &[[f32; 4]], c: &TrackerConfig) {
+    let b = box_of(&t.bbox());
+    let cls = t.classifier.get_or_insert_with(|| {
+        OnlineBoosting::new(
+            BoostingParams {
+                selectors: c.boosting_selectors,
+                pool: c.boosting_pool,
+            },
+            c.seed ^ (t.id as u64).rotate_left(29),
+        )
+    });
+    cls.update(&px.patch(b), true);
+    let shifts = [
+        [-b[2], 0.0],
+        [b[2], 0.0],
+        [0.0, -0.5 * b[3]],
+        [-1.5 * b[2], 0.0],
+        [1.5 * b[2], 0.0],
+    ];
+    let mut n = 0;
+    for o in others {
+        if n >= c.classifier_negatives {
+            break;
+        }
+        cls.update(&px.patch(*o), false);
+        n += 1;
+    }
+    for s in shifts.iter().take(c.classifier_negatives.saturating_sub(n)) {
+        cls.update(&px.patch([b[0] + s[0], b[1] + s[1], b[2], b[3]]), false);
+    }
 }
 
 /// An unassociated detection chain that may become a target.
@@ -51,6 +108,9 @@ pub struct FrameTracker {
     taken: Vec<bool>,
     associated_feet: Vec<[f32; 2]>,
     weights: Vec<f32>,
+    particle_scores: Vec<f32>,
+    score_cache: Vec<(i32, i32, f32)>,
+    boxes: Vec<[f32; 4]>,
     out: Vec<TrackOutput>,
 }
 
@@ -70,6 +130,9 @@ impl FrameTracker {
             taken: Vec::new(),
             associated_feet: Vec::new(),
             weights: Vec::new(),
+            particle_scores: Vec::new(),
+            score_cache: Vec::new(),
+            boxes: Vec::new(),
             out: Vec::new(),
         }
     }
@@ -103,16 +166,17 @@ impl FrameTracker {
         true
     }
 
-    /// One frame: `detections` of this frame, optional confidence map and per-target classifier.
-    /// Returns the reported targets.
+    /// One frame: `detections` of this frame, optionally its pixels (for the targets'
+    /// classifiers) and the detector's confidence map. Returns the reported targets.
     pub fn step(
         &mut self,
         frame: u32,
         detections: &[Detection],
+        pixels: Option<&Pixels>,
         confidence: Option<&dyn ConfidenceMap>,
-        classifier: Option<&dyn PatchScore>,
     ) -> (&[TrackOutput], StepStats) {
         let c = &self.config;
+        let pixels = pixels.filter(|_| c.classifier);
         self.dets.clear();
         self.dets.extend(
             detections
@@ -137,7 +201,14 @@ impl FrameTracker {
                 particles: &t.particles,
             };
             for d in &self.dets {
-                self.scores.push(score(&view, d, 0.0, c));
+                // c_tr(d): only for pairs the gate lets through (the classifier is the dear part).
+                let cls = match (&t.classifier, pixels) {
+                    (Some(cl), Some(px)) if crate::association::gate(&view, d, c) > 1e-3 => {
+                        cl.score(&px.patch(box_of(d)))
+                    }
+                    _ => 0.0,
+                };
+                self.scores.push(score(&view, d, cls, c));
             }
         }
         assign(&self.scores, nt, nd, c, &mut self.pairs);
@@ -161,11 +232,36 @@ impl FrameTracker {
         for (k, t) in self.targets.iter_mut().enumerate() {
             let det = self.det_of[k].map(|d| self.dets[d]);
             let foot = [t.estimate.x, t.estimate.y];
+            let scored = match (&t.classifier, pixels) {
+                (Some(cl), Some(px)) => {
+                    // Particles within a quantum of each other stand for the same patch once
+                    // it is resampled to the classifier's grid: score each position once.
+                    self.particle_scores.clear();
+                    self.score_cache.clear();
+                    let (w, h) = (t.width, t.height);
+                    let q = PATCH_QUANTUM_PX;
+                    for p in &t.particles {
+                        let key = ((p.x / q).round() as i32, (p.y / q).round() as i32);
+                        let s = match self.score_cache.iter().find(|e| (e.0, e.1) == key) {
+                            Some(e) => e.2,
+                            None => {
+                                let (x, y) = (key.0 as f32 * q, key.1 as f32 * q);
+                                let s = cl.score(&px.patch([x - w / 2.0, y - h, w, h]));
+                                self.score_cache.push((key.0, key.1, s));
+                                s
+                            }
+                        };
+                        self.particle_scores.push(s);
+                    }
+                    true
+                }
+                _ => false,
+            };
             let obs = Observation {
                 detection: det.map(|d| d.foot()),
                 occlusion: occlusion_term(foot, det.is_some(), &self.associated_feet, c.sigma_particle * t.height),
                 confidence,
-                classifier: classifier.map(|cl| (cl, t.id)),
+                classifier: scored.then_some(self.particle_scores.as_slice()),
             };
             weigh(&t.particles, &obs, t.height, c, &mut self.weights);
             std::mem::swap(&mut t.weights, &mut self.weights);
@@ -173,6 +269,24 @@ impl FrameTracker {
             match det {
                 Some(d) => t.associated(&d),
                 None => t.missed += 1,
+            }
+        }
+        // Classifier updates: associated targets learn their new box against the background.
+        if let Some(px) = pixels {
+            self.boxes.clear();
+            self.boxes.extend(self.targets.iter().map(|t| box_of(&t.bbox())));
+            for (k, t) in self.targets.iter_mut().enumerate() {
+                if self.det_of[k].is_some() || t.classifier.is_none() {
+                    let me = self.boxes[k];
+                    let near: Vec<[f32; 4]> = self
+                        .boxes
+                        .iter()
+                        .enumerate()
+                        .filter(|&(j, o)| j != k && (o[0] - me[0]).abs() < 2.0 * me[2] && (o[1] - me[1]).abs() < me[3])
+                        .map(|(_, o)| *o)
+                        .collect();
+                    train_classifier(t, px, &near, c);
+                }
             }
         }
         // Duplicates: the younger of two targets overlapping for a while stops.

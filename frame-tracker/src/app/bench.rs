@@ -11,6 +11,10 @@ pub struct BenchArgs {
     pub targets: usize,
     #[arg(long, default_value_t = 300)]
     pub frames: u32,
+    /// Track with pixels (a generated 768x576 frame): every target's online boosting classifier
+    /// scores its detections and particles and learns every associated frame.
+    #[arg(long)]
+    pub pixels: bool,
     #[command(flatten)]
     pub config: ConfigArgs,
     #[arg(long)]
@@ -19,6 +23,7 @@ pub struct BenchArgs {
 
 #[derive(serde::Serialize)]
 struct Report {
+    pixels: bool,
     targets: usize,
     particles: usize,
     frames: u32,
@@ -60,10 +65,24 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let mut dets = Vec::new();
     let mut times = Vec::with_capacity(args.frames as usize);
     let mut live = 0usize;
+    // A textured frame: blocks of colour with per-pixel variation (classifiers need contrast).
+    let (w, h) = (768usize, 576usize);
+    let rgb: Vec<u8> = (0..w * h * 3)
+        .map(|i| {
+            let (p, c) = (i / 3, i % 3);
+            let (x, y) = (p % w, p / w);
+            ((x / 24 * 37 + y / 48 * 91 + c * 53 + (x * 7 + y * 13) % 17) % 256) as u8
+        })
+        .collect();
+    let px = frame_tracker::tracker::Pixels {
+        rgb: &rgb,
+        width: w,
+        height: h,
+    };
     for f in 1..=args.frames {
         detections(args.targets, f, &mut dets);
         let start = std::time::Instant::now();
-        let (out, _) = tracker.step(f, &dets, None, None);
+        let (out, _) = tracker.step(f, &dets, args.pixels.then_some(&px), None);
         std::hint::black_box(out);
         times.push(start.elapsed().as_secs_f64() * 1000.0);
         live += tracker.targets().len();
@@ -73,6 +92,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let mut sorted = steady.clone();
     sorted.sort_by(f64::total_cmp);
     let r = Report {
+        pixels: args.pixels,
         targets: args.targets,
         particles,
         frames: args.frames,
@@ -86,6 +106,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     } else {
         let mut t = comfy_table::Table::new();
         t.set_header(vec![
+            "pixels",
             "targets",
             "particles",
             "live targets (mean)",
@@ -94,6 +115,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             "max",
         ]);
         t.add_row(vec![
+            if r.pixels { "yes" } else { "no" }.to_string(),
             r.targets.to_string(),
             r.particles.to_string(),
             format!("{:.1}", r.mean_live_targets),

@@ -4,19 +4,75 @@
 //! (`--publish-tracks`) it publishes its own targets on the ground plane as the run's tracks.
 //! Writes the view's tracks as MOTChallenge results (`--out`).
 //!
-//! Pixels are not used yet: the classifier and confidence-map terms of Eq. 5 are off.
+//! With pixels (the default), the view's frames are read in place in shared memory for the
+//! targets' classifiers, and the detector's confidence maps enter Eq. 5; `--no-pixels` tracks
+//! from detections alone. A frame (and map) is taken off its queue only when the detections of
+//! the same frame are there, so at most one frame is held at a time.
 
 use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::Context;
 use crowdtrack_shared::geometry::{ImagePoint, TsaiCamera};
+use crowdtrack_shared::messages::PixelFormat;
 use crowdtrack_shared::messages::{Particle as ParticleRecord, Stamps, Track, monotonic_ns};
 use crowdtrack_shared::sequence::SequenceManifest;
 use crowdtrack_shared::transport::{
-    DetectionsStream, FeedbackStream, Flow, ParticlesStream, StageArgs, StageRuntime, TracksStream,
+    ConfidenceStream, DetectionsStream, FeedbackStream, Flow, FramesStream, Inbox, ParticlesStream, Received,
+    StageArgs, StageRuntime, TracksStream,
 };
+use frame_tracker::observation::ConfidenceMap;
+use frame_tracker::tracker::Pixels;
 use frame_tracker::{Detection, FrameTracker};
+
+/// A detector confidence map as it arrived: cells of `cell_px` pixels, row-major.
+struct Map<'a> {
+    cells: &'a [f32],
+    width: usize,
+    height: usize,
+    cell_px: f32,
+}
+
+impl ConfidenceMap for Map<'_> {
+    fn at(&self, x: f32, y: f32) -> f32 {
+        if self.width == 0 || self.height == 0 || x < 0.0 || y < 0.0 {
+            return 0.0;
+        }
+        let (cx, cy) = ((x / self.cell_px) as usize, (y / self.cell_px) as usize);
+        if cx >= self.width || cy >= self.height {
+            return 0.0;
+        }
+        self.cells[cy * self.width + cx]
+    }
+}
+
+/// Takes messages off `inbox` until the one of `frame` (older ones are dropped and counted);
+/// `held` keeps a newer one for later. Returns whether `held` is now `frame`'s.
+fn take_frame<S: crowdtrack_shared::transport::Stream>(
+    inbox: &Inbox<S>,
+    held: &mut Option<Received<S>>,
+    frame: u32,
+    frame_of: impl Fn(&Received<S>) -> (u32, bool),
+    skipped: &mut u64,
+) -> Result<bool, crowdtrack_shared::transport::TransportError> {
+    loop {
+        if let Some(m) = held.as_ref() {
+            let (f, end) = frame_of(m);
+            if !end && f == frame {
+                return Ok(true);
+            }
+            if end || f > frame {
+                return Ok(false);
+            }
+            *skipped += 1;
+            *held = None;
+        }
+        match inbox.receive()? {
+            Some(m) => *held = Some(m),
+            None => return Ok(false),
+        }
+    }
+}
 
 use super::ConfigArgs;
 
@@ -37,6 +93,10 @@ pub struct StageCli {
     /// Write the view's tracks here as MOTChallenge results (frame,id,x,y,w,h,1,wx,wy,0).
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
+    /// Track from detections alone: no frames, no confidence maps (Eq. 5's classifier and
+    /// confidence terms off).
+    #[arg(long)]
+    pub no_pixels: bool,
 }
 
 pub fn run(args: &StageCli) -> anyhow::Result<()> {
@@ -57,6 +117,14 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
     let mut tracker = FrameTracker::new(config, camera.width(), camera.height());
     let detections = rt.inbox::<DetectionsStream>(Some(view))?;
     let feedback = rt.inbox::<FeedbackStream>(Some(view))?;
+    let (frames, maps) = if args.no_pixels {
+        (None, None)
+    } else {
+        (
+            Some(rt.inbox::<FramesStream>(Some(view))?),
+            Some(rt.inbox::<ConfidenceStream>(Some(view))?),
+        )
+    };
     let particles = rt.outbox::<ParticlesStream>(Some(view), 64 * per_target)?;
     let tracks = if args.publish_tracks {
         Some(rt.outbox::<TracksStream>(None, 64)?)
@@ -74,7 +142,16 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
     let mut ground: Vec<Track> = Vec::new();
     let mut handled = 0u64;
     let mut write_error: Option<std::io::Error> = None;
-    let outcome = rt.run(&[detections.listener(), feedback.listener()], |_| {
+    let (mut held_frame, mut held_map): (Option<Received<FramesStream>>, Option<Received<ConfidenceStream>>) =
+        (None, None);
+    let mut held_dets: Option<Received<DetectionsStream>> = None;
+    let (mut skipped, mut bad_frames) = (0u64, 0u64);
+    let mut listeners = vec![detections.listener(), feedback.listener()];
+    if let (Some(f), Some(m)) = (&frames, &maps) {
+        listeners.push(f.listener());
+        listeners.push(m.listener());
+    }
+    let outcome = rt.run(&listeners, |_| {
         while let Some(fb) = feedback.receive()? {
             if fb.is_end() {
                 continue;
@@ -84,8 +161,38 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
                 tracker.feedback(f.track_id as i64, [f.u as f32, f.v as f32]);
             }
         }
-        while let Some(msg) = detections.receive()? {
+        loop {
+            let msg = match held_dets.take() {
+                Some(m) => m,
+                None => match detections.receive()? {
+                    Some(m) => m,
+                    None => break,
+                },
+            };
             let h = *msg.header();
+            // With pixels, wait for this frame's pixels and confidence map.
+            if !msg.is_end()
+                && let (Some(fr), Some(mp)) = (&frames, &maps)
+            {
+                let have_frame = take_frame(
+                    fr,
+                    &mut held_frame,
+                    h.frame,
+                    |m| (m.header().stream.frame, m.is_end()),
+                    &mut skipped,
+                )?;
+                let have_map = take_frame(
+                    mp,
+                    &mut held_map,
+                    h.frame,
+                    |m| (m.header().stream.frame, m.is_end()),
+                    &mut skipped,
+                )?;
+                if !(have_frame && have_map) {
+                    held_dets = Some(msg);
+                    break;
+                }
+            }
             if msg.is_end() {
                 particles.send_end(h.frame)?;
                 if let Some(t) = &tracks {
@@ -110,7 +217,43 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
                     score: d.score,
                 }
             }));
-            let (reported, _) = tracker.step(h.frame, &dets, None, None);
+            let pixels = held_frame.as_ref().and_then(|f| {
+                let fh = f.header();
+                let ok = PixelFormat::from_u32(fh.pixel_format) == Some(PixelFormat::Rgb8)
+                    && fh.stride == 3 * fh.width
+                    && f.records().len() == (fh.stride * fh.height) as usize;
+                if !ok {
+                    bad_frames += 1;
+                    eprintln!(
+                        "frame {}: not packed RGB8 ({}x{}, stride {}, {} bytes): tracked without pixels",
+                        h.frame,
+                        fh.width,
+                        fh.height,
+                        fh.stride,
+                        f.records().len()
+                    );
+                }
+                ok.then(|| Pixels {
+                    rgb: f.records(),
+                    width: fh.width as usize,
+                    height: fh.height as usize,
+                })
+            });
+            let map = held_map.as_ref().map(|m| {
+                let mh = m.header();
+                Map {
+                    cells: m.records(),
+                    width: mh.width as usize,
+                    height: mh.height as usize,
+                    cell_px: mh.cell_px.max(1.0),
+                }
+            });
+            let (reported, _) = tracker.step(
+                h.frame,
+                &dets,
+                pixels.as_ref(),
+                map.as_ref().map(|m| m as &dyn ConfidenceMap),
+            );
             ground.clear();
             for r in reported {
                 let foot = r.bbox.foot();
@@ -164,11 +307,17 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
             if let Some(t) = &tracks {
                 t.send(h.frame, ground.len(), stamps, |_, buf| buf.copy_from_slice(&ground))?;
             }
+            // Done with this frame's pixels and map.
+            held_frame = None;
+            held_map = None;
             rt.work(h.frame, start, monotonic_ns())?;
             handled += 1;
         }
         Ok(Flow::Continue)
     });
+    if skipped + bad_frames > 0 {
+        eprintln!("{skipped} frames or maps without detections skipped, {bad_frames} frames not RGB8");
+    }
     if let Some(Err(e)) = out.as_mut().map(|f| f.flush()) {
         write_error.get_or_insert(e);
     }

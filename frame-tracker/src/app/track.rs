@@ -6,6 +6,8 @@ use std::path::PathBuf;
 use anyhow::{Context, bail};
 use crowdtrack_shared::annotations::{TrackRow, read_mot_csv, read_tracks, write_mot_csv};
 use crowdtrack_shared::geometry::BBox;
+use crowdtrack_shared::sequence::{FramePattern, decode_frame_into};
+use frame_tracker::tracker::Pixels;
 use frame_tracker::{Detection, FrameTracker};
 
 use super::ConfigArgs;
@@ -32,6 +34,13 @@ pub struct TrackArgs {
     /// Last frame (default: the last frame with a detection).
     #[arg(long)]
     pub last_frame: Option<u32>,
+    /// The frames (folder): with pixels, each target's online boosting classifier scores
+    /// detections and particles (Eqs. 3 and 5).
+    #[arg(long, value_name = "DIR")]
+    pub frames: Option<PathBuf>,
+    /// File name of frame N in --frames.
+    #[arg(long, default_value = "{frame:06}.jpg")]
+    pub pattern: String,
     /// The paper's manual initialisation: start a target with each annotated id (PETS XML or
     /// MOTChallenge gt) at its first annotated box, and no others.
     #[arg(long, value_name = "FILE")]
@@ -68,6 +77,8 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         None => None,
     };
     let mut started = std::collections::HashSet::new();
+    let pattern = FramePattern::parse(&args.pattern).map_err(|e| anyhow::anyhow!("--pattern: {e}"))?;
+    let mut rgb: Vec<u8> = vec![0; args.width as usize * args.height as usize * 3];
     let table = read_mot_csv(&args.detections).with_context(|| format!("detections {}", args.detections.display()))?;
     if table.is_empty() {
         bail!("{}: no detections", args.detections.display());
@@ -106,7 +117,19 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
                 }
             }
         }
-        let (out, stats) = tracker.step(frame, &dets, None, None);
+        let pixels = match &args.frames {
+            Some(dir) => {
+                let path = dir.join(pattern.file_name(frame));
+                decode_frame_into(&path, args.width, args.height, &mut rgb)?;
+                Some(Pixels {
+                    rgb: &rgb,
+                    width: args.width as usize,
+                    height: args.height as usize,
+                })
+            }
+            None => None,
+        };
+        let (out, stats) = tracker.step(frame, &dets, pixels.as_ref(), None);
         n_det += stats.detections;
         n_assoc += stats.associated;
         for t in out {
