@@ -84,8 +84,8 @@ pub struct TrackerConfig {
     /// particles (Eq. 5), updated every frame the target is associated.
     pub classifier: bool,
     /// Selectors and weak-classifier pool of each classifier. Grabner and Bischof use 50 / 250;
-    /// 30 / 100 with 2 negatives tracks S2.L1 as well (image MOTA 0.760 vs 0.758, IDF1 0.771 vs
-    /// 0.713) at a third of the cost (40 targets: 7 ms per frame instead of 20).
+    /// 30 / 100 with 2 negatives tracks S2.L1 about as well (image MOTA 0.755 against 0.763 with
+    /// 50 / 250 / 4, and 0.752 without pixels) at well under half the cost per frame.
     pub boosting_selectors: usize,
     pub boosting_pool: usize,
     /// Background patches (the target's box shifted sideways and nearby targets' boxes) per
