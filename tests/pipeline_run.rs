@@ -540,3 +540,51 @@ fn the_single_view_pipeline_tracks_real_s2l1_frames() {
     assert_eq!(tr["frames"], frames, "{tr}");
     assert_eq!(tr["dropped"], 0, "{tr}");
 }
+
+#[test]
+fn the_frame_tracker_stage_starts_annotated_people_with_their_ids() {
+    // The paper's manual initialisation in the pipeline: the tracker stage starts one target per
+    // annotated id, with that id, and no others.
+    use crowdtrack_shared::annotations::{read_mot_csv, read_pets_xml};
+    let cached = crowdtrack_shared::data_paths::pets2009_s2l1_manifest();
+    assert!(
+        cached.exists(),
+        "{} is missing: run scripts/get-pets2009-s2l1.sh",
+        cached.display()
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(&cached)
+        .unwrap()
+        .replace("last_frame = 795", "last_frame = 12");
+    let manifest = dir.path().join("sequence.toml");
+    std::fs::write(&manifest, text).unwrap();
+    let pipeline = dir.path().join("single.toml");
+    std::fs::copy(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("pipelines/pets2009-s2l1-single-view.toml"),
+        &pipeline,
+    )
+    .unwrap();
+    edit_pipeline(
+        &pipeline,
+        &[("--publish-tracks", "--publish-tracks --init-from-annotations")],
+    );
+    let out = dir.path().join("out");
+    let prefix = unique_prefix("manual");
+    let o = run(&pipeline, &out, &prefix, &["--sequence", manifest.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_clean(&prefix);
+    let gt = read_pets_xml(shared_data("pets2009/annotations/PETS2009-S2L1.xml")).unwrap();
+    let tracks = read_mot_csv(out.join("View_001.txt")).unwrap();
+    let ids = |rows: &[crowdtrack_shared::annotations::TrackRow]| {
+        let mut v: Vec<i64> = rows.iter().map(|r| r.id).collect();
+        v.sort_unstable();
+        v
+    };
+    // Frame 1: exactly the annotated people, under their own ids.
+    assert_eq!(ids(tracks.frame(1)), ids(gt.frame(1)));
+    let annotated: std::collections::BTreeSet<i64> = (1..=12).flat_map(|f| ids(gt.frame(f))).collect();
+    assert!(
+        tracks.rows().iter().all(|r| annotated.contains(&r.id)),
+        "no automatic starts"
+    );
+}

@@ -97,6 +97,11 @@ pub struct StageCli {
     /// confidence terms off).
     #[arg(long)]
     pub no_pixels: bool,
+    /// The paper's manual initialisation: start a target for each id of the view's annotations
+    /// (the manifest's `annotations`) at its first annotated box, so a person has the same id in
+    /// every view; no automatic starts.
+    #[arg(long)]
+    pub init_from_annotations: bool,
 }
 
 pub fn run(args: &StageCli) -> anyhow::Result<()> {
@@ -113,6 +118,22 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
         .view(name)
         .with_context(|| format!("view {name} is not in the manifest"))?;
     let camera = TsaiCamera::from_xml_file(&spec.calibration).with_context(|| format!("calibration of view {name}"))?;
+    let mut config = config;
+    let init = if args.init_from_annotations {
+        let path = spec
+            .annotations
+            .as_ref()
+            .with_context(|| format!("--init-from-annotations: view {name} has no annotations in the manifest"))?;
+        config.auto_init = false;
+        Some(
+            crowdtrack_shared::annotations::read_tracks(path)
+                .with_context(|| format!("annotations of view {name}"))?
+                .0,
+        )
+    } else {
+        None
+    };
+    let mut started = std::collections::HashSet::new();
     let per_target = config.particles;
     let mut tracker = FrameTracker::new(config, camera.width(), camera.height());
     let detections = rt.inbox::<DetectionsStream>(Some(view))?;
@@ -217,6 +238,22 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
                     score: d.score,
                 }
             }));
+            if let Some(init) = &init {
+                for r in init.frame(h.frame) {
+                    if let Some(b) = r.bbox
+                        && started.insert(r.id)
+                    {
+                        let d = Detection {
+                            x: b.x as f32,
+                            y: b.y as f32,
+                            w: b.w as f32,
+                            h: b.h as f32,
+                            score: 1.0,
+                        };
+                        tracker.add_target(r.id, h.frame, &d);
+                    }
+                }
+            }
             let pixels = held_frame.as_ref().and_then(|f| {
                 let fh = f.header();
                 let ok = PixelFormat::from_u32(fh.pixel_format) == Some(PixelFormat::Rgb8)
