@@ -70,20 +70,43 @@ pub fn score(tr: &TrackerView, d: &Detection, classifier: f32, c: &TrackerConfig
     g * (classifier + c.alpha * support)
 }
 
+/// Buffers of [`assign`], reused from frame to frame.
+#[derive(Default)]
+pub struct AssignScratch {
+    order: Vec<usize>,
+    used_t: Vec<bool>,
+    used_d: Vec<bool>,
+    costs: Vec<f64>,
+}
+
 /// Pairs (tracker, detection) associated from the `trackers x detections` score matrix: greedy
 /// as the paper (best remaining pair while above tau) or Hungarian (most pairs above tau, then
 /// the largest total score).
-pub fn assign(scores: &[f32], trackers: usize, detections: usize, c: &TrackerConfig, out: &mut Vec<(usize, usize)>) {
+pub fn assign(
+    scores: &[f32],
+    trackers: usize,
+    detections: usize,
+    c: &TrackerConfig,
+    scratch: &mut AssignScratch,
+    out: &mut Vec<(usize, usize)>,
+) {
     out.clear();
     if trackers == 0 || detections == 0 {
         return;
     }
     match c.assignment {
         Assignment::Greedy => {
-            let mut order: Vec<usize> = (0..scores.len()).filter(|&k| scores[k] > c.tau).collect();
+            let AssignScratch {
+                order, used_t, used_d, ..
+            } = scratch;
+            order.clear();
+            order.extend((0..scores.len()).filter(|&k| scores[k] > c.tau));
             order.sort_by(|&a, &b| scores[b].total_cmp(&scores[a]).then(a.cmp(&b)));
-            let (mut used_t, mut used_d) = (vec![false; trackers], vec![false; detections]);
-            for k in order {
+            used_t.clear();
+            used_t.resize(trackers, false);
+            used_d.clear();
+            used_d.resize(detections, false);
+            for &k in order.iter() {
                 let (t, d) = (k / detections, k % detections);
                 if !used_t[t] && !used_d[d] {
                     used_t[t] = true;
@@ -93,11 +116,11 @@ pub fn assign(scores: &[f32], trackers: usize, detections: usize, c: &TrackerCon
             }
         }
         Assignment::Hungarian => {
-            let costs: Vec<f64> = scores
-                .iter()
-                .map(|&s| if s > c.tau { -(s as f64) } else { f64::NAN })
-                .collect();
-            out.extend(match_min_cost(trackers, detections, &costs));
+            scratch.costs.clear();
+            scratch
+                .costs
+                .extend(scores.iter().map(|&s| if s > c.tau { -(s as f64) } else { f64::NAN }));
+            out.extend(match_min_cost(trackers, detections, &scratch.costs));
         }
     }
 }
@@ -149,11 +172,11 @@ mod tests {
         // Tracker 0 likes both detections, tracker 1 only detection 0.
         let scores = [0.9, 0.8, 0.7, 0.0];
         let mut c = TrackerConfig::default();
-        let mut out = Vec::new();
-        assign(&scores, 2, 2, &c, &mut out);
+        let (mut out, mut scratch) = (Vec::new(), AssignScratch::default());
+        assign(&scores, 2, 2, &c, &mut scratch, &mut out);
         assert_eq!(out, vec![(0, 0)]);
         c.assignment = Assignment::Hungarian;
-        assign(&scores, 2, 2, &c, &mut out);
+        assign(&scores, 2, 2, &c, &mut scratch, &mut out);
         assert_eq!(out, vec![(0, 1), (1, 0)]);
     }
 }

@@ -1,7 +1,7 @@
 //! One view's tracker: every frame, predict each target, associate detections, weigh and
 //! resample particles, then start targets from detection chains and stop lost or duplicate ones.
 
-use crate::association::{TrackerView, assign, gauss, score};
+use crate::association::{AssignScratch, TrackerView, assign, gauss, score};
 use crate::boosting::{BoostingParams, OnlineBoosting, Patch};
 use crate::config::TrackerConfig;
 use crate::detection::Detection;
@@ -103,6 +103,8 @@ pub struct FrameTracker {
     // Per-frame buffers, reused.
     dets: Vec<Detection>,
     scores: Vec<f32>,
+    assign_scratch: AssignScratch,
+    near: Vec<[f32; 4]>,
     pairs: Vec<(usize, usize)>,
     det_of: Vec<Option<usize>>,
     taken: Vec<bool>,
@@ -125,6 +127,8 @@ impl FrameTracker {
             height: height as f32,
             dets: Vec::new(),
             scores: Vec::new(),
+            assign_scratch: AssignScratch::default(),
+            near: Vec::new(),
             pairs: Vec::new(),
             det_of: Vec::new(),
             taken: Vec::new(),
@@ -211,7 +215,7 @@ impl FrameTracker {
                 self.scores.push(score(&view, d, cls, c));
             }
         }
-        assign(&self.scores, nt, nd, c, &mut self.pairs);
+        assign(&self.scores, nt, nd, c, &mut self.assign_scratch, &mut self.pairs);
         self.det_of.clear();
         self.det_of.resize(nt, None);
         self.taken.clear();
@@ -278,14 +282,17 @@ impl FrameTracker {
             for (k, t) in self.targets.iter_mut().enumerate() {
                 if self.det_of[k].is_some() || t.classifier.is_none() {
                     let me = self.boxes[k];
-                    let near: Vec<[f32; 4]> = self
-                        .boxes
-                        .iter()
-                        .enumerate()
-                        .filter(|&(j, o)| j != k && (o[0] - me[0]).abs() < 2.0 * me[2] && (o[1] - me[1]).abs() < me[3])
-                        .map(|(_, o)| *o)
-                        .collect();
-                    train_classifier(t, px, &near, c);
+                    self.near.clear();
+                    self.near.extend(
+                        self.boxes
+                            .iter()
+                            .enumerate()
+                            .filter(|&(j, o)| {
+                                j != k && (o[0] - me[0]).abs() < 2.0 * me[2] && (o[1] - me[1]).abs() < me[3]
+                            })
+                            .map(|(_, o)| *o),
+                    );
+                    train_classifier(t, px, &self.near, c);
                 }
             }
         }
