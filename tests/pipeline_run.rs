@@ -423,17 +423,8 @@ fn the_hog_detector_stage_detects_on_real_frames_in_shared_memory() {
     // The first 8 real S2.L1 frames, through the detector stage (frames read in place in
     // shared memory); its detections must equal `detector detect` on the same JPEG files.
     let cached = crowdtrack_shared::data_paths::pets2009_s2l1_manifest();
-    assert!(
-        cached.exists(),
-        "{} is missing: run scripts/get-pets2009-s2l1.sh",
-        cached.display()
-    );
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(&cached)
-        .unwrap()
-        .replace("last_frame = 795", "last_frame = 8");
-    let manifest = dir.path().join("sequence.toml");
-    std::fs::write(&manifest, text).unwrap();
+    let manifest = s2l1_excerpt(dir.path(), 8);
     let pipeline = write_pipeline(dir.path(), &manifest, "");
     edit_pipeline(
         &pipeline,
@@ -495,19 +486,9 @@ fn the_single_view_pipeline_tracks_real_s2l1_frames() {
     // -> frame-tracker stage publishing its own ground-plane tracks, and View_001.txt.
     use crowdtrack_shared::annotations::{TrackTable, feet_on_ground, read_ground_csv, read_mot_csv, read_pets_xml};
     use crowdtrack_shared::eval::{EvalOptions, Measure, evaluate};
-    let cached = crowdtrack_shared::data_paths::pets2009_s2l1_manifest();
-    assert!(
-        cached.exists(),
-        "{} is missing: run scripts/get-pets2009-s2l1.sh",
-        cached.display()
-    );
     let dir = tempfile::tempdir().unwrap();
     let frames = 40;
-    let text = std::fs::read_to_string(&cached)
-        .unwrap()
-        .replace("last_frame = 795", &format!("last_frame = {frames}"));
-    let manifest = dir.path().join("sequence.toml");
-    std::fs::write(&manifest, text).unwrap();
+    let manifest = s2l1_excerpt(dir.path(), frames);
     let pipeline = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("pipelines/pets2009-s2l1-single-view.toml");
     let out = dir.path().join("out");
     let prefix = unique_prefix("single");
@@ -546,18 +527,8 @@ fn the_frame_tracker_stage_starts_annotated_people_with_their_ids() {
     // The paper's manual initialisation in the pipeline: the tracker stage starts one target per
     // annotated id, with that id, and no others.
     use crowdtrack_shared::annotations::{read_mot_csv, read_pets_xml};
-    let cached = crowdtrack_shared::data_paths::pets2009_s2l1_manifest();
-    assert!(
-        cached.exists(),
-        "{} is missing: run scripts/get-pets2009-s2l1.sh",
-        cached.display()
-    );
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(&cached)
-        .unwrap()
-        .replace("last_frame = 795", "last_frame = 12");
-    let manifest = dir.path().join("sequence.toml");
-    std::fs::write(&manifest, text).unwrap();
+    let manifest = s2l1_excerpt(dir.path(), 12);
     let pipeline = dir.path().join("single.toml");
     std::fs::copy(
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("pipelines/pets2009-s2l1-single-view.toml"),

@@ -49,10 +49,10 @@ pub fn gate(tr: &TrackerView, d: &Detection, c: &TrackerConfig) -> f32 {
     size * position
 }
 
-/// Eq. 3: `g(tr, d) * (c_tr(d) + alpha * mean_p p_N(d - p))`. The particles' support is their
-/// mean rather than their sum so that alpha does not depend on the particle count.
-pub fn score(tr: &TrackerView, d: &Detection, classifier: f32, c: &TrackerConfig) -> f32 {
-    let g = gate(tr, d, c);
+/// Eq. 3: `g(tr, d) * (c_tr(d) + alpha * mean_p p_N(d - p))`, given the pair's gate `g`
+/// ([`gate`]). The particles' support is their mean rather than their sum so that alpha does not
+/// depend on the particle count.
+pub fn score(tr: &TrackerView, d: &Detection, g: f32, classifier: f32, c: &TrackerConfig) -> f32 {
     if g < 1e-6 {
         return 0.0;
     }

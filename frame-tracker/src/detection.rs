@@ -1,4 +1,8 @@
-//! A detection in the image: a box and the detector's score.
+//! A detection in the image: a box and the detector's score. The library's own f32 type (the
+//! particle filter works in f32), free of the pipeline's message types; it converts from the
+//! shared [`BBox`].
+
+use crowdtrack_shared::geometry::BBox;
 
 /// A detected person: box (top-left x, y, width, height, pixels) and score.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -11,6 +15,17 @@ pub struct Detection {
 }
 
 impl Detection {
+    /// A detection of box `b` with `score`.
+    pub fn from_bbox(b: &BBox, score: f32) -> Detection {
+        Detection {
+            x: b.x as f32,
+            y: b.y as f32,
+            w: b.w as f32,
+            h: b.h as f32,
+            score,
+        }
+    }
+
     /// The foot point: bottom centre of the box.
     pub fn foot(&self) -> [f32; 2] {
         [self.x + self.w / 2.0, self.y + self.h]

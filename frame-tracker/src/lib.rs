@@ -15,6 +15,7 @@ pub mod config;
 pub mod detection;
 pub mod motion;
 pub mod observation;
+pub mod synthetic;
 pub mod target;
 pub mod tracker;
 

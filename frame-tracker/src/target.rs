@@ -86,13 +86,7 @@ impl Target {
         self.weights.fill(1.0);
         let (sp, sv) = self.sigmas(c);
         propagate(&mut self.particles, sp, sv, &mut self.rng);
-        let n = self.particles.len() as f32;
-        self.estimate = self.particles.iter().fold(Particle::default(), |a, p| Particle {
-            x: a.x + p.x / n,
-            y: a.y + p.y / n,
-            u: a.u + p.u / n,
-            v: a.v + p.v / n,
-        });
+        self.estimate = mean(&self.particles, &self.weights);
     }
 
     /// The weights are set: the estimate is their weighted mean. The particles and weights stay

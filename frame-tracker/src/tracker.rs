@@ -1,7 +1,9 @@
 //! One view's tracker: every frame, predict each target, associate detections, weigh and
 //! resample particles, then start targets from detection chains and stop lost or duplicate ones.
 
-use crate::association::{AssignScratch, TrackerView, assign, gauss, score};
+use crate::association::{AssignScratch, TrackerView, assign, gate, gauss, score};
+use crowdtrack_shared::annotations::TrackRow;
+
 use crate::boosting::{BoostingParams, OnlineBoosting, Patch};
 use crate::config::TrackerConfig;
 use crate::detection::Detection;
@@ -97,6 +99,8 @@ pub struct FrameTracker {
     targets: Vec<Target>,
     candidates: Vec<Candidate>,
     next_id: i64,
+    /// Ids started with [`Self::add_target`] (manual initialisation starts each once).
+    annotated: std::collections::HashSet<i64>,
     /// Image size: targets whose foot leaves it by more than a box height stop.
     width: f32,
     height: f32,
@@ -123,6 +127,7 @@ impl FrameTracker {
             targets: Vec::new(),
             candidates: Vec::new(),
             next_id: 1,
+            annotated: std::collections::HashSet::new(),
             width: width as f32,
             height: height as f32,
             dets: Vec::new(),
@@ -155,6 +160,19 @@ impl FrameTracker {
     pub fn add_target(&mut self, id: i64, frame: u32, d: &Detection) {
         self.targets.push(Target::new(id, frame, d, [0.0, 0.0], &self.config));
         self.next_id = self.next_id.max(id + 1);
+        self.annotated.insert(id);
+    }
+
+    /// The paper's manual initialisation over a sequence: of `frame`'s annotated boxes, starts a
+    /// target for each id not started before (at its first annotated box).
+    pub fn start_annotated(&mut self, frame: u32, rows: &[TrackRow]) {
+        for r in rows {
+            if let Some(b) = r.bbox
+                && !self.annotated.contains(&r.id)
+            {
+                self.add_target(r.id, frame, &Detection::from_bbox(&b, 1.0));
+            }
+        }
     }
 
     /// Feedback (the last step of the paper's Section III.C): reweights target `id`'s particles
@@ -205,14 +223,13 @@ impl FrameTracker {
                 particles: &t.particles,
             };
             for d in &self.dets {
+                let g = gate(&view, d, c);
                 // c_tr(d): only for pairs the gate lets through (the classifier is the dear part).
                 let cls = match (&t.classifier, pixels) {
-                    (Some(cl), Some(px)) if crate::association::gate(&view, d, c) > 1e-3 => {
-                        cl.score(&px.patch(box_of(d)))
-                    }
+                    (Some(cl), Some(px)) if g > 1e-3 => cl.score(&px.patch(box_of(d))),
                     _ => 0.0,
                 };
-                self.scores.push(score(&view, d, cls, c));
+                self.scores.push(score(&view, d, g, cls, c));
             }
         }
         assign(&self.scores, nt, nd, c, &mut self.assign_scratch, &mut self.pairs);

@@ -182,10 +182,12 @@ impl ViewRenderer {
         );
         &canvas.rgb
     }
+}
 
+impl FrameScratch {
     /// The canvas of the last rendered frame (pixels, depth and which person each pixel shows).
-    pub fn last_canvas<'s>(&self, scratch: &'s FrameScratch) -> Option<&'s Canvas> {
-        scratch.canvas.as_ref()
+    pub fn canvas(&self) -> Option<&Canvas> {
+        self.canvas.as_ref()
     }
 }
 

@@ -9,7 +9,7 @@
 //! ```
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use crowdtrack_shared::annotations::{TrackRow, write_ground_csv};
 use crowdtrack_shared::geometry::{GroundPoint, TsaiCamera};
@@ -236,9 +236,4 @@ pub fn default_name(out: &Path) -> String {
     out.file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "synthetic".into())
-}
-
-/// Where a view's frames are.
-pub fn frames_dir(out: &Path, view: &str) -> PathBuf {
-    out.join(view).join("img")
 }

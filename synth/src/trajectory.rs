@@ -241,10 +241,6 @@ impl Area {
         ((self.x0 + self.x1) / 2.0, (self.y0 + self.y1) / 2.0)
     }
 
-    pub fn contains(&self, x: f64, y: f64) -> bool {
-        (self.x0..=self.x1).contains(&x) && (self.y0..=self.y1).contains(&y)
-    }
-
     /// The four corners, counter-clockwise from (x0, y0).
     pub fn corners(&self) -> [[f64; 2]; 4] {
         [
@@ -290,8 +286,7 @@ pub fn simulate_crowd(spec: &CrowdSpec, occluders: &[Occluder]) -> Result<Trajec
         ));
     }
     let a = spec.area;
-    let perimeter_room = 2.0 * ((a.x1 - a.x0) + (a.y1 - a.y0)) / 0.8;
-    if (spec.count as f64) > (a.x1 - a.x0) * (a.y1 - a.y0) / 1.0 || (spec.count as f64) > 20.0 * perimeter_room {
+    if (spec.count as f64) > (a.x1 - a.x0) * (a.y1 - a.y0) {
         return Err(SynthError::BadArgument(format!(
             "--crowd {}: too many people for a {:.0} x {:.0} m area (at most one per square metre)",
             spec.count,
@@ -343,7 +338,7 @@ pub fn simulate_crowd(spec: &CrowdSpec, occluders: &[Occluder]) -> Result<Trajec
     };
     let mut walkers: Vec<Walker> = Vec::with_capacity(spec.count);
     let mut next_id = 1;
-    for i in 0..spec.count {
+    for _ in 0..spec.count {
         // Start inside the area, at a free spot, heading for a random edge.
         let mut p = [0.0, 0.0];
         for _ in 0..200 {
@@ -364,7 +359,6 @@ pub fn simulate_crowd(spec: &CrowdSpec, occluders: &[Occluder]) -> Result<Trajec
             heading: (g[1] - p[1]).atan2(g[0] - p[0]),
         });
         next_id += 1;
-        debug_assert_eq!(sim.num_agents(), i + 1);
     }
     let mut finished: Vec<PersonTrack> = Vec::new();
     for frame in 2..=spec.frames {

@@ -72,7 +72,7 @@ fn boxes_enclose_figures_and_hidden_people_are_marked_hidden() {
     for frame in 1..=3 {
         let mut boxes = Vec::new();
         r.render(frame, &t, &looks, &sensor, &mut scratch, &mut boxes);
-        let canvas = r.last_canvas(&scratch).unwrap();
+        let canvas = scratch.canvas().unwrap();
         assert_eq!(boxes.len(), 3, "all three reach into the image");
         for (k, b) in boxes.iter().enumerate() {
             let tag = k as u32 + 1;

@@ -204,3 +204,20 @@ pub fn latency_entry(latency: &serde_json::Value, list: &str, key: &str, value: 
         .unwrap_or_else(|| panic!("no {list} entry with {key} = {value}: {latency}"))
         .clone()
 }
+
+/// A manifest in `dir` for the first `frames` frames of the cached real S2.L1 sequence
+/// (`scripts/get-pets2009-s2l1.sh` prepares it).
+pub fn s2l1_excerpt(dir: &Path, frames: u32) -> PathBuf {
+    let cached = crowdtrack_shared::data_paths::pets2009_s2l1_manifest();
+    assert!(
+        cached.exists(),
+        "{} is missing: run scripts/get-pets2009-s2l1.sh",
+        cached.display()
+    );
+    let text = std::fs::read_to_string(&cached)
+        .unwrap()
+        .replace("last_frame = 795", &format!("last_frame = {frames}"));
+    let manifest = dir.join("sequence.toml");
+    std::fs::write(&manifest, text).unwrap();
+    manifest
+}

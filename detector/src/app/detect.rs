@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
+use crowdtrack_shared::geometry::BBox;
 use detector::hog::ImageView;
 use detector::multiscale::{Detection, Workspace, detect_multi_scale};
 
@@ -45,10 +46,10 @@ pub struct DetectArgs {
     pub person_boxes: bool,
 }
 
-/// The person a detection window holds: margins of 1/8 of the height above and below, 1/5 of
-/// the width each side.
+/// The person a detection window holds ([`BBox::person_in_hog_window`]), score kept.
 pub fn person_box([x, y, w, h, score]: [f64; 5]) -> [f64; 5] {
-    [x + 0.2 * w, y + 0.125 * h, 0.6 * w, 0.75 * h, score]
+    let p = BBox::new(x, y, w, h).person_in_hog_window();
+    [p.x, p.y, p.w, p.h, score]
 }
 
 pub fn run(args: &DetectArgs) -> anyhow::Result<()> {

@@ -1,7 +1,8 @@
 //! `frame-tracker bench`: time per frame with N people walking across a 768x576 image, one
 //! detection each per frame (a few missing), on one core.
 
-use frame_tracker::{Detection, FrameTracker};
+use frame_tracker::FrameTracker;
+use frame_tracker::synthetic::walking_people;
 
 use super::ConfigArgs;
 
@@ -33,31 +34,6 @@ struct Report {
     ms_per_frame_max: f64,
 }
 
-/// The people of the benchmark: on a grid, walking at different speeds, bouncing off the edges.
-pub fn detections(n: usize, frame: u32, out: &mut Vec<Detection>) {
-    out.clear();
-    for k in 0..n {
-        // Every 10th frame person k's detection is missing (k-dependent), as detectors miss.
-        if (frame as usize + k).is_multiple_of(10) {
-            continue;
-        }
-        let (col, row) = ((k % 8) as f32, (k / 8) as f32);
-        let h = 60.0 + 8.0 * row;
-        let speed = 0.5 + 0.1 * (k % 5) as f32;
-        let span = 700.0 - 30.0;
-        let t = (col * 85.0 + speed * frame as f32) % (2.0 * span);
-        let x = 15.0 + if t < span { t } else { 2.0 * span - t };
-        let y = 120.0 + 90.0 * row;
-        out.push(Detection {
-            x: x - 0.2 * h,
-            y: y - h,
-            w: 0.4 * h,
-            h,
-            score: 1.0,
-        });
-    }
-}
-
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let config = args.config.config()?;
     let particles = config.particles;
@@ -80,7 +56,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         height: h,
     };
     for f in 1..=args.frames {
-        detections(args.targets, f, &mut dets);
+        walking_people(args.targets, f, &mut dets);
         let start = std::time::Instant::now();
         let (out, _) = tracker.step(f, &dets, args.pixels.then_some(&px), None);
         std::hint::black_box(out);

@@ -13,7 +13,7 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::Context;
-use crowdtrack_shared::geometry::{ImagePoint, TsaiCamera};
+use crowdtrack_shared::geometry::{BBox, ImagePoint, TsaiCamera};
 use crowdtrack_shared::messages::PixelFormat;
 use crowdtrack_shared::messages::{Particle as ParticleRecord, Stamps, Track, monotonic_ns};
 use crowdtrack_shared::sequence::SequenceManifest;
@@ -133,7 +133,6 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
     } else {
         None
     };
-    let mut started = std::collections::HashSet::new();
     let per_target = config.particles;
     let mut tracker = FrameTracker::new(config, camera.width(), camera.height());
     let detections = rt.inbox::<DetectionsStream>(Some(view))?;
@@ -225,34 +224,12 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
             rt.arrived(Some(view), &msg)?;
             dets.clear();
             dets.extend(msg.records().iter().map(|d| {
-                let (x, y, w, hh) = if args.hog_windows {
-                    (d.x + 0.2 * d.w, d.y + 0.125 * d.h, 0.6 * d.w, 0.75 * d.h)
-                } else {
-                    (d.x, d.y, d.w, d.h)
-                };
-                Detection {
-                    x,
-                    y,
-                    w,
-                    h: hh,
-                    score: d.score,
-                }
+                let b = BBox::new(d.x as f64, d.y as f64, d.w as f64, d.h as f64);
+                let b = if args.hog_windows { b.person_in_hog_window() } else { b };
+                Detection::from_bbox(&b, d.score)
             }));
             if let Some(init) = &init {
-                for r in init.frame(h.frame) {
-                    if let Some(b) = r.bbox
-                        && started.insert(r.id)
-                    {
-                        let d = Detection {
-                            x: b.x as f32,
-                            y: b.y as f32,
-                            w: b.w as f32,
-                            h: b.h as f32,
-                            score: 1.0,
-                        };
-                        tracker.add_target(r.id, h.frame, &d);
-                    }
-                }
+                tracker.start_annotated(h.frame, init.frame(h.frame));
             }
             let pixels = held_frame.as_ref().and_then(|f| {
                 let fh = f.header();

@@ -76,7 +76,6 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         }
         None => None,
     };
-    let mut started = std::collections::HashSet::new();
     let pattern = FramePattern::parse(&args.pattern).map_err(|e| anyhow::anyhow!("--pattern: {e}"))?;
     let mut rgb: Vec<u8> = vec![0; args.width as usize * args.height as usize * 3];
     let table = read_mot_csv(&args.detections).with_context(|| format!("detections {}", args.detections.display()))?;
@@ -93,29 +92,14 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     let start = std::time::Instant::now();
     for frame in 1..=last {
         dets.clear();
-        dets.extend(table.frame(frame).iter().filter_map(|r| {
-            r.bbox.map(|b| Detection {
-                x: b.x as f32,
-                y: b.y as f32,
-                w: b.w as f32,
-                h: b.h as f32,
-                score: r.confidence as f32,
-            })
-        }));
+        dets.extend(
+            table
+                .frame(frame)
+                .iter()
+                .filter_map(|r| r.bbox.map(|b| Detection::from_bbox(&b, r.confidence as f32))),
+        );
         if let Some(init) = &init {
-            for r in init.frame(frame) {
-                if let (Some(b), true) = (r.bbox, !started.contains(&r.id)) {
-                    started.insert(r.id);
-                    let d = Detection {
-                        x: b.x as f32,
-                        y: b.y as f32,
-                        w: b.w as f32,
-                        h: b.h as f32,
-                        score: 1.0,
-                    };
-                    tracker.add_target(r.id, frame, &d);
-                }
-            }
+            tracker.start_annotated(frame, init.frame(frame));
         }
         let pixels = match &args.frames {
             Some(dir) => {

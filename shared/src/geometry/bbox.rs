@@ -53,6 +53,18 @@ impl BBox {
         }
     }
 
+    /// The person a HOG people window holds: OpenCV's 64x128 people windows leave 1/8 of their
+    /// height above the head and below the feet, and the person spans about the middle 60% of
+    /// the width. Tight annotations and trackers scored against them expect this box.
+    pub fn person_in_hog_window(&self) -> BBox {
+        BBox::new(
+            self.x + 0.2 * self.w,
+            self.y + 0.125 * self.h,
+            0.6 * self.w,
+            0.75 * self.h,
+        )
+    }
+
     /// The bottom centre: where a standing person's feet touch the ground.
     pub fn foot(&self) -> ImagePoint {
         ImagePoint::new(self.x + self.w / 2.0, self.y + self.h)
