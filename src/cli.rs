@@ -21,6 +21,14 @@ Examples:
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// The whole method on a short twin of PETS 2009 S2.L2 made on the spot: renders it, runs
+    /// the multi-view pipeline, scores the ground-plane tracks and draws pictures of them.
+    #[command(after_help = crate::commands::demo::EXAMPLES)]
+    Demo(crate::commands::demo::DemoArgs),
+    /// The seed paper's experiment: the S2.L2 twin per seed through the pipeline with ORCA, no
+    /// simulator and constant velocity, scored on the ground plane; the paper's tables beside ours.
+    #[command(after_help = crate::commands::ablation::EXAMPLES)]
+    Ablation(crate::commands::ablation::AblationArgs),
     /// CLEAR-MOT and identity metrics of tracks against ground truth (equal to py-motmetrics).
     #[command(after_help = EVAL_EXAMPLES)]
     Eval(EvalArgs),

@@ -5,6 +5,7 @@ mod cli;
 mod commands;
 mod cpu_latency;
 mod launcher;
+mod pictures;
 mod report;
 mod stages;
 

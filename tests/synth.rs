@@ -10,37 +10,6 @@ use crowdtrack_shared::annotations::{read_ground_csv, read_mot_csv};
 use crowdtrack_shared::geometry::{ImagePoint, TsaiCamera};
 use crowdtrack_shared::sequence::{SequenceManifest, frame_dimensions};
 
-fn calibrations() -> String {
-    (1..=3)
-        .map(|v| {
-            shared_data(&format!("pets2009/calibration/View_00{v}.xml"))
-                .display()
-                .to_string()
-        })
-        .collect::<Vec<_>>()
-        .join(",")
-}
-
-fn twin(out: &Path, frames: u32) -> serde_json::Value {
-    let gt = shared_data("pets2009/mot/PETS09-S2L2/gt/gt.txt");
-    let o = crowdtrack(&[
-        "synth",
-        "--from-gt",
-        gt.to_str().unwrap(),
-        "--calibrations",
-        &calibrations(),
-        "--frames",
-        &frames.to_string(),
-        "--seed",
-        "3",
-        "--out",
-        out.to_str().unwrap(),
-        "--json",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_slice(&o.stdout).unwrap()
-}
-
 #[test]
 fn the_s2l2_twin_has_frames_and_ground_truth_that_agree() {
     let dir = tempfile::tempdir().unwrap();

@@ -1,8 +1,10 @@
 //! What every crowdtrack stage shares: the PETS 2009 camera model and ground-plane geometry,
 //! sequence manifests and frames, ground-truth and track files, and CLEAR-MOT evaluation.
 //!
-//! Everything here is plain library code with no inter-process communication, so each piece
-//! can be tested and benchmarked on its own.
+//! Everything but [`transport`] is plain library code with no inter-process communication, so
+//! each piece can be tested and benchmarked on its own. The `transport` feature adds the
+//! iceoryx2 services, typed ports and stage runtime, and makes the [`messages`] types
+//! `ZeroCopySend`; algorithm libraries (the fuser, the trackers) build without it.
 
 pub mod annotations;
 pub mod data_paths;
@@ -10,4 +12,5 @@ pub mod eval;
 pub mod geometry;
 pub mod messages;
 pub mod sequence;
+#[cfg(feature = "transport")]
 pub mod transport;

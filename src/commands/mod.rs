@@ -1,5 +1,7 @@
 //! One module per subcommand.
 
+pub mod ablation;
+pub mod demo;
 mod eval;
 mod ground_truth;
 pub mod synth;
@@ -13,6 +15,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::GroundTruth(args) => ground_truth::run(&args),
         Command::Run(args) => run_pipeline(&args),
         Command::Synth(args) => synth::run(&args),
+        Command::Demo(args) => demo::run(&args),
+        Command::Ablation(args) => ablation::run(&args),
         Command::Stage(cmd) => crate::stages::run(cmd),
         Command::Bench(crate::cli::BenchCommand::Transport(args)) => bench_transport(&args),
         Command::Bench(crate::cli::BenchCommand::TransportReceiver(args)) => crate::bench::transport::receive(&args),

@@ -95,8 +95,9 @@ pub struct SynthArgs {
     pub json: bool,
 }
 
+/// One view of a rendered sequence.
 #[derive(Serialize)]
-struct ViewReport {
+pub struct ViewReport {
     name: String,
     boxes: usize,
     half_visible: usize,
@@ -104,19 +105,63 @@ struct ViewReport {
     mean_visibility: f64,
 }
 
+/// What `synth` rendered.
 #[derive(Serialize)]
-struct Report {
-    out: PathBuf,
-    manifest: PathBuf,
-    frames: u32,
-    views: Vec<ViewReport>,
-    people: usize,
-    ground_rows: usize,
-    seconds: f64,
-    frames_per_second: f64,
+pub struct Report {
+    pub out: PathBuf,
+    pub manifest: PathBuf,
+    pub frames: u32,
+    pub views: Vec<ViewReport>,
+    pub people: usize,
+    pub ground_rows: usize,
+    pub seconds: f64,
+    pub frames_per_second: f64,
+}
+
+impl SynthArgs {
+    /// The twin of PETS 2009 S2.L2: its real motion through the real calibrations of views 1-3
+    /// (both from ../shared/data), its first `frames` frames, rendered with `seed` into `out`.
+    pub fn s2l2_twin(out: PathBuf, frames: u32, seed: u64) -> SynthArgs {
+        let data = crowdtrack_shared::data_paths::shared_data;
+        SynthArgs {
+            from_gt: Some(data("pets2009/mot/PETS09-S2L2/gt/gt.txt")),
+            crowd: None,
+            calibrations: (1..=3)
+                .map(|v| data(&format!("pets2009/calibration/View_00{v}.xml")))
+                .collect(),
+            cameras: None,
+            camera_height: 8.0,
+            camera_tilt: None,
+            camera_distance: None,
+            width: 768,
+            height: 576,
+            gt_calibration: None,
+            area: 20.0,
+            frames: Some(frames),
+            fps: 7.0,
+            occluders: 3,
+            seed,
+            noise: 3.0,
+            blur: 1,
+            jpeg_quality: 90,
+            out,
+            json: false,
+        }
+    }
 }
 
 pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
+    let report = render(args, !args.json)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+        return Ok(());
+    }
+    print_report(&report);
+    Ok(())
+}
+
+/// Renders the sequence `args` describe; shows a progress bar if `progress`.
+pub fn render(args: &SynthArgs, progress: bool) -> anyhow::Result<Report> {
     let started = Instant::now();
     if !(args.fps.is_finite() && args.fps > 0.0) {
         bail!("--fps must be a positive number, got {}", args.fps);
@@ -219,7 +264,7 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
         .unwrap()
         .progress_chars("=> "),
     );
-    if args.json {
+    if !progress {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
     let summary =
@@ -246,10 +291,11 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
         seconds,
         frames_per_second: total as f64 / seconds,
     };
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
-        return Ok(());
-    }
+    Ok(report)
+}
+
+/// The per-view table and a summary line.
+pub fn print_report(report: &Report) {
     let mut t = comfy_table::Table::new();
     t.load_preset(comfy_table::presets::UTF8_FULL_CONDENSED);
     t.set_header(vec![
@@ -274,9 +320,8 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
         report.frames,
         report.views.len(),
         report.people,
-        seconds,
+        report.seconds,
         report.frames_per_second,
         report.manifest.display()
     );
-    Ok(())
 }

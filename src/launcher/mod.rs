@@ -5,4 +5,4 @@ pub mod latency;
 mod pipeline;
 mod run;
 
-pub use run::{RunOptions, run};
+pub use run::{RunOptions, RunSummary, run};

@@ -4,9 +4,9 @@
 //! They exercise every stream of the pipeline with real data, serve as baselines and as
 //! stand-ins while the real stages are built, and each is swapped by editing one line.
 
-mod box_tracker;
+mod box_particles;
 mod constant_velocity;
-mod feet_fuser;
+mod feet_average;
 mod replay_detector;
 
 use clap::Subcommand;
@@ -16,9 +16,9 @@ pub enum StageCommand {
     /// Detector role: replays boxes of the view's annotations (or --detections) per frame.
     ReplayDetector(replay_detector::Args),
     /// Frame-tracker role: one particle set per replayed box, all particles at its feet.
-    BoxTracker(box_tracker::Args),
+    BoxParticles(box_particles::Args),
     /// Fuser role: every tracker's weighted feet on the ground, averaged over views.
-    FeetFuser(feet_fuser::Args),
+    FeetAverage(feet_average::Args),
     /// Crowd-sim role: each pedestrian's next position by constant velocity.
     ConstantVelocity(constant_velocity::Args),
 }
@@ -26,8 +26,8 @@ pub enum StageCommand {
 pub fn run(cmd: StageCommand) -> anyhow::Result<()> {
     match cmd {
         StageCommand::ReplayDetector(a) => replay_detector::run(a),
-        StageCommand::BoxTracker(a) => box_tracker::run(a),
-        StageCommand::FeetFuser(a) => feet_fuser::run(a),
+        StageCommand::BoxParticles(a) => box_particles::run(a),
+        StageCommand::FeetAverage(a) => feet_average::run(a),
         StageCommand::ConstantVelocity(a) => constant_velocity::run(a),
     }
 }

@@ -1,8 +1,8 @@
 //! Generated cameras (a ring looking at the area, written in the PETS Tsai format) and the
 //! check that a camera sees the people at all.
 
-use crowdtrack_shared::geometry::{GroundPoint, TsaiCamera, TsaiExtrinsic, TsaiGeometry, TsaiIntrinsic};
-use nalgebra::{Matrix3, Vector3};
+use crowdtrack_shared::geometry::{GroundPoint, TsaiCamera};
+use nalgebra::Vector3;
 
 use crate::SynthError;
 use crate::trajectory::Area;
@@ -21,9 +21,6 @@ pub struct RingSpec {
     pub width: u32,
     pub height: u32,
 }
-
-/// Sensor pixel pitch of generated cameras, mm (any value works: focal length scales with it).
-const PITCH_MM: f64 = 0.01;
 
 /// Builds the ring; camera k is named `View_00{k+1}`.
 pub fn ring(spec: &RingSpec) -> Result<Vec<TsaiCamera>, SynthError> {
@@ -59,10 +56,10 @@ pub fn ring(spec: &RingSpec) -> Result<Vec<TsaiCamera>, SynthError> {
                 Vector3::new(h.x * t.cos(), h.y * t.cos(), -t.sin())
             }
         };
-        let right = forward.cross(&Vector3::z()).normalize();
-        let down = forward.cross(&right);
-        let r = Matrix3::from_rows(&[right.transpose(), down.transpose(), forward.transpose()]);
-        let t = -(r * centre);
+        // The focal length is fitted below; the rotation does not depend on it.
+        let unit = TsaiCamera::looking_along(String::new(), centre, forward, spec.width, spec.height, 1.0)
+            .ok_or_else(|| SynthError::BadArgument(format!("camera {} would look straight down", k + 1)))?;
+        let (r, t) = (*unit.rotation(), *unit.translation());
         // Fit the focal length: every area corner, at the feet and 2 m up, inside the image.
         let mut tan_x: f64 = 0.0;
         let mut tan_y: f64 = 0.0;
@@ -81,28 +78,17 @@ pub fn ring(spec: &RingSpec) -> Result<Vec<TsaiCamera>, SynthError> {
             }
         }
         let focal_px = 0.95 * (spec.width as f64 / 2.0 / tan_x).min(spec.height as f64 / 2.0 / tan_y);
-        let (w, h) = (spec.width as f64, spec.height as f64);
-        out.push(TsaiCamera::new(
-            format!("View_{:03}", k + 1),
-            TsaiGeometry {
-                width: w,
-                height: h,
-                ncx: w,
-                nfx: w,
-                dx: PITCH_MM,
-                dy: PITCH_MM,
-                dpx: PITCH_MM,
-                dpy: PITCH_MM,
-            },
-            TsaiIntrinsic {
-                focal: focal_px * PITCH_MM,
-                kappa1: 0.0,
-                cx: w / 2.0,
-                cy: h / 2.0,
-                sx: 1.0,
-            },
-            TsaiExtrinsic::from_rotation(&r, &t),
-        ));
+        out.push(
+            TsaiCamera::looking_along(
+                format!("View_{:03}", k + 1),
+                centre,
+                forward,
+                spec.width,
+                spec.height,
+                focal_px,
+            )
+            .expect("the direction was accepted above"),
+        );
     }
     Ok(out)
 }

@@ -146,7 +146,7 @@ command = "{{bin}} stage replay-detector {{common}}"
 [[stage]]
 name = "tracker"
 per_view = true
-command = "{{bin}} stage box-tracker {{common}} --particles 16"
+command = "{{bin}} stage box-particles {{common}} --particles 16"
 
 [[stage]]
 name = "crowd-sim"
@@ -154,7 +154,7 @@ command = "{{bin}} stage constant-velocity {{common}} --samples 2"
 
 [[stage]]
 name = "fuser"
-command = "{{bin}} stage feet-fuser {{common}}"
+command = "{{bin}} stage feet-average {{common}}"
 "#,
         sequence.display()
     );
@@ -220,4 +220,38 @@ pub fn s2l1_excerpt(dir: &Path, frames: u32) -> PathBuf {
     let manifest = dir.join("sequence.toml");
     std::fs::write(&manifest, text).unwrap();
     manifest
+}
+
+/// The PETS 2009 calibrations of views 1-3, comma-separated (`synth --calibrations`).
+pub fn calibrations() -> String {
+    (1..=3)
+        .map(|v| {
+            shared_data(&format!("pets2009/calibration/View_00{v}.xml"))
+                .display()
+                .to_string()
+        })
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// Renders the first `frames` frames of the S2.L2 twin (views 1-3, seed 3) into `out`; returns
+/// `synth`'s JSON report.
+pub fn twin(out: &Path, frames: u32) -> serde_json::Value {
+    let gt = shared_data("pets2009/mot/PETS09-S2L2/gt/gt.txt");
+    let o = crowdtrack(&[
+        "synth",
+        "--from-gt",
+        gt.to_str().unwrap(),
+        "--calibrations",
+        &calibrations(),
+        "--frames",
+        &frames.to_string(),
+        "--seed",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
 }

@@ -42,7 +42,9 @@ pub struct Scratch {
     proj_lines: Vec<Line>,
 }
 
-/// The new velocity of agent `me` given its preferred velocity.
+/// The new velocity of agent `me` given its preferred velocity: the velocity nearest it that
+/// stays out of every neighbour's velocity obstacle (Eq. 7) over the time horizon, found by
+/// linear programming over the ORCA half-planes.
 pub fn compute_new_velocity(world: &World, me: usize, pref_velocity: Vec2, s: &mut Scratch) -> Vec2 {
     compute_neighbors(world, me, s);
     let p = world.params[me];
@@ -52,6 +54,10 @@ pub fn compute_new_velocity(world: &World, me: usize, pref_velocity: Vec2, s: &m
     obstacle_lines(world, me, s);
     let num_obst_lines = s.lines.len();
 
+    // One ORCA half-plane per neighbour B, from the velocity obstacle of Eq. 7 of the seed paper,
+    // VO_A|B^T = { v | exists t in [0, T]: v t in D(p_B - p_A, r_A + r_B) }: a cone truncated by
+    // the disc at (p_B - p_A) / T. u is the smallest change of the relative velocity that leaves
+    // it (to the cut-off circle or to a leg of the cone); A takes half of it, along `direction`.
     let inv_time_horizon = 1.0 / p.time_horizon;
     for &(_, other) in &s.agent_neighbors {
         let relative_position = world.positions[other] - position;

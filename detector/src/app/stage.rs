@@ -39,6 +39,11 @@ pub struct StageCli {
     /// Logistic temperature turning SVM scores into confidences (see detector::confidence).
     #[arg(long, default_value_t = 0.5)]
     pub temperature: f32,
+    /// Reuse results of identical frames across runs: DIR/<view>/<frame>.bin, keyed by the
+    /// frame's pixels and every detection setting (runs of pipeline variants on one sequence
+    /// detect once).
+    #[arg(long, value_name = "DIR")]
+    pub cache: Option<std::path::PathBuf>,
 }
 
 /// Why a frame could not be used.
@@ -84,7 +89,30 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
     let confidence = rt.outbox::<ConfidenceStream>(Some(view), 96 * 72)?;
     let (mut ws, mut found, mut map) = (Workspace::default(), Vec::<Detection>::new(), ConfidenceMap::default());
     let mut big = Rgb::default();
-    let (mut handled, mut bad) = (0u64, 0u64);
+    let (mut handled, mut bad, mut cached) = (0u64, 0u64, 0u64);
+    let cache = match &cli.cache {
+        Some(dir) => {
+            let name = cli
+                .stage
+                .views
+                .get(view as usize)
+                .with_context(|| format!("view index {view} is not in --views"))?;
+            // Every setting, and the model's own bytes (a retrained model at the same path).
+            let model = cli.detector.model.clone().unwrap_or_else(super::options::default_model);
+            let model_bytes = std::fs::read(&model).with_context(|| format!("reading {}", model.display()))?;
+            let settings = format!(
+                "{:?} {:?} upscale {} cells {} temperature {} model {}",
+                params,
+                cli.detector,
+                cli.upscale,
+                cli.cell_px,
+                cli.temperature,
+                super::cache::digest(&model_bytes)
+            );
+            Some(super::cache::DetectionCache::open(dir, name, &settings)?)
+        }
+        None => None,
+    };
     rt.ready()?;
     let outcome = rt.run(&[frames.listener()], |_| {
         while let Some(msg) = frames.receive()? {
@@ -118,9 +146,32 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
                         }
                     };
                     let k = (img.width / w) as f32;
-                    pool.install(|| {
-                        detect_with_confidence(&hog, &img, &params, Some((&mut map, map_params)), &mut ws, &mut found)
-                    });
+                    let key = super::cache::FramePixels {
+                        pixels,
+                        width: h.width,
+                        height: h.height,
+                    };
+                    match cache.as_ref().and_then(|c| c.load(frame, key)) {
+                        Some(hit) => {
+                            hit.restore(&mut found, &mut map);
+                            cached += 1;
+                        }
+                        None => {
+                            pool.install(|| {
+                                detect_with_confidence(
+                                    &hog,
+                                    &img,
+                                    &params,
+                                    Some((&mut map, map_params)),
+                                    &mut ws,
+                                    &mut found,
+                                )
+                            });
+                            if let Some(c) = &cache {
+                                c.store(frame, key, k, &found, &map);
+                            }
+                        }
+                    }
                     send(
                         &detections,
                         &confidence,
@@ -156,6 +207,12 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
     });
     if bad > 0 {
         eprintln!("{}: {bad} bad frame(s) skipped", cli.stage.stage_name);
+    }
+    if cache.is_some() {
+        eprintln!(
+            "{}: {cached} of {handled} frames' detections from the cache",
+            cli.stage.stage_name
+        );
     }
     rt.conclude(outcome, handled, frames.lost() + bad)
         .context("detector stage")?;

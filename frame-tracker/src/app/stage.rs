@@ -1,6 +1,7 @@
 //! `frame-tracker stage`: the frame-tracker role of the pipeline, one process per view. Each
 //! frame: the view's detections in, every target's particle set and weights out (what the
-//! fuser intersects), fused positions back as feedback. Without a fuser in the pipeline
+//! fuser intersects; Eq. 5 weights as shares of Eq. 5's maximum, beta + gamma + eta), fused
+//! positions back as feedback, applied before the next frame is tracked. Without a fuser in the pipeline
 //! (`--publish-tracks`) it publishes its own targets on the ground plane as the run's tracks.
 //! Writes the view's tracks as MOTChallenge results (`--out`).
 //!
@@ -171,12 +172,19 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
         listeners.push(f.listener());
         listeners.push(m.listener());
     }
+    // With a fuser in the pipeline, frame t is tracked only after frame t - 1's feedback has
+    // been applied: the paper's loop, and the same tracks whatever the processes' timing.
+    let mut last_stepped: Option<u32> = None;
+    let mut fed_back: Option<u32> = None;
+    // Eq. 5's largest possible weight: published weights are shares of it, in [0, 1].
+    let max_weight = tracker.config().beta + tracker.config().gamma + tracker.config().eta;
     let outcome = rt.run(&listeners, |_| {
         while let Some(fb) = feedback.receive()? {
             if fb.is_end() {
                 continue;
             }
             rt.arrived(Some(view), &fb)?;
+            fed_back = Some(fb.header().frame);
             for f in fb.records() {
                 tracker.feedback(f.track_id as i64, [f.u as f32, f.v as f32]);
             }
@@ -190,6 +198,13 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
                 },
             };
             let h = *msg.header();
+            let awaiting_feedback = feedback.publishers() > 0
+                && !feedback.ended()
+                && last_stepped.is_some_and(|t| fed_back.is_none_or(|f| f < t));
+            if !msg.is_end() && awaiting_feedback {
+                held_dets = Some(msg);
+                break;
+            }
             // With pixels, wait for this frame's pixels and confidence map.
             if !msg.is_end()
                 && let (Some(fr), Some(mp)) = (&frames, &maps)
@@ -262,6 +277,7 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
                     cell_px: mh.cell_px.max(1.0),
                 }
             });
+            last_stepped = Some(h.frame);
             let (reported, _) = tracker.step(
                 h.frame,
                 &dets,
@@ -298,12 +314,6 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
                 hdr.trackers = targets.len() as u32;
                 hdr.particles_per_tracker = per_target as u32;
                 for (chunk, t) in buf.chunks_exact_mut(per_target).zip(targets) {
-                    let total: f32 = t.weights.iter().sum();
-                    let norm = if total > 0.0 {
-                        1.0 / total
-                    } else {
-                        1.0 / per_target as f32
-                    };
                     for ((rec, p), w) in chunk.iter_mut().zip(&t.particles).zip(&t.weights) {
                         *rec = ParticleRecord {
                             track_id: t.id as u32,
@@ -313,7 +323,8 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
                             y: p.y,
                             u: p.u,
                             v: p.v,
-                            weight: if total > 0.0 { w * norm } else { norm },
+                            weight: (w / max_weight).clamp(0.0, 1.0),
+                            missed: t.missed,
                         };
                     }
                 }

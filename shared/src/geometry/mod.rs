@@ -20,5 +20,5 @@ mod tsai;
 pub use bbox::{BBox, GroundPoint, ImagePoint};
 pub use calibration_xml::CalibrationError;
 pub use homography::{Homography, HomographyError};
-pub use principal_axis::{AxisIntersectError, GroundLine, principal_axis};
+pub use principal_axis::{AxisIntersectError, GroundLine, principal_axis, principal_axis_at};
 pub use tsai::{TsaiCamera, TsaiExtrinsic, TsaiGeometry, TsaiIntrinsic};

@@ -39,7 +39,7 @@ impl GroundLine {
     }
 
     fn from_homogeneous(l: Vector3<f64>) -> Option<GroundLine> {
-        let n = l.x.hypot(l.y);
+        let n = (l.x * l.x + l.y * l.y).sqrt();
         (n > 1e-12 * l.z.abs().max(1.0) && n.is_finite()).then(|| GroundLine {
             a: l.x / n,
             b: l.y / n,
@@ -61,14 +61,15 @@ impl GroundLine {
 
     /// Where the two lines cross, unless they meet at less than `min_angle` radians.
     pub fn intersect(&self, other: &GroundLine, min_angle: f64) -> Result<GroundPoint, AxisIntersectError> {
-        let angle = self.angle_to(other);
-        if angle < min_angle || angle == 0.0 {
+        // For unit normals |a b' - b a'| is the sine of the angle between the lines, which
+        // grows with the angle on [0, pi/2]: compare sines, take the arc tangent only to report.
+        let det = self.a * other.b - self.b * other.a;
+        if det.abs() < min_angle.min(std::f64::consts::FRAC_PI_2).sin() || det == 0.0 {
             return Err(AxisIntersectError::NearParallel {
-                angle_deg: angle.to_degrees(),
+                angle_deg: self.angle_to(other).to_degrees(),
                 min_deg: min_angle.to_degrees(),
             });
         }
-        let det = self.a * other.b - self.b * other.a;
         Ok(GroundPoint::new(
             (self.b * other.c - other.b * self.c) / det,
             (other.a * self.c - self.a * other.c) / det,
@@ -80,12 +81,24 @@ impl GroundLine {
 /// vertical line through the box's middle, undistorted, mapped by the exact homography.
 /// It passes through the ground point of the box's foot. `None` for a degenerate box.
 pub fn principal_axis(bbox: &BBox, camera: &TsaiCamera) -> Option<GroundLine> {
-    if bbox.h.is_nan() || bbox.h <= 0.0 {
+    principal_axis_at(&bbox.foot(), bbox.h, camera, &camera.ground_to_image_homography())
+}
+
+/// [`principal_axis`] of a box whose foot point is `foot` (raw pixels) and height `height`
+/// pixels, with the camera's [`TsaiCamera::ground_to_image_homography`] computed once by the
+/// caller (the fuser projects thousands of particles' axes per frame).
+pub fn principal_axis_at(
+    foot: &ImagePoint,
+    height: f64,
+    camera: &TsaiCamera,
+    ground_to_image: &Homography,
+) -> Option<GroundLine> {
+    if height.is_nan() || height <= 0.0 {
         return None;
     }
-    let top = camera.undistort_pixel(&bbox.top());
-    let foot = camera.undistort_pixel(&bbox.foot());
-    GroundLine::from_image_line(&top, &foot, &camera.ground_to_image_homography())
+    let top = camera.undistort_pixel(&ImagePoint::new(foot.x, foot.y - height));
+    let foot = camera.undistort_pixel(foot);
+    GroundLine::from_image_line(&top, &foot, ground_to_image)
 }
 
 #[cfg(test)]

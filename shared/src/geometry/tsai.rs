@@ -98,6 +98,48 @@ impl TsaiCamera {
         }
     }
 
+    /// A distortion-free camera at `centre` (world mm) looking along `forward` with the image's
+    /// x axis level (along `forward x up`), `focal_px` pixels of focal length and the principal
+    /// point at the image centre: generated cameras (synthetic sequences, tests, benchmarks).
+    /// `None` when `forward` is vertical or not finite.
+    pub fn looking_along(
+        name: String,
+        centre: Vector3<f64>,
+        forward: Vector3<f64>,
+        width: u32,
+        height: u32,
+        focal_px: f64,
+    ) -> Option<TsaiCamera> {
+        const PITCH_MM: f64 = 0.01;
+        let forward = forward.try_normalize(1e-12)?;
+        let right = forward.cross(&Vector3::z()).try_normalize(1e-9)?;
+        let down = forward.cross(&right);
+        let r = Matrix3::from_rows(&[right.transpose(), down.transpose(), forward.transpose()]);
+        let t = -(r * centre);
+        let (w, h) = (width as f64, height as f64);
+        Some(TsaiCamera::new(
+            name,
+            TsaiGeometry {
+                width: w,
+                height: h,
+                ncx: w,
+                nfx: w,
+                dx: PITCH_MM,
+                dy: PITCH_MM,
+                dpx: PITCH_MM,
+                dpy: PITCH_MM,
+            },
+            TsaiIntrinsic {
+                focal: focal_px * PITCH_MM,
+                kappa1: 0.0,
+                cx: w / 2.0,
+                cy: h / 2.0,
+                sx: 1.0,
+            },
+            TsaiExtrinsic::from_rotation(&r, &t),
+        ))
+    }
+
     /// Reads a PETS 2009 calibration XML file (`<Camera>` with `<Geometry>`, `<Intrinsic>`,
     /// `<Extrinsic>`).
     pub fn from_xml_file(path: impl AsRef<Path>) -> Result<Self, CalibrationError> {

@@ -1,5 +1,6 @@
 //! User headers carried beside each stream's payload slice.
 
+#[cfg(feature = "transport")]
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Set in [`StreamHeader::flags`] on the last message of a stream: the sender has no more
@@ -8,8 +9,9 @@ pub const FLAG_END_OF_STREAM: u16 = 1;
 
 /// CLOCK_MONOTONIC times (ns) of one message's life; 0 means "not stamped".
 #[repr(C)]
-#[derive(ZeroCopySend, Clone, Copy, Debug, Default, PartialEq, Eq)]
-#[type_name("crowdtrack::Stamps")]
+#[cfg_attr(feature = "transport", derive(ZeroCopySend))]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "transport", type_name("crowdtrack::Stamps"))]
 pub struct Stamps {
     /// When the launcher published the frame this message derives from (end-to-end origin).
     pub source_ns: u64,
@@ -39,8 +41,9 @@ impl Stamps {
 
 /// The header every stream shares: which run, view and frame, and when.
 #[repr(C)]
-#[derive(ZeroCopySend, Clone, Copy, Debug, Default, PartialEq, Eq)]
-#[type_name("crowdtrack::StreamHeader")]
+#[cfg_attr(feature = "transport", derive(ZeroCopySend))]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "transport", type_name("crowdtrack::StreamHeader"))]
 pub struct StreamHeader {
     /// The run's id (a hash of its service prefix), so stray messages of another run are caught.
     pub run: u64,
@@ -95,8 +98,9 @@ impl PixelFormat {
 
 /// Header of a frame: the payload is the frame's bytes (`[u8]`).
 #[repr(C)]
-#[derive(ZeroCopySend, Clone, Copy, Debug, Default, PartialEq, Eq)]
-#[type_name("crowdtrack::FrameHeader")]
+#[cfg_attr(feature = "transport", derive(ZeroCopySend))]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "transport", type_name("crowdtrack::FrameHeader"))]
 pub struct FrameHeader {
     pub stream: StreamHeader,
     pub width: u32,
@@ -109,8 +113,9 @@ pub struct FrameHeader {
 
 /// Header of a detector confidence map: the payload is `width * height` cells, row-major.
 #[repr(C)]
-#[derive(ZeroCopySend, Clone, Copy, Debug, Default, PartialEq)]
-#[type_name("crowdtrack::ConfidenceMapHeader")]
+#[cfg_attr(feature = "transport", derive(ZeroCopySend))]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "transport", type_name("crowdtrack::ConfidenceMapHeader"))]
 pub struct ConfidenceMapHeader {
     pub stream: StreamHeader,
     pub width: u32,
@@ -123,8 +128,9 @@ pub struct ConfidenceMapHeader {
 /// Header of a view's particle sets: `trackers` trackers, each contributing
 /// `particles_per_tracker` consecutive [`crate::messages::Particle`] records.
 #[repr(C)]
-#[derive(ZeroCopySend, Clone, Copy, Debug, Default, PartialEq, Eq)]
-#[type_name("crowdtrack::ParticlesHeader")]
+#[cfg_attr(feature = "transport", derive(ZeroCopySend))]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "transport", type_name("crowdtrack::ParticlesHeader"))]
 pub struct ParticlesHeader {
     pub stream: StreamHeader,
     pub trackers: u32,
@@ -134,8 +140,9 @@ pub struct ParticlesHeader {
 /// Header of the simulator's samples: for each of `pedestrians` pedestrians,
 /// `samples_per_pedestrian` consecutive [`crate::messages::GroundSample`] records.
 #[repr(C)]
-#[derive(ZeroCopySend, Clone, Copy, Debug, Default, PartialEq, Eq)]
-#[type_name("crowdtrack::SamplesHeader")]
+#[cfg_attr(feature = "transport", derive(ZeroCopySend))]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "transport", type_name("crowdtrack::SamplesHeader"))]
 pub struct SamplesHeader {
     pub stream: StreamHeader,
     pub pedestrians: u32,

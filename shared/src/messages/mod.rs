@@ -1,12 +1,12 @@
-//! The pipeline's message types: one `#[repr(C)]`, [`ZeroCopySend`] type per stream, each with
-//! an explicit type name so every process, whichever crate it was built from, agrees on it.
+//! The pipeline's message types: one `#[repr(C)]` type per stream, each (with the `transport`
+//! feature) `ZeroCopySend` with an explicit type name so every process, whichever crate it was
+//! built from, agrees on it. Without the feature they are plain records that algorithm
+//! libraries read and write directly, so a stage hands them shared memory without a copy.
 //!
 //! Every stream is an iceoryx2 publish-subscribe service whose payload is a slice of
 //! fixed-layout records (pixels, boxes, particles, ...) and whose user header says which run,
 //! view and frame the records belong to, plus CLOCK_MONOTONIC stamps for the latency profile.
 //! Variable-size data travels as such slices, never as serialized blobs.
-//!
-//! [`ZeroCopySend`]: iceoryx2::prelude::ZeroCopySend
 
 mod header;
 mod records;

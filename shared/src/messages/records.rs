@@ -1,11 +1,13 @@
 //! Fixed-layout records that travel as payload slices.
 
+#[cfg(feature = "transport")]
 use iceoryx2::prelude::ZeroCopySend;
 
 /// One detected person in a view: image box (pixels, top-left corner) and detector score.
 #[repr(C)]
-#[derive(ZeroCopySend, Clone, Copy, Debug, Default, PartialEq)]
-#[type_name("crowdtrack::Detection")]
+#[cfg_attr(feature = "transport", derive(ZeroCopySend))]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "transport", type_name("crowdtrack::Detection"))]
 pub struct Detection {
     pub x: f32,
     pub y: f32,
@@ -22,11 +24,14 @@ pub type ConfidenceCell = f32;
 
 /// One particle of one tracker: the tracker's box size and the particle's state in the image
 /// (position of the box's foot point and velocity, pixels and pixels per frame) and weight.
+/// The weight is the particle's Eq. 5 weight as a share of Eq. 5's maximum (beta + gamma +
+/// eta), in [0, 1], so a fuser can tell a confident view from an unsure one.
 #[repr(C)]
-#[derive(ZeroCopySend, Clone, Copy, Debug, Default, PartialEq)]
-#[type_name("crowdtrack::Particle")]
+#[cfg_attr(feature = "transport", derive(ZeroCopySend))]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "transport", type_name("crowdtrack::Particle"))]
 pub struct Particle {
-    /// The pedestrian's global id.
+    /// The tracker's id in its view (the annotated id when trackers start from annotations).
     pub track_id: u32,
     pub box_w: f32,
     pub box_h: f32,
@@ -35,12 +40,16 @@ pub struct Particle {
     pub u: f32,
     pub v: f32,
     pub weight: f32,
+    /// Frames since the tracker last had a detection associated (0: this frame): a tracker
+    /// coasting on its motion model is not evidence that the person is still there.
+    pub missed: u32,
 }
 
 /// One possible next position of one pedestrian on the ground plane (metres).
 #[repr(C)]
-#[derive(ZeroCopySend, Clone, Copy, Debug, Default, PartialEq)]
-#[type_name("crowdtrack::GroundSample")]
+#[cfg_attr(feature = "transport", derive(ZeroCopySend))]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "transport", type_name("crowdtrack::GroundSample"))]
 pub struct GroundSample {
     pub pedestrian_id: u32,
     pub _reserved: u32,
@@ -50,8 +59,9 @@ pub struct GroundSample {
 
 /// A pedestrian's fused ground-plane position (metres) and velocity (metres per frame).
 #[repr(C)]
-#[derive(ZeroCopySend, Clone, Copy, Debug, Default, PartialEq)]
-#[type_name("crowdtrack::Track")]
+#[cfg_attr(feature = "transport", derive(ZeroCopySend))]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "transport", type_name("crowdtrack::Track"))]
 pub struct Track {
     pub id: u32,
     pub _reserved: u32,
@@ -62,10 +72,12 @@ pub struct Track {
 }
 
 /// The fused position of one pedestrian projected into one view: where that view's tracker
-/// should pull its particles (foot point, pixels), and the ground position it came from.
+/// `track_id` (the view's own id, linked to the pedestrian) should pull its particles (foot
+/// point, pixels), and the ground position it came from.
 #[repr(C)]
-#[derive(ZeroCopySend, Clone, Copy, Debug, Default, PartialEq)]
-#[type_name("crowdtrack::Feedback")]
+#[cfg_attr(feature = "transport", derive(ZeroCopySend))]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "transport", type_name("crowdtrack::Feedback"))]
 pub struct Feedback {
     pub track_id: u32,
     pub _reserved: u32,

@@ -1,5 +1,6 @@
 //! Stage timing and status records, sent by every stage to the launcher.
 
+#[cfg(feature = "transport")]
 use iceoryx2::prelude::ZeroCopySend;
 
 /// What a [`TimingRecord`] reports.
@@ -34,8 +35,9 @@ impl TimingKind {
 
 /// One timing or status event of one stage instance.
 #[repr(C)]
-#[derive(ZeroCopySend, Clone, Copy, Debug, Default, PartialEq, Eq)]
-#[type_name("crowdtrack::TimingRecord")]
+#[cfg_attr(feature = "transport", derive(ZeroCopySend))]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "transport", type_name("crowdtrack::TimingRecord"))]
 pub struct TimingRecord {
     /// The run's id, as in [`crate::messages::StreamHeader::run`].
     pub run: u64,

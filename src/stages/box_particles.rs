@@ -1,4 +1,4 @@
-//! `crowdtrack stage box-tracker`: the frame-tracker role without a motion model: every
+//! `crowdtrack stage box-particles`: the frame-tracker role without a motion model: every
 //! identified box becomes a tracker whose particles all sit at its feet.
 
 use crowdtrack_shared::messages::{Particle, Stamps, monotonic_ns};
@@ -54,7 +54,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                             y: d.y + d.h,
                             u: 0.0,
                             v: 0.0,
-                            weight: 1.0 / n as f32,
+                            weight: 1.0,
+                            missed: 0,
                         });
                     }
                 },

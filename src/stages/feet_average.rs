@@ -1,4 +1,4 @@
-//! `crowdtrack stage feet-fuser`: the fuser role without principal axes: each tracker's
+//! `crowdtrack stage feet-average`: the fuser role without principal axes: each tracker's
 //! weighted particle feet go onto the ground through its view's calibration and the views'
 //! positions of a pedestrian are averaged. Feedback projects the result back into every view.
 

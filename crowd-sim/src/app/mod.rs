@@ -1,0 +1,6 @@
+//! The subcommands.
+
+pub mod bench;
+pub mod quality;
+pub mod scenario;
+pub mod stage;

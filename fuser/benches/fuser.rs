@@ -1,0 +1,97 @@
+//! One frame of the fuser: 3 views x 40 pedestrians x 100 particles with 200 samples each (the
+//! issue's budget: well under 5 ms on one core), with and without the simulator's term.
+use criterion::{Criterion, criterion_group, criterion_main};
+use crowdtrack_shared::geometry::GroundPoint;
+use crowdtrack_shared::messages::{GroundSample, Particle};
+use fuser::synthetic::{Cloud, cameras, crowd, person_particles, rng, samples_around};
+use fuser::{FrameSamples, Fuser, FuserConfig, ViewParticles};
+
+fn scene(frame: u32, fuser: &Fuser, particles: &mut [Vec<Particle>], samples: &mut Vec<GroundSample>) {
+    let mut r = rng(frame as u64);
+    for (v, out) in particles.iter_mut().enumerate() {
+        out.clear();
+        for (i, g) in crowd(40, frame).iter().enumerate() {
+            person_particles(
+                &fuser.views()[v],
+                i as u32 + 1,
+                g,
+                Cloud {
+                    count: 100,
+                    spread_px: 3.0,
+                    weight: 0.6,
+                },
+                &mut r,
+                out,
+            );
+        }
+    }
+    samples.clear();
+    for t in &fuser.last_output().tracks {
+        samples_around(
+            t.id,
+            &GroundPoint::new(t.x + t.vx, t.y + t.vy),
+            200,
+            0.15,
+            &mut r,
+            samples,
+        );
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    for (name, delta) in [("with the simulator", 2.0 / 23.0), ("delta = 0", 0.0)] {
+        let config = FuserConfig {
+            delta,
+            ..FuserConfig::default()
+        };
+        let mut fuser = Fuser::new(config, cameras(3));
+        let (mut particles, mut samples) = (vec![Vec::new(); 3], Vec::new());
+        for f in 1..=10 {
+            scene(f, &fuser, &mut particles, &mut samples);
+            let inputs: Vec<_> = particles
+                .iter()
+                .map(|p| ViewParticles {
+                    particles: p,
+                    per_tracker: 100,
+                })
+                .collect();
+            fuser.step(
+                f,
+                &inputs,
+                FrameSamples {
+                    samples: &samples,
+                    per_pedestrian: 200,
+                },
+            );
+        }
+        assert_eq!(fuser.last_output().tracks.len(), 40);
+        scene(11, &fuser, &mut particles, &mut samples);
+        let mut frame = 11;
+        c.bench_function(&format!("fuse one frame, 3 views x 40 x 100, {name}"), |b| {
+            b.iter(|| {
+                frame += 1;
+                let inputs: Vec<_> = particles
+                    .iter()
+                    .map(|p| ViewParticles {
+                        particles: p,
+                        per_tracker: 100,
+                    })
+                    .collect();
+                fuser
+                    .step(
+                        frame,
+                        &inputs,
+                        FrameSamples {
+                            samples: &samples,
+                            per_pedestrian: 200,
+                        },
+                    )
+                    .tracks
+                    .len()
+            })
+        });
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,310 @@
+//! Every parameter of the fuser, with where its value comes from. Loadable from TOML (any
+//! subset of the fields; the rest keep these defaults) and checked when read.
+
+use serde::Deserialize;
+use thiserror::Error;
+
+/// How view-local tracks become global pedestrians.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Correspondence {
+    /// The paper's protocol: every view's trackers were started from the annotations, so a
+    /// view track's id already is the person's global id.
+    Annotations,
+    /// View tracks are linked to global pedestrians by ground-plane distance; the fuser
+    /// creates, keeps and ends global pedestrians and owns their ids.
+    Automatic,
+}
+
+/// A value of the configuration that cannot be used.
+#[derive(Debug, Error, PartialEq)]
+pub enum ConfigError {
+    #[error("{source_name}:{line}: {message}")]
+    Syntax {
+        source_name: String,
+        line: usize,
+        message: String,
+    },
+    #[error("{field} = {value}: {rule}")]
+    OutOfRange {
+        field: &'static str,
+        value: String,
+        rule: &'static str,
+    },
+}
+
+/// Fuser parameters.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FuserConfig {
+    /// Eq. 12's delta: how much the simulator's term counts against the views' weights. The
+    /// paper sets delta = 2 eta, eta being Eq. 5's classifier coefficient; the trackers publish
+    /// weights as shares of Eq. 5's maximum (beta + gamma + eta = 20 + 2 + 1), so in those
+    /// units 2 eta = 2 / 23. 0 is the paper's "without crowd simulator".
+    pub delta: f64,
+    /// Eq. 11's normal density: standard deviation in metres. 0.3 m: the fused positions the
+    /// simulator starts from are off by about that much, and it is half the 0.6 m between
+    /// people walking side by side, so a neighbour's samples barely count.
+    pub sigma_sim_m: f64,
+    /// Eq. 10: particle pairs per pair of views, per particle of a tracker (the paper: 2N).
+    pub pairs_per_particle: usize,
+    /// Axes crossing at less than this many degrees are skipped (counted): a pixel of error
+    /// would move their intersection metres away.
+    pub min_axis_angle_deg: f64,
+    /// Multiply Eq. 10's weight by sin^2 of the angle the two axes cross at (the inverse of
+    /// how much a sideways error of either axis moves the crossing).
+    pub angle_weighting: bool,
+    pub correspondence: Correspondence,
+    /// Automatic correspondence: a view track joins a pedestrian whose predicted position is
+    /// within this distance of the track's feet on the ground (metres); along the track's
+    /// principal axis the gate widens to the ground length of the feet's uncertainty.
+    pub link_gate_m: f64,
+    /// How far a track's foot point may be off vertically, as a share of its box height (on
+    /// the S2.L2 twin 95% of tracked boxes' bottoms are within 0.12-0.14 of the height).
+    pub foot_uncertainty: f64,
+    /// The link gate of a pedestrian no view supports grows by this much per frame (up to the
+    /// keep gate): its prediction is less sure the longer nobody sees it ...
+    pub lost_gate_growth_m: f64,
+    /// ... and its velocity shrinks by this factor per frame (people stop more than they run).
+    pub lost_velocity_decay: f64,
+    /// A view track supports its pedestrian while its tracker has gone at most this many
+    /// frames without a detection (the frame tracker reports its own targets so long: 1);
+    /// coasting longer, it keeps its link and receives feedback, but places nobody.
+    pub support_missed: u32,
+    /// A linked view track whose feet stay farther than this from its pedestrian's prediction
+    /// ...
+    pub keep_gate_m: f64,
+    /// ... for more than this many frames in a row is unlinked.
+    pub break_frames: u32,
+    /// A view track no pedestrian takes for this many frames starts a new pedestrian ...
+    pub birth_frames: u32,
+    /// ... unless an existing pedestrian stands within this distance (a second track of the
+    /// same person in that view).
+    pub birth_clearance_m: f64,
+    /// A track seen by its view alone starts a pedestrian only if no pedestrian its view
+    /// already tracks stands within this distance (metres); there another view must agree.
+    pub crowd_radius_m: f64,
+    /// Two pedestrians seen by different views standing within this distance (metres) ...
+    pub merge_gate_m: f64,
+    /// ... for this many frames in a row are one person: they merge.
+    pub merge_frames: u32,
+    /// A pedestrian no view supports for more than this many frames ends; until then a track
+    /// reappearing near its predicted position rejoins it with its id.
+    pub end_frames: u32,
+    /// Unsupported pedestrians are still reported (at their predicted position) for this many
+    /// frames.
+    pub report_unsupported: u32,
+    /// Automatic correspondence: do not report a pedestrian that more views should see than
+    /// do. A view should see it when its box lies wholly in the image, no pedestrian nearer
+    /// the camera covers `ghost_cover` of it, and none of the view's tracks stands there;
+    /// static occluders are unknown, so the evidence must outweigh the supporting views.
+    pub ghost_check: bool,
+    pub ghost_cover: f64,
+    /// The evidence is averaged over frames with this memory (each frame weighs 1 - memory) ...
+    pub ghost_memory: f64,
+    /// ... and a pedestrian whose average reaches this is not reported.
+    pub ghost_threshold: f64,
+    /// Velocity from the fused history: v = s v + (1 - s) (G_t - G_t-1), metres per frame.
+    pub velocity_smoothing: f64,
+    /// Boxes drawn for fused positions in views where no track is linked: a person this tall
+    /// (metres) ...
+    pub person_height_m: f64,
+    /// ... and this wide for their height (PETS 2009 S2.L2 annotations: about 0.4).
+    pub box_aspect: f64,
+    /// Seed of every random draw (Eq. 10's pairs).
+    pub seed: u64,
+}
+
+impl Default for FuserConfig {
+    fn default() -> Self {
+        FuserConfig {
+            delta: 2.0 / 23.0,
+            sigma_sim_m: 0.3,
+            pairs_per_particle: 2,
+            min_axis_angle_deg: 20.0,
+            angle_weighting: false,
+            correspondence: Correspondence::Automatic,
+            link_gate_m: 1.0,
+            foot_uncertainty: 0.15,
+            lost_gate_growth_m: 0.1,
+            lost_velocity_decay: 0.8,
+            support_missed: 1,
+            keep_gate_m: 1.5,
+            break_frames: 2,
+            birth_frames: 2,
+            birth_clearance_m: 0.5,
+            crowd_radius_m: 1.0,
+            merge_gate_m: 0.6,
+            merge_frames: 2,
+            end_frames: 10,
+            report_unsupported: 0,
+            ghost_check: true,
+            ghost_cover: 0.4,
+            ghost_memory: 0.8,
+            ghost_threshold: 0.5,
+            velocity_smoothing: 0.5,
+            person_height_m: 1.75,
+            box_aspect: 0.4,
+            seed: 1,
+        }
+    }
+}
+
+impl FuserConfig {
+    /// Reads a TOML file of overrides (`source_name` names it in errors) and checks it.
+    pub fn from_toml(text: &str, source_name: &str) -> Result<FuserConfig, ConfigError> {
+        let config: FuserConfig = toml::from_str(text).map_err(|e| ConfigError::Syntax {
+            source_name: source_name.to_string(),
+            line: e.span().map(|s| text[..s.start].lines().count().max(1)).unwrap_or(0),
+            message: e.message().to_string(),
+        })?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Checks every value against the range it can be used in.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        fn check(ok: bool, field: &'static str, value: impl ToString, rule: &'static str) -> Result<(), ConfigError> {
+            if ok {
+                Ok(())
+            } else {
+                Err(ConfigError::OutOfRange {
+                    field,
+                    value: value.to_string(),
+                    rule,
+                })
+            }
+        }
+        let metres = |v: f64| v.is_finite() && v > 0.0 && v <= 100.0;
+        check(
+            self.delta.is_finite() && (0.0..=1e6).contains(&self.delta),
+            "delta",
+            self.delta,
+            "must be in [0, 1e6]",
+        )?;
+        check(
+            metres(self.sigma_sim_m),
+            "sigma_sim_m",
+            self.sigma_sim_m,
+            "must be in (0, 100] metres",
+        )?;
+        check(
+            (1..=64).contains(&self.pairs_per_particle),
+            "pairs_per_particle",
+            self.pairs_per_particle,
+            "must be 1 to 64",
+        )?;
+        check(
+            self.min_axis_angle_deg.is_finite() && (0.0..90.0).contains(&self.min_axis_angle_deg),
+            "min_axis_angle_deg",
+            self.min_axis_angle_deg,
+            "must be in [0, 90) degrees",
+        )?;
+        check(
+            metres(self.link_gate_m),
+            "link_gate_m",
+            self.link_gate_m,
+            "must be in (0, 100] metres",
+        )?;
+        check(
+            self.foot_uncertainty.is_finite() && (0.0..=1.0).contains(&self.foot_uncertainty),
+            "foot_uncertainty",
+            self.foot_uncertainty,
+            "must be in [0, 1] box heights",
+        )?;
+        check(
+            metres(self.keep_gate_m) && self.keep_gate_m >= self.link_gate_m,
+            "keep_gate_m",
+            self.keep_gate_m,
+            "must be in (0, 100] metres and at least link_gate_m",
+        )?;
+        check(
+            self.birth_clearance_m.is_finite() && (0.0..=100.0).contains(&self.birth_clearance_m),
+            "birth_clearance_m",
+            self.birth_clearance_m,
+            "must be in [0, 100] metres",
+        )?;
+        check(
+            self.crowd_radius_m.is_finite() && (0.0..=100.0).contains(&self.crowd_radius_m),
+            "crowd_radius_m",
+            self.crowd_radius_m,
+            "must be in [0, 100] metres",
+        )?;
+        check(
+            self.merge_gate_m.is_finite() && (0.0..=100.0).contains(&self.merge_gate_m),
+            "merge_gate_m",
+            self.merge_gate_m,
+            "must be in [0, 100] metres",
+        )?;
+        for (field, v) in [
+            ("merge_frames", self.merge_frames),
+            ("support_missed", self.support_missed),
+            ("break_frames", self.break_frames),
+            ("birth_frames", self.birth_frames),
+            ("end_frames", self.end_frames),
+            ("report_unsupported", self.report_unsupported),
+        ] {
+            check(v <= 10_000, field, v, "must be at most 10000 frames")?;
+        }
+        check(
+            self.report_unsupported <= self.end_frames,
+            "report_unsupported",
+            self.report_unsupported,
+            "must be at most end_frames",
+        )?;
+        check(
+            self.lost_gate_growth_m.is_finite() && (0.0..=10.0).contains(&self.lost_gate_growth_m),
+            "lost_gate_growth_m",
+            self.lost_gate_growth_m,
+            "must be in [0, 10] metres per frame",
+        )?;
+        for (field, v) in [
+            ("lost_velocity_decay", self.lost_velocity_decay),
+            ("ghost_cover", self.ghost_cover),
+            ("ghost_memory", self.ghost_memory),
+            ("ghost_threshold", self.ghost_threshold),
+        ] {
+            check(v.is_finite() && (0.0..=1.0).contains(&v), field, v, "must be in [0, 1]")?;
+        }
+        check(
+            (0.0..1.0).contains(&self.velocity_smoothing),
+            "velocity_smoothing",
+            self.velocity_smoothing,
+            "must be in [0, 1)",
+        )?;
+        check(
+            self.person_height_m.is_finite() && (0.5..=3.0).contains(&self.person_height_m),
+            "person_height_m",
+            self.person_height_m,
+            "must be 0.5 to 3 metres",
+        )?;
+        check(
+            self.box_aspect.is_finite() && (0.05..=2.0).contains(&self.box_aspect),
+            "box_aspect",
+            self.box_aspect,
+            "must be 0.05 to 2",
+        )?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_bad_values_are_named() {
+        FuserConfig::default().validate().unwrap();
+        let e = FuserConfig::from_toml("delta = -1.0", "f.toml").unwrap_err();
+        assert!(e.to_string().contains("delta = -1"), "{e}");
+        let e = FuserConfig::from_toml("\n\nsigma_sim_m = \"x\"", "f.toml").unwrap_err();
+        assert!(e.to_string().starts_with("f.toml:3:"), "{e}");
+        let e = FuserConfig::from_toml("keep_gate_m = 0.5", "f.toml").unwrap_err();
+        assert!(e.to_string().contains("at least link_gate_m"), "{e}");
+        let e = FuserConfig::from_toml("unknown = 1", "f.toml").unwrap_err();
+        assert!(e.to_string().contains("unknown field"), "{e}");
+        let c = FuserConfig::from_toml("correspondence = \"annotations\"\ndelta = 0.0", "f.toml").unwrap();
+        assert_eq!(c.correspondence, Correspondence::Annotations);
+        assert_eq!(c.delta, 0.0);
+    }
+}

@@ -1,0 +1,148 @@
+//! Who is who across views: the global pedestrians the fuser keeps and the links from each
+//! view's tracks to them.
+//!
+//! With [`Correspondence::Annotations`](crate::config::Correspondence) a view track's id is the
+//! pedestrian's id. With automatic correspondence a view track is linked to the pedestrian
+//! whose predicted position is nearest its feet on the ground (within a gate, one track per
+//! view per pedestrian, nearest pairs first); a link holds while the track stays near its
+//! pedestrian, so identities follow the view trackers through crossings; a track nobody takes
+//! for a few frames starts a pedestrian (with the other views' free tracks standing there);
+//! a pedestrian no view supports for a while ends.
+
+use crowdtrack_shared::geometry::GroundPoint;
+
+/// A global pedestrian.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pedestrian {
+    /// Global id, owned by the fuser (annotations: the annotated id).
+    pub id: u32,
+    /// Ground position at `frame` (fused, or predicted while no view supports it), metres.
+    pub position: GroundPoint,
+    /// Metres per frame, from the fused history.
+    pub velocity: [f64; 2],
+    /// The frame `position` refers to.
+    pub frame: u32,
+    pub born: u32,
+    /// Frames in a row without any view's support.
+    pub unsupported: u32,
+    /// Another pedestrian it has stood next to, seen by other views, and for how many frames
+    /// in a row (two pedestrians of one person, to be merged).
+    pub twin: Option<(u32, u32)>,
+    /// How consistently views that should see it have not (a moving average of 0/1 evidence).
+    pub ghost: f64,
+}
+
+impl Pedestrian {
+    /// Where it should be at `frame` by constant velocity.
+    pub fn predicted(&self, frame: u32) -> GroundPoint {
+        let dt = frame.saturating_sub(self.frame) as f64;
+        GroundPoint::new(
+            self.position.x + self.velocity[0] * dt,
+            self.position.y + self.velocity[1] * dt,
+        )
+    }
+}
+
+/// One view track's link state, kept across frames while the track lives.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackLink {
+    pub track_id: u32,
+    /// The pedestrian it is linked to.
+    pub pedestrian: Option<u32>,
+    /// The pedestrian it was last linked to (a relink to another is an identity switch).
+    pub previous: Option<u32>,
+    /// Frames in a row without a link.
+    pub unlinked: u32,
+    /// Frames in a row its feet were beyond the keep gate of its pedestrian.
+    pub far: u32,
+    /// This frame's observation of it, if the view reported it.
+    pub observation: Option<usize>,
+}
+
+impl TrackLink {
+    pub fn new(track_id: u32) -> TrackLink {
+        TrackLink {
+            track_id,
+            pedestrian: None,
+            previous: None,
+            unlinked: 0,
+            far: 0,
+            observation: None,
+        }
+    }
+}
+
+/// Every view's track links, each view's sorted by track id.
+#[derive(Clone, Debug, Default)]
+pub struct LinkTable {
+    views: Vec<Vec<TrackLink>>,
+}
+
+impl LinkTable {
+    pub fn new(views: usize) -> LinkTable {
+        LinkTable {
+            views: vec![Vec::new(); views],
+        }
+    }
+
+    /// Starts a frame: no track has been observed yet.
+    pub fn begin_frame(&mut self) {
+        for v in &mut self.views {
+            for l in v.iter_mut() {
+                l.observation = None;
+            }
+        }
+    }
+
+    /// Records that `track_id` of `view` was observed as observation `obs`.
+    pub fn observe(&mut self, view: usize, track_id: u32, obs: usize) {
+        let links = &mut self.views[view];
+        let k = match links.binary_search_by_key(&track_id, |l| l.track_id) {
+            Ok(k) => k,
+            Err(k) => {
+                links.insert(k, TrackLink::new(track_id));
+                k
+            }
+        };
+        links[k].observation = Some(obs);
+    }
+
+    /// Forgets tracks their view no longer reports (their tracker stopped).
+    pub fn end_frame_observations(&mut self) {
+        for v in &mut self.views {
+            v.retain(|l| l.observation.is_some());
+        }
+    }
+
+    pub fn view(&self, view: usize) -> &[TrackLink] {
+        &self.views[view]
+    }
+
+    pub fn view_mut(&mut self, view: usize) -> &mut [TrackLink] {
+        &mut self.views[view]
+    }
+
+    pub fn views(&self) -> usize {
+        self.views.len()
+    }
+
+    /// Moves every track linked to `from` to `to` (two pedestrians were one person).
+    pub fn merge(&mut self, from: u32, to: u32) {
+        for v in &mut self.views {
+            for l in v.iter_mut().filter(|l| l.pedestrian == Some(from)) {
+                l.pedestrian = Some(to);
+                l.previous = Some(to);
+            }
+        }
+    }
+
+    /// Unlinks every track linked to `pedestrian` (it ended).
+    pub fn forget(&mut self, pedestrian: u32) {
+        for v in &mut self.views {
+            for l in v.iter_mut().filter(|l| l.pedestrian == Some(pedestrian)) {
+                l.previous = l.pedestrian.take();
+                l.far = 0;
+            }
+        }
+    }
+}

@@ -1,0 +1,447 @@
+//! The fuser on generated and real cameras: principal axes meet at the person, Eqs. 10-13,
+//! the simulator's term, one-view and near-parallel fallbacks, identities across views.
+
+use crowdtrack_shared::geometry::{GroundPoint, TsaiCamera};
+use crowdtrack_shared::messages::{GroundSample, Particle};
+use fuser::intersection::{AxisSet, PairScratch, PairSettings, intersect_views};
+use fuser::synthetic::{Cloud, cameras, person_particles, rng, samples_around};
+use fuser::view::ViewGeometry;
+use fuser::{Correspondence, FrameSamples, Fuser, FuserConfig, ViewParticles};
+use nalgebra::Vector3;
+use rand::SeedableRng;
+
+fn inputs<'a>(particles: &'a [Vec<Particle>], per: usize) -> Vec<ViewParticles<'a>> {
+    particles
+        .iter()
+        .map(|p| ViewParticles {
+            particles: p,
+            per_tracker: per,
+        })
+        .collect()
+}
+
+/// Particles of `people` (id, position) in every view where their feet are in the image; view
+/// v's track of person i has id `100 * v + i` (view-local ids, as automatic correspondence
+/// expects) unless `shared_ids`.
+fn scene(
+    views: &[ViewGeometry],
+    people: &[(u32, GroundPoint)],
+    spread_px: f64,
+    seed: u64,
+    shared_ids: bool,
+) -> Vec<Vec<Particle>> {
+    let mut r = rng(seed);
+    views
+        .iter()
+        .enumerate()
+        .map(|(v, view)| {
+            let mut out = Vec::new();
+            for (i, g) in people {
+                let id = if shared_ids { *i } else { 100 * v as u32 + i };
+                person_particles(
+                    view,
+                    id,
+                    g,
+                    Cloud {
+                        count: 50,
+                        spread_px,
+                        weight: 0.5,
+                    },
+                    &mut r,
+                    &mut out,
+                );
+            }
+            out
+        })
+        .collect()
+}
+
+fn one_particle(view: &ViewGeometry, g: &GroundPoint, weight: f32) -> Particle {
+    let mut out = Vec::new();
+    person_particles(
+        view,
+        1,
+        g,
+        Cloud {
+            count: 1,
+            spread_px: 0.0,
+            weight,
+        },
+        &mut rng(1),
+        &mut out,
+    );
+    out[0]
+}
+
+#[test]
+fn axes_of_two_distorted_views_meet_at_the_person() {
+    let mut cams = cameras(2);
+    for c in &mut cams {
+        c.intrinsic.kappa1 = 4.0e-3; // about PETS View_001's distortion at the image corners
+    }
+    let views: Vec<ViewGeometry> = cams.into_iter().map(ViewGeometry::new).collect();
+    for truth in [
+        GroundPoint::new(1.3, -2.1),
+        GroundPoint::new(-6.0, 5.5),
+        GroundPoint::new(4.0, 6.0),
+    ] {
+        let a = one_particle(&views[0], &truth, 1.0);
+        let b = one_particle(&views[1], &truth, 1.0);
+        let la = views[0].axis(a.x as f64, a.y as f64, a.box_h as f64).unwrap();
+        let lb = views[1].axis(b.x as f64, b.y as f64, b.box_h as f64).unwrap();
+        // The particles hold f32 pixels: the crossing is exact up to that rounding.
+        let g = la.intersect(&lb, 5f64.to_radians()).unwrap();
+        let exact_pixels = |view: &ViewGeometry| {
+            let p = view.project(&truth).unwrap();
+            let h = view.person_box(&truth, 1.75, 0.4).unwrap().h;
+            view.axis(p.x, p.y, h).unwrap()
+        };
+        let exact = exact_pixels(&views[0])
+            .intersect(&exact_pixels(&views[1]), 5f64.to_radians())
+            .unwrap();
+        assert!(exact.distance(&truth) < 1e-6, "{exact:?} vs {truth:?}");
+        assert!(g.distance(&truth) < 1e-3, "{g:?} vs {truth:?}");
+    }
+}
+
+#[test]
+fn axes_through_the_real_pets_calibrations_meet_at_the_person() {
+    let cam = |v: &str| {
+        let path = crowdtrack_shared::data_paths::shared_data(&format!("pets2009/calibration/{v}.xml"));
+        ViewGeometry::new(TsaiCamera::from_xml_file(path).unwrap())
+    };
+    let (v1, v2) = (cam("View_001"), cam("View_002"));
+    let truth = GroundPoint::new(2.0, -3.0);
+    let axis = |view: &ViewGeometry| {
+        let p = view.project(&truth).unwrap();
+        view.axis(p.x, p.y, view.person_box(&truth, 1.75, 0.4).unwrap().h)
+            .unwrap()
+    };
+    let g = axis(&v1).intersect(&axis(&v2), 5f64.to_radians()).unwrap();
+    assert!(g.distance(&truth) < 1e-6, "{g:?}");
+}
+
+#[test]
+fn eq_10_weighs_each_crossing_by_the_product_of_its_particles_weights() {
+    let views: Vec<ViewGeometry> = cameras(2).into_iter().map(ViewGeometry::new).collect();
+    let truth = GroundPoint::new(0.5, 0.5);
+    let mut a = AxisSet::default();
+    let mut b = AxisSet::default();
+    a.fill(&views[0], &[one_particle(&views[0], &truth, 0.5)]);
+    b.fill(&views[1], &[one_particle(&views[1], &truth, 0.4)]);
+    let mut out = Vec::new();
+    let counts = intersect_views(
+        &a,
+        &b,
+        &PairSettings {
+            pairs: 4,
+            min_angle: 0.1,
+            angle_weight: false,
+        },
+        &mut rand::rngs::StdRng::seed_from_u64(1),
+        &mut PairScratch::default(),
+        &mut out,
+    );
+    assert_eq!(counts.intersections, 4);
+    assert_eq!(out.len(), 4);
+    for p in &out {
+        assert!((p.w0 - 0.2).abs() < 1e-7, "w0 = 0.5 x 0.4, got {}", p.w0);
+        assert!(GroundPoint::new(p.x, p.y).distance(&truth) < 1e-3);
+    }
+    // Drawn by weight: a particle of weight 0 is never drawn while another has weight.
+    let far = GroundPoint::new(5.0, -5.0);
+    a.fill(
+        &views[0],
+        &[one_particle(&views[0], &truth, 1.0), one_particle(&views[0], &far, 0.0)],
+    );
+    b.fill(
+        &views[1],
+        &[one_particle(&views[1], &far, 0.0), one_particle(&views[1], &truth, 0.3)],
+    );
+    out.clear();
+    intersect_views(
+        &a,
+        &b,
+        &PairSettings {
+            pairs: 50,
+            min_angle: 0.1,
+            angle_weight: false,
+        },
+        &mut rand::rngs::StdRng::seed_from_u64(2),
+        &mut PairScratch::default(),
+        &mut out,
+    );
+    assert_eq!(out.len(), 50);
+    assert!(
+        out.iter()
+            .all(|p| (p.w0 - 0.3).abs() < 1e-7 && GroundPoint::new(p.x, p.y).distance(&truth) < 1e-3)
+    );
+}
+
+/// Two views of one person whose particles scatter (an unsure tracker), and the simulator's
+/// samples 0.6 m to the side.
+fn unsure_person_with_samples() -> (
+    Vec<TsaiCamera>,
+    Vec<Vec<Particle>>,
+    Vec<GroundSample>,
+    GroundPoint,
+    GroundPoint,
+) {
+    let cams = cameras(2);
+    let views: Vec<ViewGeometry> = cams.iter().cloned().map(ViewGeometry::new).collect();
+    let truth = GroundPoint::new(0.0, 0.0);
+    let particles = scene(&views, &[(1, truth)], 12.0, 3, true);
+    let q = GroundPoint::new(0.6, 0.0);
+    let mut samples = Vec::new();
+    samples_around(1, &q, 100, 0.05, &mut rng(4), &mut samples);
+    (cams, particles, samples, truth, q)
+}
+
+fn fuse_once(
+    config: FuserConfig,
+    cams: &[TsaiCamera],
+    particles: &[Vec<Particle>],
+    samples: &[GroundSample],
+) -> GroundPoint {
+    let mut f = Fuser::new(
+        FuserConfig {
+            correspondence: Correspondence::Annotations,
+            ..config
+        },
+        cams.to_vec(),
+    );
+    let out = f.step(
+        1,
+        &inputs(particles, 50),
+        FrameSamples {
+            samples,
+            per_pedestrian: 100,
+        },
+    );
+    assert_eq!(out.tracks.len(), 1);
+    GroundPoint::new(out.tracks[0].x, out.tracks[0].y)
+}
+
+#[test]
+fn delta_zero_is_the_vision_only_estimate_exactly() {
+    let (cams, particles, samples, _, _) = unsure_person_with_samples();
+    let with_samples = fuse_once(
+        FuserConfig {
+            delta: 0.0,
+            ..FuserConfig::default()
+        },
+        &cams,
+        &particles,
+        &samples,
+    );
+    let without = fuse_once(FuserConfig::default(), &cams, &particles, &[]);
+    assert_eq!(with_samples, without);
+}
+
+#[test]
+fn the_simulators_samples_pull_the_estimate_towards_them() {
+    let (cams, particles, samples, truth, q) = unsure_person_with_samples();
+    let vision = fuse_once(FuserConfig::default(), &cams, &particles, &[]);
+    assert!(vision.distance(&truth) < 0.3, "{vision:?}");
+    let mut last = vision.distance(&q);
+    for delta in [2.0 / 23.0, 0.5, 5.0] {
+        let g = fuse_once(
+            FuserConfig {
+                delta,
+                ..FuserConfig::default()
+            },
+            &cams,
+            &particles,
+            &samples,
+        );
+        let d = g.distance(&q);
+        assert!(d < last - 0.005, "delta {delta}: {d} m from the samples, was {last}");
+        last = d;
+    }
+}
+
+#[test]
+fn a_pedestrian_only_one_view_sees_is_placed_by_its_feet() {
+    let cams = cameras(3);
+    let views: Vec<ViewGeometry> = cams.iter().cloned().map(ViewGeometry::new).collect();
+    let truth = GroundPoint::new(-2.0, 3.0);
+    let mut particles = scene(&views, &[(1, truth)], 2.0, 5, false);
+    particles[1].clear();
+    particles[2].clear();
+    let mut f = Fuser::new(FuserConfig::default(), cams);
+    let mut last = None;
+    for frame in 1..=4 {
+        let out = f.step(frame, &inputs(&particles, 50), FrameSamples::NONE);
+        last = out.tracks.first().map(|t| (GroundPoint::new(t.x, t.y), out.stats));
+    }
+    let (g, stats) = last.expect("born after birth_frames");
+    assert_eq!((stats.one_view, stats.by_axes), (1, 0));
+    assert!(g.distance(&truth) < 0.1, "{g:?}");
+}
+
+#[test]
+fn near_parallel_axes_are_skipped_counted_and_the_feet_used() {
+    // Two cameras on one line through the person: their axes coincide on the ground.
+    let truth = GroundPoint::new(0.0, 0.0);
+    let cam = |name: &str, d: f64| {
+        let centre = Vector3::new(d * 1000.0, 0.0, 8000.0);
+        TsaiCamera::looking_along(name.into(), centre, -centre, 768, 576, 600.0).unwrap()
+    };
+    let cams = vec![cam("near", 12.0), cam("far", 20.0)];
+    let views: Vec<ViewGeometry> = cams.iter().cloned().map(ViewGeometry::new).collect();
+    let particles = scene(&views, &[(1, truth)], 0.0, 6, true);
+    let mut f = Fuser::new(
+        FuserConfig {
+            correspondence: Correspondence::Annotations,
+            ..FuserConfig::default()
+        },
+        cams,
+    );
+    let out = f.step(1, &inputs(&particles, 50), FrameSamples::NONE);
+    assert_eq!(out.stats.parallel_fallback, 1);
+    assert_eq!(out.stats.pairs.intersections, 0);
+    assert_eq!(out.stats.pairs.near_parallel, 100, "2N pairs, all skipped");
+    let g = GroundPoint::new(out.tracks[0].x, out.tracks[0].y);
+    assert!(g.distance(&truth) < 0.05, "{g:?}");
+}
+
+/// Ten people walking in three views, each view with its own track ids.
+fn walkers(frame: u32) -> Vec<(u32, GroundPoint)> {
+    (0..10u32)
+        .map(|i| {
+            let row = (i / 5) as f64;
+            let x = -6.0 + 2.5 * (i % 5) as f64 + 0.12 * frame as f64 * if row == 0.0 { 1.0 } else { -1.0 };
+            (i, GroundPoint::new(x, -2.0 + 4.0 * row))
+        })
+        .collect()
+}
+
+#[test]
+fn automatic_correspondence_gives_each_person_one_id_across_views() {
+    let cams = cameras(3);
+    let views: Vec<ViewGeometry> = cams.iter().cloned().map(ViewGeometry::new).collect();
+    let mut f = Fuser::new(FuserConfig::default(), cams);
+    let mut ids_of = std::collections::BTreeMap::new();
+    for frame in 1..=30 {
+        let people = walkers(frame);
+        let particles = scene(&views, &people, 2.0, frame as u64, false);
+        let out = f.step(frame, &inputs(&particles, 50), FrameSamples::NONE);
+        if frame < 3 {
+            continue;
+        }
+        assert_eq!(out.tracks.len(), 10, "frame {frame}");
+        for t in &out.tracks {
+            let g = GroundPoint::new(t.x, t.y);
+            let (person, d) = people
+                .iter()
+                .map(|(i, p)| (*i, p.distance(&g)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap();
+            assert!(d < 0.2, "frame {frame}: pedestrian {} is {d} m from anyone", t.id);
+            assert_eq!(
+                *ids_of.entry(person).or_insert(t.id),
+                t.id,
+                "person {person} changed id"
+            );
+        }
+        // Feedback: each view's track of a person gets its own pedestrian's position.
+        for (v, fb) in out.feedback.iter().enumerate() {
+            assert_eq!(fb.len(), 10, "frame {frame} view {v}");
+            for b in fb {
+                let person = b.track_id - 100 * v as u32;
+                assert_eq!(
+                    ids_of[&person],
+                    out.tracks.iter().find(|t| t.x == b.x && t.y == b.y).unwrap().id
+                );
+            }
+        }
+    }
+    assert_eq!(ids_of.len(), 10);
+    let totals = f.totals().totals;
+    assert_eq!((totals.relinks, totals.merges), (0, 0));
+    assert_eq!(totals.births, 10);
+}
+
+#[test]
+fn a_person_who_leaves_is_no_longer_reported_and_ends() {
+    let cams = cameras(2);
+    let views: Vec<ViewGeometry> = cams.iter().cloned().map(ViewGeometry::new).collect();
+    let config = FuserConfig::default();
+    let end_frames = config.end_frames;
+    let mut f = Fuser::new(config, cams);
+    for frame in 1..=40 {
+        let mut people = walkers(frame);
+        if frame > 10 {
+            people.retain(|(i, _)| *i != 3);
+        }
+        let particles = scene(&views, &people, 2.0, frame as u64, false);
+        let out = f.step(frame, &inputs(&particles, 50), FrameSamples::NONE);
+        if frame > 10 {
+            assert_eq!(out.tracks.len(), 9, "frame {frame}");
+        }
+        if frame > 11 + end_frames {
+            assert_eq!(f.pedestrians().len(), 9, "frame {frame}");
+        }
+    }
+    assert_eq!(f.totals().totals.ends, 1);
+}
+
+#[test]
+fn annotated_ids_are_the_pedestrians_ids() {
+    let cams = cameras(3);
+    let views: Vec<ViewGeometry> = cams.iter().cloned().map(ViewGeometry::new).collect();
+    let mut f = Fuser::new(
+        FuserConfig {
+            correspondence: Correspondence::Annotations,
+            ..FuserConfig::default()
+        },
+        cams,
+    );
+    let people: Vec<(u32, GroundPoint)> = walkers(1).into_iter().map(|(i, g)| (i + 40, g)).collect();
+    let out = f.step(
+        1,
+        &inputs(&scene(&views, &people, 2.0, 9, true), 50),
+        FrameSamples::NONE,
+    );
+    let ids: Vec<u32> = out.tracks.iter().map(|t| t.id).collect();
+    assert_eq!(ids, (40..50).collect::<Vec<_>>());
+    assert_eq!(out.stats.by_axes, 10);
+}
+
+#[test]
+fn the_same_inputs_give_the_same_tracks() {
+    let run = || {
+        let cams = cameras(3);
+        let views: Vec<ViewGeometry> = cams.iter().cloned().map(ViewGeometry::new).collect();
+        let mut f = Fuser::new(FuserConfig::default(), cams);
+        let mut all = Vec::new();
+        let mut samples = Vec::new();
+        for frame in 1..=15 {
+            let particles = scene(&views, &walkers(frame), 6.0, frame as u64, false);
+            let out = f.step(
+                frame,
+                &inputs(&particles, 50),
+                FrameSamples {
+                    samples: &samples,
+                    per_pedestrian: 100,
+                },
+            );
+            all.extend(out.tracks.iter().copied());
+            samples.clear();
+            for t in &out.tracks {
+                samples_around(
+                    t.id,
+                    &GroundPoint::new(t.x + t.vx, t.y + t.vy),
+                    100,
+                    0.1,
+                    &mut rng(frame as u64),
+                    &mut samples,
+                );
+            }
+        }
+        all
+    };
+    let a = run();
+    assert!(a.len() > 100);
+    assert_eq!(a, run());
+}

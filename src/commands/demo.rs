@@ -1,0 +1,302 @@
+//! `crowdtrack demo`: the whole method on a short twin of PETS 2009 S2.L2, made on the spot:
+//! renders the twin (its real motion through the real calibrations of views 1-3), runs the
+//! multi-view pipeline (detector, frame-tracker, crowd-sim and fuser processes), scores the
+//! ground-plane tracks against the twin's truth and draws pictures of them.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use crowdtrack_shared::annotations::{TrackTable, read_tracks};
+use crowdtrack_shared::eval::{EvalOptions, Measure, MotMetrics, evaluate};
+use crowdtrack_shared::geometry::{GroundPoint, TsaiCamera};
+use crowdtrack_shared::sequence::SequenceManifest;
+use serde::Serialize;
+
+use crate::commands::synth::{SynthArgs, print_report, render};
+use crate::pictures::{BirdseyeInput, FrameOverlay, draw_birdseye, draw_overview, draw_view_frames};
+use crate::report::{percent, two_columns};
+
+pub const EXAMPLES: &str = "\
+Examples:
+  crowdtrack demo                          # 120 frames into runs/demo
+  crowdtrack demo --frames 436 --seed 2 --out runs/demo-full
+  crowdtrack demo --pipeline pipelines/multiview-vision-only.toml --out runs/demo-vision-only
+
+Writes DIR/twin/ (the rendered sequence and its truth), DIR/run/ (tracks.csv, per-view fused
+boxes, latency.json, trace.json, logs), DIR/pictures/<view>/<frame>.png (each view's frames with
+the fused tracks: box, id, trail), DIR/pictures/birdseye.png (ground tracks over the truth),
+DIR/pictures/overview.png (both at the middle frame) and DIR/demo.json (the scores). The stage
+binaries must sit beside crowdtrack: build with `cargo build --release --workspace`.";
+
+/// The multi-view pipeline, as pipelines/multiview.toml ships it.
+pub const MULTIVIEW_PIPELINE: &str = include_str!("../../pipelines/multiview.toml");
+
+/// The stage programs the multi-view pipeline starts from `{bin_dir}`.
+pub const STAGE_BINARIES: [&str; 4] = ["detector", "frame-tracker", "crowd-sim", "fuser"];
+
+#[derive(Debug, clap::Args)]
+pub struct DemoArgs {
+    /// Output folder.
+    #[arg(long, value_name = "DIR", default_value = "runs/demo")]
+    pub out: PathBuf,
+    /// Frames of the twin to render and track (S2.L2 has 436).
+    #[arg(long, default_value_t = 120, value_parser = clap::value_parser!(u32).range(8..=436))]
+    pub frames: u32,
+    /// Seed of the twin's rendering (clothing, heights, occluders, noise).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Run this pipeline file instead of the built-in multi-view pipeline.
+    #[arg(long, value_name = "TOML")]
+    pub pipeline: Option<PathBuf>,
+    /// Skip drawing the pictures.
+    #[arg(long)]
+    pub no_pictures: bool,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Ground-plane scores of a run, as `demo.json` and `ablation` report them.
+#[derive(Clone, Debug, Serialize)]
+pub struct GroundScores {
+    pub mota: f64,
+    pub idf1: f64,
+    /// Mean distance of matched positions, metres.
+    pub motp_m: f64,
+    pub precision: f64,
+    pub recall: f64,
+    pub identity_switches: u64,
+    pub false_positives: u64,
+    pub misses: u64,
+}
+
+impl GroundScores {
+    pub fn of(m: &MotMetrics) -> GroundScores {
+        GroundScores {
+            mota: m.mota,
+            idf1: m.idf1,
+            motp_m: m.motp,
+            precision: m.precision,
+            recall: m.recall,
+            identity_switches: m.num_switches,
+            false_positives: m.num_false_positives,
+            misses: m.num_misses,
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct DemoSummary {
+    twin: PathBuf,
+    run: PathBuf,
+    frames: u32,
+    frames_per_s: f64,
+    frames_dropped: u64,
+    /// CLEAR-MOT within 1 m on the ground and IDF1, against the twin's truth.
+    ground: GroundScores,
+    pictures: Option<PathBuf>,
+}
+
+/// Fails, naming what to build, unless every stage binary sits beside this executable.
+pub fn check_stage_binaries() -> anyhow::Result<PathBuf> {
+    let exe = std::env::current_exe().context("locating the crowdtrack executable")?;
+    let dir = exe.parent().map(Path::to_path_buf).unwrap_or_default();
+    let missing: Vec<&str> = STAGE_BINARIES
+        .iter()
+        .copied()
+        .filter(|b| !dir.join(b).is_file())
+        .collect();
+    if !missing.is_empty() {
+        bail!(
+            "{} not found in {}: build every stage with `cargo build --release --workspace` (scripts/demo.sh does)",
+            missing.join(", "),
+            dir.display()
+        );
+    }
+    Ok(dir)
+}
+
+/// CLEAR-MOT within 1 m and IDF1 of a run's tracks against a ground-plane truth.
+pub fn ground_scores(truth: &Path, tracks: &Path) -> anyhow::Result<MotMetrics> {
+    let (gt, _) = read_tracks(truth).with_context(|| format!("ground truth {}", truth.display()))?;
+    let (hyp, _) = read_tracks(tracks).with_context(|| format!("tracks {}", tracks.display()))?;
+    evaluate(&gt, &hyp, &Measure::Euclidean { max_m: 1.0 }, &EvalOptions::default())
+        .with_context(|| format!("evaluating {} against {}", tracks.display(), truth.display()))
+}
+
+/// Renders the twin of S2.L2 (first `frames` frames, `seed`) into `dir` unless it is there.
+pub fn twin(dir: &Path, frames: u32, seed: u64, quiet: bool) -> anyhow::Result<PathBuf> {
+    let manifest = dir.join("sequence.toml");
+    let report = render(&SynthArgs::s2l2_twin(dir.to_path_buf(), frames, seed), !quiet)?;
+    if !quiet {
+        print_report(&report);
+    }
+    Ok(manifest)
+}
+
+/// Runs `pipeline` (a file, or the built-in multi-view one written to `out`) over `sequence`.
+pub fn run_pipeline(
+    pipeline: Option<&Path>,
+    sequence: &Path,
+    out: &Path,
+    quiet: bool,
+) -> anyhow::Result<crate::launcher::RunSummary> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let pipeline = match pipeline {
+        Some(p) => p.to_path_buf(),
+        None => {
+            let p = out.join("pipeline.toml");
+            std::fs::write(&p, MULTIVIEW_PIPELINE).with_context(|| format!("writing {}", p.display()))?;
+            p
+        }
+    };
+    crate::launcher::run(&crate::launcher::RunOptions {
+        pipeline,
+        out: out.to_path_buf(),
+        fps: None,
+        sequence: Some(sequence.to_path_buf()),
+        prefix: None,
+        json: quiet,
+        hold_cpu_awake: false,
+    })
+}
+
+pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
+    check_stage_binaries()?;
+    let twin_dir = args.out.join("twin");
+    let run_dir = args.out.join("run");
+    if !args.json {
+        eprintln!(
+            "rendering the first {} frames of the PETS 2009 S2.L2 twin (views 1-3) into {}",
+            args.frames,
+            twin_dir.display()
+        );
+    }
+    let manifest_path = twin(&twin_dir, args.frames, args.seed, args.json)?;
+    if !args.json {
+        eprintln!(
+            "running the multi-view pipeline (detector, frame-tracker, crowd-sim, fuser) into {}",
+            run_dir.display()
+        );
+    }
+    let summary = run_pipeline(args.pipeline.as_deref(), &manifest_path, &run_dir, args.json)?;
+    let metrics = ground_scores(&twin_dir.join("ground_truth.csv"), &run_dir.join("tracks.csv"))?;
+    let pictures = if args.no_pictures {
+        None
+    } else {
+        let dir = args.out.join("pictures");
+        draw_pictures(&manifest_path, &run_dir, &dir, args.json)?;
+        Some(dir)
+    };
+    let ground = GroundScores::of(&metrics);
+    let demo = DemoSummary {
+        twin: twin_dir,
+        run: run_dir,
+        frames: args.frames,
+        frames_per_s: summary.latency.frames_per_s,
+        frames_dropped: summary.latency.frames_dropped,
+        ground,
+        pictures,
+    };
+    std::fs::write(args.out.join("demo.json"), serde_json::to_string_pretty(&demo)?)
+        .with_context(|| format!("writing {}", args.out.join("demo.json").display()))?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&demo)?);
+        return Ok(());
+    }
+    let g = &demo.ground;
+    println!(
+        "{} frames x {} views in {:.1} s ({:.1} frames/s), {} inputs dropped",
+        summary.frames,
+        summary.views.len(),
+        summary.latency.wall_s,
+        summary.latency.frames_per_s,
+        summary.latency.frames_dropped
+    );
+    println!("ground plane, matched within 1 m, against the twin's truth:");
+    println!(
+        "{}",
+        two_columns(&[
+            ("MOTA", percent(g.mota)),
+            ("IDF1", percent(g.idf1)),
+            ("mean distance of matches", format!("{:.3} m", g.motp_m)),
+            (
+                "precision / recall",
+                format!("{} / {}", percent(g.precision), percent(g.recall))
+            ),
+            ("identity switches", g.identity_switches.to_string()),
+            (
+                "false positives / misses",
+                format!("{} / {}", g.false_positives, g.misses)
+            ),
+        ])
+    );
+    if let Some(dir) = &demo.pictures {
+        println!(
+            "pictures: {} (overview), {} (ground plane), {}/<view>/<frame>.png",
+            dir.join("overview.png").display(),
+            dir.join("birdseye.png").display(),
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+/// Every view's frames with the fused tracks, the bird's-eye plot and the overview.
+pub fn draw_pictures(manifest_path: &Path, run_dir: &Path, out: &Path, quiet: bool) -> anyhow::Result<()> {
+    let manifest = SequenceManifest::load(manifest_path)?;
+    let middle = manifest.first_frame + (manifest.last_frame - manifest.first_frame) / 2;
+    let mut middles = Vec::new();
+    let mut cameras = Vec::new();
+    for view in &manifest.views {
+        let fused = run_dir.join("views").join(&view.name).join("fused.txt");
+        let boxes = if fused.exists() {
+            read_tracks(&fused)
+                .with_context(|| format!("reading {}", fused.display()))?
+                .0
+        } else {
+            TrackTable::default()
+        };
+        let written = draw_view_frames(
+            &FrameOverlay {
+                view,
+                boxes: &boxes,
+                first_frame: manifest.first_frame,
+                last_frame: manifest.last_frame,
+                trail: 20,
+            },
+            &out.join(&view.name),
+        )?;
+        if let Some(p) = written.get((middle - manifest.first_frame) as usize) {
+            middles.push(p.clone());
+        }
+        let cam =
+            TsaiCamera::from_xml_file(&view.calibration).with_context(|| format!("calibration of {}", view.name))?;
+        let c = cam.centre();
+        cameras.push((view.name.clone(), GroundPoint::new(c.x / 1000.0, c.y / 1000.0)));
+        if !quiet {
+            eprintln!("pictures: {} frames of {} drawn", written.len(), view.name);
+        }
+    }
+    let (tracks, _) = read_tracks(run_dir.join("tracks.csv")).context("the run's tracks")?;
+    let truth = match &manifest.ground_truth {
+        Some(p) => Some(read_tracks(p).with_context(|| format!("reading {}", p.display()))?.0),
+        None => None,
+    };
+    let birdseye = out.join("birdseye.png");
+    draw_birdseye(
+        &BirdseyeInput {
+            tracks: &tracks,
+            truth: truth.as_ref(),
+            cameras: &cameras,
+            title: format!(
+                "{}: fused tracks on the ground, frames {}-{}",
+                manifest.name, manifest.first_frame, manifest.last_frame
+            ),
+        },
+        &birdseye,
+        (1152, 900),
+    )?;
+    draw_overview(&middles, &birdseye, &out.join("overview.png"))?;
+    Ok(())
+}
