@@ -130,3 +130,131 @@ fn the_whole_method_tracks_a_three_view_twin_and_the_simulator_changes_the_track
     let fuser: Value = serde_json::from_str(&std::fs::read_to_string(vision.join("fuser.json")).unwrap()).unwrap();
     assert_eq!(fuser["frames_with_samples"], 0, "{fuser}");
 }
+
+#[test]
+fn a_view_that_sees_nobody_neither_stalls_nor_breaks_the_loop() {
+    // View 3's frames are a blank wall: its detector finds nobody, its tracker publishes empty
+    // particle sets every frame, and the fuser, the simulator and the other trackers go on.
+    let dir = tempfile::tempdir().unwrap();
+    let twin_dir = dir.path().join("twin");
+    twin(&twin_dir, 12);
+    let blank = image::RgbImage::from_pixel(768, 576, image::Rgb([128, 128, 128]));
+    for f in 1..=12 {
+        blank.save(twin_dir.join(format!("View_003/img/{f:06}.jpg"))).unwrap();
+    }
+    let out = dir.path().join("out");
+    let summary = run(
+        &pipeline("multiview.toml"),
+        &twin_dir,
+        &out,
+        &unique_prefix("blank_view"),
+    );
+    assert_eq!(summary["latency"]["frames_dropped"], 0, "{summary}");
+    let latency = read_latency(&out);
+    assert_eq!(latency_entry(&latency, "stages", "stage", "fuser")["frames"], 12);
+    let v3 = std::fs::read_to_string(out.join("logs/tracker-View_003.log")).unwrap_or_default();
+    assert!(!v3.contains("error"), "{v3}");
+    let links = std::fs::read_to_string(out.join("links.csv")).unwrap();
+    assert!(links.contains("View_001"), "the other views still track: {links}");
+    assert!(!links.contains("View_003"), "nobody to link in the blank view");
+}
+
+#[test]
+fn the_demo_tracks_a_twin_it_renders_scores_it_and_draws_pictures() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("demo");
+    let prefix = unique_prefix("demo");
+    let o = crowdtrack(&[
+        "demo",
+        "--frames",
+        "12",
+        "--out",
+        out.to_str().unwrap(),
+        "--prefix",
+        &prefix,
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(leftovers(&prefix), Vec::<PathBuf>::new());
+    let demo: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(demo["frames_dropped"], 0, "{demo}");
+    let mota = demo["ground"]["mota"].as_f64().unwrap();
+    assert!(mota.is_finite() && mota > -1.0 && mota < 1.0, "{demo}");
+    for view in VIEWS {
+        let pictures: Vec<_> = std::fs::read_dir(out.join("pictures").join(view))
+            .unwrap()
+            .flatten()
+            .collect();
+        assert_eq!(pictures.len(), 12, "{view}");
+    }
+    // Boxes were drawn where the fuser put them: the drawn frame differs from the rendered one.
+    let fused = std::fs::read_to_string(out.join("run/views/View_001/fused.txt")).unwrap();
+    let frame: u32 = fused
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let drawn = image::open(out.join(format!("pictures/View_001/{frame:06}.png")))
+        .unwrap()
+        .to_rgb8();
+    let plain = image::open(out.join(format!("twin/View_001/img/{frame:06}.jpg")))
+        .unwrap()
+        .to_rgb8();
+    let changed = drawn.pixels().zip(plain.pixels()).filter(|(a, b)| a != b).count();
+    assert!(changed > 500, "{changed} pixels drawn");
+    let overview = image::open(out.join("pictures/overview.png")).unwrap();
+    assert!(
+        overview.width() >= 1152 && overview.height() > 900,
+        "{}x{}",
+        overview.width(),
+        overview.height()
+    );
+    assert!(out.join("pictures/birdseye.png").exists());
+}
+
+#[test]
+fn the_ablation_runs_every_variant_and_the_papers_protocol_on_one_detection() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ablation");
+    let prefix = unique_prefix("ablation");
+    let o = crowdtrack(&[
+        "ablation",
+        "--seeds",
+        "1",
+        "--frames",
+        "10",
+        "--variants",
+        "orca,none",
+        "--out",
+        out.to_str().unwrap(),
+        "--prefix",
+        &prefix,
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for k in 0..4 {
+        assert_eq!(leftovers(&format!("{prefix}_{k}")), Vec::<PathBuf>::new());
+    }
+    let results: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let runs = results["runs"].as_array().unwrap();
+    let names: Vec<String> = runs
+        .iter()
+        .map(|r| format!("{}-{}", r["protocol"].as_str().unwrap(), r["variant"].as_str().unwrap()))
+        .collect();
+    assert_eq!(names, ["automatic-orca", "automatic-none", "paper-orca", "paper-none"]);
+    for r in runs.iter().filter(|r| r["protocol"] == "paper") {
+        assert_eq!(r["paper"]["feet_area"].as_array().unwrap().len(), 3, "{r}");
+        let motp = r["paper"]["motp"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&motp), "{r}");
+    }
+    // The detector ran once: every later run read its detections from the cache.
+    let log = std::fs::read_to_string(out.join("seed-1/none/logs/detector-View_001.log")).unwrap();
+    assert!(log.contains("10 of 10 frames' detections from the cache"), "{log}");
+    let first = std::fs::read_to_string(out.join("seed-1/orca/logs/detector-View_001.log")).unwrap();
+    assert!(first.contains("0 of 10 frames' detections from the cache"), "{first}");
+    assert!(out.join("ablation.png").exists() && out.join("results.json").exists());
+}

@@ -70,6 +70,9 @@ pub struct TrackerConfig {
     /// Termination: a target with no associated detection for this many frames stops (the
     /// paper: "no associated detection results for a while").
     pub max_missed: u32,
+    /// ... or this many while the fuser feeds its position back every frame (the person is
+    /// occluded here but other views see it: Sec. III.C's feedback carries it through).
+    pub max_missed_fed_back: u32,
     /// Targets are reported while they have missed at most this many frames (1 chosen on
     /// S2.L1: longer coasting in the image adds more false positives than it recovers).
     pub report_missed: u32,
@@ -120,6 +123,7 @@ impl Default for TrackerConfig {
             init_frames: 4,
             init_iou: 0.4,
             max_missed: 10,
+            max_missed_fed_back: 50,
             report_missed: 1,
             duplicate_iou: 0.6,
             duplicate_frames: 3,

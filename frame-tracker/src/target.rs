@@ -23,6 +23,9 @@ pub struct Target {
     pub tracked: u32,
     /// Frames since the last associated detection.
     pub missed: u32,
+    /// Whether the fuser fed back a position for it since its last step (another view still
+    /// sees the person).
+    pub fed_back: bool,
     /// Consecutive frames spent overlapping an older target.
     pub overlapping: u32,
     /// Frame the target started.
@@ -65,6 +68,7 @@ impl Target {
             },
             tracked: 1,
             missed: 0,
+            fed_back: false,
             overlapping: 0,
             born: frame,
             classifier: None,

@@ -185,6 +185,7 @@ impl FrameTracker {
         };
         let sigma = sigma_share * t.height;
         t.reweigh(|p| gauss((p.x - foot[0]).hypot(p.y - foot[1]), sigma));
+        t.fed_back = true;
         true
     }
 
@@ -333,8 +334,17 @@ impl FrameTracker {
             let margin = t.height;
             let inside =
                 t.estimate.x > -margin && t.estimate.x < w + margin && t.estimate.y > 0.0 && t.estimate.y < h + margin;
-            t.missed <= c.max_missed && t.overlapping < c.duplicate_frames && inside
+            // A target the fuser keeps placing (other views see the person) waits longer.
+            let patience = if t.fed_back {
+                c.max_missed_fed_back
+            } else {
+                c.max_missed
+            };
+            t.missed <= patience && t.overlapping < c.duplicate_frames && inside
         });
+        for t in &mut self.targets {
+            t.fed_back = false;
+        }
         stats.stopped = before - self.targets.len();
         // Initialisation from detection chains of unassociated detections.
         if !c.auto_init {
@@ -497,6 +507,27 @@ mod tests {
         tr.step(2, &[], None, None);
         assert!(mean_x(&tr) - before > 1.0, "{} vs {before}", mean_x(&tr));
         assert!(!tr.feedback(8, [0.0, 0.0]));
+    }
+
+    #[test]
+    fn feedback_keeps_an_undetected_target_alive_longer() {
+        let c = TrackerConfig::default();
+        let (short, long) = (c.max_missed, c.max_missed_fed_back);
+        let survives = |fed: bool, frames: u32| {
+            let mut tr = FrameTracker::new(TrackerConfig::default(), 768, 576);
+            tr.add_target(3, 1, &person(300.0, 300.0));
+            tr.step(1, &[person(300.0, 300.0)], None, None);
+            for f in 2..2 + frames {
+                if fed {
+                    assert!(tr.feedback(3, [300.0, 300.0]));
+                }
+                tr.step(f, &[], None, None);
+            }
+            !tr.targets().is_empty()
+        };
+        assert!(!survives(false, short + 1), "stopped after {short} missed frames");
+        assert!(survives(true, short + 5), "fed back, it waits");
+        assert!(!survives(true, long + 1), "but not forever");
     }
 
     #[test]

@@ -111,6 +111,9 @@ pub struct FuserConfig {
     pub person_height_m: f64,
     /// ... and this wide for their height (PETS 2009 S2.L2 annotations: about 0.4).
     pub box_aspect: f64,
+    /// The ground tracked, `[x0, y0, x1, y1]` metres (the stage takes the sequence manifest's
+    /// `area` when this is unset): pedestrians start and are reported only inside it.
+    pub area: Option<[f64; 4]>,
     /// Seed of every random draw (Eq. 10's pairs).
     pub seed: u64,
 }
@@ -131,7 +134,7 @@ impl Default for FuserConfig {
             support_missed: 1,
             keep_gate_m: 1.5,
             break_frames: 2,
-            birth_frames: 2,
+            birth_frames: 3,
             birth_clearance_m: 0.5,
             crowd_radius_m: 1.0,
             merge_gate_m: 0.6,
@@ -145,12 +148,19 @@ impl Default for FuserConfig {
             velocity_smoothing: 0.5,
             person_height_m: 1.75,
             box_aspect: 0.4,
+            area: None,
             seed: 1,
         }
     }
 }
 
 impl FuserConfig {
+    /// Whether ground point `p` lies in the tracked area (everywhere without one).
+    pub fn in_area(&self, p: &crowdtrack_shared::geometry::GroundPoint) -> bool {
+        self.area
+            .is_none_or(|[x0, y0, x1, y1]| p.x >= x0 && p.x <= x1 && p.y >= y0 && p.y <= y1)
+    }
+
     /// Reads a TOML file of overrides (`source_name` names it in errors) and checks it.
     pub fn from_toml(text: &str, source_name: &str) -> Result<FuserConfig, ConfigError> {
         let config: FuserConfig = toml::from_str(text).map_err(|e| ConfigError::Syntax {
@@ -278,6 +288,14 @@ impl FuserConfig {
             self.person_height_m,
             "must be 0.5 to 3 metres",
         )?;
+        if let Some([x0, y0, x1, y1]) = self.area {
+            check(
+                [x0, y0, x1, y1].iter().all(|v| v.is_finite()) && x0 < x1 && y0 < y1,
+                "area",
+                format!("[{x0}, {y0}, {x1}, {y1}]"),
+                "must be [x0, y0, x1, y1] with x0 < x1 and y0 < y1",
+            )?;
+        }
         check(
             self.box_aspect.is_finite() && (0.05..=2.0).contains(&self.box_aspect),
             "box_aspect",

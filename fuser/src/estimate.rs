@@ -26,6 +26,8 @@ pub struct Estimate {
     pub mean_w0: f64,
     /// Mean simulation term sim(g) over the candidates (0 without samples).
     pub mean_sim: f64,
+    /// How far the simulator's term moved G: the distance to the estimate with delta = 0.
+    pub sim_shift_m: f64,
 }
 
 /// Eq. 12 (w' = w0 + delta sim(g)) for every candidate and Eq. 13 (G = sum w' g / Z). With no
@@ -36,6 +38,7 @@ pub fn fuse(points: &[WeightedPoint], samples: Option<Samples>, delta: f64, sigm
     }
     let samples = samples.filter(|s| !s.is_empty() && delta > 0.0);
     let (mut z, mut gx, mut gy, mut w0_sum, mut sim_sum) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let (mut vx, mut vy) = (0.0, 0.0);
     for p in points {
         let s = samples.map_or(0.0, |q| sim((p.x, p.y), q, sigma_sim));
         let w = p.w0 + delta * s;
@@ -44,6 +47,8 @@ pub fn fuse(points: &[WeightedPoint], samples: Option<Samples>, delta: f64, sigm
         gy += w * p.y;
         w0_sum += p.w0;
         sim_sum += s;
+        vx += p.w0 * p.x;
+        vy += p.w0 * p.y;
     }
     let n = points.len() as f64;
     let position = if z > 0.0 && z.is_finite() {
@@ -54,11 +59,17 @@ pub fn fuse(points: &[WeightedPoint], samples: Option<Samples>, delta: f64, sigm
             points.iter().map(|p| p.y).sum::<f64>() / n,
         )
     };
+    let vision = if w0_sum > 0.0 && w0_sum.is_finite() && samples.is_some() {
+        GroundPoint::new(vx / w0_sum, vy / w0_sum)
+    } else {
+        position
+    };
     Some(Estimate {
         position,
         candidates: points.len(),
         mean_w0: w0_sum / n,
         mean_sim: sim_sum / n,
+        sim_shift_m: position.distance(&vision),
     })
 }
 

@@ -65,6 +65,8 @@ pub struct FrameStats {
     /// Pedestrians not reported because views that should see them do not (see
     /// [`FuserConfig::ghost_check`]).
     pub ghosts: u64,
+    /// Pedestrians not reported because they stood outside the tracked area.
+    pub outside_area: u64,
     pub births: u64,
     pub ends: u64,
     /// Pairs of pedestrians found to be one person (seen by different views) and merged.
@@ -74,6 +76,17 @@ pub struct FrameStats {
     /// Links broken because a track drifted from its pedestrian.
     pub link_breaks: u64,
     pub pairs: PairCounts,
+    /// What the simulator's term did (Eq. 12): over pedestrians placed with samples, the summed
+    /// distance it moved G, ...
+    pub sim_shift_sum_m: f64,
+    /// ... how many such placements there were, ...
+    pub sim_placements: u64,
+    /// ... how many it moved by more than 0.1 m, ...
+    pub sim_shifts_over_10cm: u64,
+    /// ... and the same for placements where the views were unsure (mean w0 below 0.05:
+    /// a view without a detection).
+    pub weak_vision_placements: u64,
+    pub weak_vision_shift_sum_m: f64,
 }
 
 impl FrameStats {
@@ -85,12 +98,18 @@ impl FrameStats {
         self.parallel_fallback += o.parallel_fallback;
         self.coasting += o.coasting;
         self.ghosts += o.ghosts;
+        self.outside_area += o.outside_area;
         self.births += o.births;
         self.ends += o.ends;
         self.merges += o.merges;
         self.relinks += o.relinks;
         self.link_breaks += o.link_breaks;
         self.pairs.add(&o.pairs);
+        self.sim_shift_sum_m += o.sim_shift_sum_m;
+        self.sim_placements += o.sim_placements;
+        self.sim_shifts_over_10cm += o.sim_shifts_over_10cm;
+        self.weak_vision_placements += o.weak_vision_placements;
+        self.weak_vision_shift_sum_m += o.weak_vision_shift_sum_m;
     }
 }
 
@@ -541,10 +560,11 @@ impl Fuser {
                 l.previous = Some(id);
                 l.far = 0;
                 l.unlinked = 0;
+                let track_id = l.track_id;
                 self.linked_in_view[k] = true;
                 self.out
                     .events
-                    .push(IdentityEvent::new(EventKind::Link, id, Some(v), Some(l.track_id)));
+                    .push(IdentityEvent::new(EventKind::Link, id, Some(v), Some(track_id)));
             }
         }
     }
@@ -605,15 +625,38 @@ impl Fuser {
             };
         }
         if self.points.is_empty() {
+            // Several views' feet: each weighs by how precisely its foot pixel places the person
+            // in depth (a far view's pixel spans metres), relative to the most precise view.
+            let sharpest = self
+                .group
+                .iter()
+                .map(|&o| self.observations[o].along_m.max(0.05))
+                .fold(f64::INFINITY, f64::min);
             for &o in &self.group {
                 let ob = self.observations[o];
                 let particles = &views[ob.view].particles[ob.start..ob.start + ob.len];
+                let first = self.points.len();
                 feet_on_ground(&self.views[ob.view], particles, &mut self.points);
+                let precision = (sharpest / ob.along_m.max(0.05)).powi(2);
+                for p in &mut self.points[first..] {
+                    p.w0 *= precision;
+                }
             }
         }
         let Some(estimate) = fuse(&self.points, self.samples.of(id), c.delta, c.sigma_sim_m) else {
             return false;
         };
+        if estimate.mean_sim > 0.0 {
+            stats.sim_placements += 1;
+            stats.sim_shift_sum_m += estimate.sim_shift_m;
+            if estimate.sim_shift_m > 0.1 {
+                stats.sim_shifts_over_10cm += 1;
+            }
+            if estimate.mean_w0 < 0.05 {
+                stats.weak_vision_placements += 1;
+                stats.weak_vision_shift_sum_m += estimate.sim_shift_m;
+            }
+        }
         self.update(frame, k, &estimate);
         self.placed[k] = Some(placement);
         true
@@ -660,7 +703,7 @@ impl Fuser {
                 let Some(foot) = self.observations[o].foot else {
                     continue;
                 };
-                if l.unlinked < self.config.birth_frames.max(1) {
+                if l.unlinked < self.config.birth_frames.max(1) || !self.config.in_area(&foot) {
                     continue;
                 }
                 let ob = self.observations[o];
@@ -997,6 +1040,10 @@ impl Fuser {
             }
             if p.ghost >= self.config.ghost_threshold {
                 stats.ghosts += 1;
+                continue;
+            }
+            if !self.config.in_area(&p.position) {
+                stats.outside_area += 1;
                 continue;
             }
             match self.placed[k] {

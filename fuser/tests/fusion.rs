@@ -445,3 +445,31 @@ fn the_same_inputs_give_the_same_tracks() {
     assert!(a.len() > 100);
     assert_eq!(a, run());
 }
+
+#[test]
+fn nobody_is_started_or_reported_outside_the_tracked_area() {
+    let cams = cameras(3);
+    let views: Vec<ViewGeometry> = cams.iter().cloned().map(ViewGeometry::new).collect();
+    // Only the part of the ground with x < 0 is tracked.
+    let mut f = Fuser::new(
+        FuserConfig {
+            area: Some([-10.0, -10.0, 0.0, 10.0]),
+            ..FuserConfig::default()
+        },
+        cams,
+    );
+    let mut reported = std::collections::BTreeSet::new();
+    for frame in 1..=10 {
+        let people = walkers(1);
+        let particles = scene(&views, &people, 2.0, frame as u64, false);
+        let out = f.step(frame, &inputs(&particles, 50), FrameSamples::NONE);
+        for t in &out.tracks {
+            assert!(t.x <= 0.0, "frame {frame}: pedestrian {} at x = {}", t.id, t.x);
+            reported.insert(t.id);
+        }
+    }
+    let inside = walkers(1).iter().filter(|(_, g)| g.x <= 0.0).count();
+    assert_eq!(reported.len(), inside);
+    assert!(inside > 0 && inside < 10);
+    assert_eq!(f.pedestrians().len(), inside, "the others were never started");
+}

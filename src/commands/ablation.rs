@@ -26,7 +26,8 @@ Examples:
 Per seed s, DIR/seed-s/twin/ holds the twin, DIR/seed-s/<run>/ each run (tracks.csv, per-view
 fused boxes, latency.json, logs), DIR/seed-s/detector-cache/ the detections every run of that
 twin shares (the detector runs once per seed). DIR/results.json has every score, DIR/ablation.png
-the chart. Runs already complete in DIR are reused: delete DIR to start afresh.";
+the chart. A twin already rendered in DIR and the detection cache are reused (the cache is keyed
+by the frames' pixels and the detector's settings); every pipeline runs again.";
 
 /// The paper's figures (Jin & Bhanu, Tables I and II).
 const PAPER_FEET_WITH: [f64; 3] = [0.869, 0.871, 0.823];
@@ -88,6 +89,9 @@ pub struct AblationArgs {
     /// Output folder.
     #[arg(long, value_name = "DIR", default_value = "runs/ablation")]
     pub out: PathBuf,
+    /// Service prefix of the runs, each suffixed with its number (default: unique per run).
+    #[arg(long)]
+    pub prefix: Option<String>,
     /// Print the results as JSON.
     #[arg(long)]
     pub json: bool,
@@ -187,23 +191,13 @@ fn pipeline_text(variant: Variant, cache: &Path, paper: bool) -> anyhow::Result<
     Ok(text)
 }
 
-/// Runs one pipeline unless `dir` holds a finished run of it; returns the run's numbers.
-fn run_once(text: &str, sequence: &Path, dir: &Path) -> anyhow::Result<(f64, u64)> {
+/// Runs one pipeline into `dir`; returns its frames per second and inputs dropped.
+fn run_once(text: &str, sequence: &Path, dir: &Path, prefix: Option<String>) -> anyhow::Result<(f64, u64)> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let pipeline = dir.join("pipeline.toml");
-    let done = dir.join("run.json");
-    let reusable = std::fs::read_to_string(&pipeline).is_ok_and(|t| t == text) && done.exists();
-    if !reusable {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        std::fs::write(&pipeline, text).with_context(|| format!("writing {}", pipeline.display()))?;
-        let _ = std::fs::remove_file(&done);
-        run_pipeline(Some(&pipeline), sequence, dir, true)?;
-    }
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&done)?)
-        .with_context(|| format!("reading {}", done.display()))?;
-    Ok((
-        summary["latency"]["frames_per_s"].as_f64().unwrap_or(f64::NAN),
-        summary["latency"]["frames_dropped"].as_u64().unwrap_or(0),
-    ))
+    std::fs::write(&pipeline, text).with_context(|| format!("writing {}", pipeline.display()))?;
+    let summary = run_pipeline(Some(&pipeline), sequence, dir, prefix, true)?;
+    Ok((summary.latency.frames_per_s, summary.latency.frames_dropped))
 }
 
 /// Eq. 15 MOTA/MOTP and Eq. 14 per view of a paper-protocol run.
@@ -282,7 +276,8 @@ pub fn run(args: &AblationArgs) -> anyhow::Result<()> {
             let name = format!("{}{}", if paper { "paper-" } else { "" }, variant.name());
             bar.set_message(format!("seed {seed}: {name}"));
             let dir = seed_dir.join(&name);
-            let (fps, dropped) = run_once(&pipeline_text(variant, &cache, paper)?, &manifest_path, &dir)
+            let prefix = args.prefix.as_ref().map(|p| format!("{p}_{}", runs.len()));
+            let (fps, dropped) = run_once(&pipeline_text(variant, &cache, paper)?, &manifest_path, &dir, prefix)
                 .with_context(|| format!("seed {seed}, run {name}"))?;
             let tracks = dir.join("tracks.csv");
             let ground = GroundScores::of(&ground_scores(&twin_dir.join("ground_truth.csv"), &tracks)?);

@@ -51,6 +51,9 @@ pub struct DemoArgs {
     /// Skip drawing the pictures.
     #[arg(long)]
     pub no_pictures: bool,
+    /// Service prefix of the run (default: unique per run).
+    #[arg(long)]
+    pub prefix: Option<String>,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -139,6 +142,7 @@ pub fn run_pipeline(
     pipeline: Option<&Path>,
     sequence: &Path,
     out: &Path,
+    prefix: Option<String>,
     quiet: bool,
 ) -> anyhow::Result<crate::launcher::RunSummary> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
@@ -155,7 +159,7 @@ pub fn run_pipeline(
         out: out.to_path_buf(),
         fps: None,
         sequence: Some(sequence.to_path_buf()),
-        prefix: None,
+        prefix,
         json: quiet,
         hold_cpu_awake: false,
     })
@@ -179,7 +183,13 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             run_dir.display()
         );
     }
-    let summary = run_pipeline(args.pipeline.as_deref(), &manifest_path, &run_dir, args.json)?;
+    let summary = run_pipeline(
+        args.pipeline.as_deref(),
+        &manifest_path,
+        &run_dir,
+        args.prefix.clone(),
+        args.json,
+    )?;
     let metrics = ground_scores(&twin_dir.join("ground_truth.csv"), &run_dir.join("tracks.csv"))?;
     let pictures = if args.no_pictures {
         None

@@ -208,6 +208,9 @@ fn view_names(cameras: &[TsaiCamera]) -> Vec<String> {
     names
 }
 
+/// How far the manifest's `area` reaches beyond the area people walk in, metres.
+pub const AREA_MARGIN_M: f64 = 1.0;
+
 fn manifest_text(spec: &SequenceSpec, names: &[String]) -> String {
     let mut s = String::new();
     for line in &spec.provenance {
@@ -218,6 +221,15 @@ fn manifest_text(spec: &SequenceSpec, names: &[String]) -> String {
         toml_string(&spec.name),
         spec.trajectories.fps,
         spec.trajectories.frames
+    ));
+    // The ground people walk on, with a margin of a metre: the region tracked and annotated.
+    let a = &spec.area;
+    s.push_str(&format!(
+        "area = [{:.2}, {:.2}, {:.2}, {:.2}]\n",
+        a.x0 - AREA_MARGIN_M,
+        a.y0 - AREA_MARGIN_M,
+        a.x1 + AREA_MARGIN_M,
+        a.y1 + AREA_MARGIN_M
     ));
     for n in names {
         s.push_str(&format!(

@@ -29,6 +29,9 @@ pub struct ConfigArgs {
     /// Seed of every random draw.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Track everywhere the views see, ignoring the sequence manifest's `area`.
+    #[arg(long)]
+    pub everywhere: bool,
 }
 
 impl ConfigArgs {

@@ -48,6 +48,8 @@ pub struct StageCli {
 #[derive(serde::Serialize)]
 struct Summary<'a> {
     views: &'a [String],
+    /// The tracked area, `[x0, y0, x1, y1]` metres, if any.
+    area: Option<[f64; 4]>,
     delta: f64,
     sigma_sim_m: f64,
     correspondence: fuser::Correspondence,
@@ -63,9 +65,14 @@ struct Pending {
 }
 
 pub fn run(args: &StageCli) -> anyhow::Result<()> {
-    let config = args.config.config()?;
+    let mut config = args.config.config()?;
     let rt = StageRuntime::connect(&args.stage)?;
     let manifest = SequenceManifest::load(args.stage.manifest.as_ref().context("--manifest is required")?)?;
+    if args.config.everywhere {
+        config.area = None;
+    } else if config.area.is_none() {
+        config.area = manifest.area;
+    }
     let names = &args.stage.views;
     anyhow::ensure!(!names.is_empty(), "--views names no view");
     let cameras = names
@@ -79,7 +86,7 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let nviews = cameras.len();
-    let (delta, sigma, correspondence) = (config.delta, config.sigma_sim_m, config.correspondence);
+    let (delta, sigma, correspondence, area) = (config.delta, config.sigma_sim_m, config.correspondence, config.area);
     let mut fuser = Fuser::new(config, cameras);
     let mut files = match &args.out {
         Some(dir) => Some(
@@ -306,6 +313,7 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
     if let Some(dir) = &args.out {
         let summary = Summary {
             views: names,
+            area,
             delta,
             sigma_sim_m: sigma,
             correspondence,

@@ -8,6 +8,7 @@
 //! last_frame = 795
 //! pedestrian_radius_m = 0.5  # optional, default 0.5
 //! ground_truth = "ground_truth.csv"   # optional: frame,id,x,y (metres) or MOT15 CSV with metres
+//! area = [-18.0, -16.0, 17.0, 21.0]   # optional: the ground tracked, [x0, y0, x1, y1] metres
 //!
 //! [[views]]
 //! name = "View_001"
@@ -65,6 +66,11 @@ pub struct SequenceManifest {
     /// metres in its world columns.
     #[serde(default)]
     pub ground_truth: Option<PathBuf>,
+    /// The part of the ground that is tracked (and annotated), `[x0, y0, x1, y1]` in metres: a
+    /// region of interest, as multi-camera benchmarks define one. The fuser starts and reports
+    /// pedestrians only inside it.
+    #[serde(default)]
+    pub area: Option<[f64; 4]>,
     pub views: Vec<ViewSpec>,
 }
 
@@ -143,6 +149,14 @@ impl SequenceManifest {
             return Err(invalid(
                 "pedestrian_radius_m",
                 format!("{} is not a positive radius", self.pedestrian_radius_m),
+            ));
+        }
+        if let Some([x0, y0, x1, y1]) = self.area
+            && !([x0, y0, x1, y1].iter().all(|v| v.is_finite()) && x0 < x1 && y0 < y1)
+        {
+            return Err(invalid(
+                "area",
+                format!("[{x0}, {y0}, {x1}, {y1}] is not [x0, y0, x1, y1] with x0 < x1 and y0 < y1"),
             ));
         }
         if self.views.is_empty() {
@@ -309,5 +323,18 @@ annotations = "View_001/gt.txt"
             e(&dup),
             "/seq/sequence.toml: views[1].name: `View_001` is empty or not unique"
         );
+        let inverted = MANIFEST.replace("fps = 7.0", "fps = 7.0\narea = [5.0, 0.0, -5.0, 10.0]");
+        assert!(
+            e(&inverted).contains("area: [5, 0, -5, 10] is not [x0, y0, x1, y1]"),
+            "{}",
+            e(&inverted)
+        );
+    }
+
+    #[test]
+    fn an_area_is_read_when_given() {
+        assert_eq!(parse(MANIFEST).unwrap().area, None);
+        let with = MANIFEST.replace("fps = 7.0", "fps = 7.0\narea = [-5.0, -2.5, 5.0, 12.0]");
+        assert_eq!(parse(&with).unwrap().area, Some([-5.0, -2.5, 5.0, 12.0]));
     }
 }
