@@ -1,41 +1,12 @@
 //! One frame of the fuser: 3 views x 40 pedestrians x 100 particles with 200 samples each (the
 //! issue's budget: well under 5 ms on one core), with and without the simulator's term.
 use criterion::{Criterion, criterion_group, criterion_main};
-use crowdtrack_shared::geometry::GroundPoint;
 use crowdtrack_shared::messages::{GroundSample, Particle};
-use fuser::synthetic::{Cloud, cameras, crowd, person_particles, rng, samples_around};
+use fuser::synthetic::{cameras, crowd_frame, rng};
 use fuser::{FrameSamples, Fuser, FuserConfig, ViewParticles};
 
 fn scene(frame: u32, fuser: &Fuser, particles: &mut [Vec<Particle>], samples: &mut Vec<GroundSample>) {
-    let mut r = rng(frame as u64);
-    for (v, out) in particles.iter_mut().enumerate() {
-        out.clear();
-        for (i, g) in crowd(40, frame).iter().enumerate() {
-            person_particles(
-                &fuser.views()[v],
-                i as u32 + 1,
-                g,
-                Cloud {
-                    count: 100,
-                    spread_px: 3.0,
-                    weight: 0.6,
-                },
-                &mut r,
-                out,
-            );
-        }
-    }
-    samples.clear();
-    for t in &fuser.last_output().tracks {
-        samples_around(
-            t.id,
-            &GroundPoint::new(t.x + t.vx, t.y + t.vy),
-            200,
-            0.15,
-            &mut r,
-            samples,
-        );
-    }
+    crowd_frame(fuser, 40, 100, frame, &mut rng(frame as u64), particles, samples);
 }
 
 fn bench(c: &mut Criterion) {

@@ -91,6 +91,10 @@ pub struct FuserConfig {
     /// A pedestrian no view supports for more than this many frames ends; until then a track
     /// reappearing near its predicted position rejoins it with its id.
     pub end_frames: u32,
+    /// An ended pedestrian is remembered this many frames: a track starting where it could
+    /// have walked to (the lost gate keeps growing, up to `return_gate_m`) gets its id back.
+    pub return_frames: u32,
+    pub return_gate_m: f64,
     /// Unsupported pedestrians are still reported (at their predicted position) for this many
     /// frames.
     pub report_unsupported: u32,
@@ -140,6 +144,8 @@ impl Default for FuserConfig {
             merge_gate_m: 0.6,
             merge_frames: 2,
             end_frames: 10,
+            return_frames: 40,
+            return_gate_m: 3.0,
             report_unsupported: 0,
             ghost_check: true,
             ghost_cover: 0.4,
@@ -235,6 +241,12 @@ impl FuserConfig {
             "must be in [0, 100] metres",
         )?;
         check(
+            metres(self.return_gate_m),
+            "return_gate_m",
+            self.return_gate_m,
+            "must be in (0, 100] metres",
+        )?;
+        check(
             self.crowd_radius_m.is_finite() && (0.0..=100.0).contains(&self.crowd_radius_m),
             "crowd_radius_m",
             self.crowd_radius_m,
@@ -248,6 +260,7 @@ impl FuserConfig {
         )?;
         for (field, v) in [
             ("merge_frames", self.merge_frames),
+            ("return_frames", self.return_frames),
             ("support_missed", self.support_missed),
             ("break_frames", self.break_frames),
             ("birth_frames", self.birth_frames),

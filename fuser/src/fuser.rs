@@ -68,6 +68,9 @@ pub struct FrameStats {
     /// Pedestrians not reported because they stood outside the tracked area.
     pub outside_area: u64,
     pub births: u64,
+    /// Pedestrians that ended and came back with their id (a track appeared where one had
+    /// been lost not long before).
+    pub returns: u64,
     pub ends: u64,
     /// Pairs of pedestrians found to be one person (seen by different views) and merged.
     pub merges: u64,
@@ -100,6 +103,7 @@ impl FrameStats {
         self.ghosts += o.ghosts;
         self.outside_area += o.outside_area;
         self.births += o.births;
+        self.returns += o.returns;
         self.ends += o.ends;
         self.merges += o.merges;
         self.relinks += o.relinks;
@@ -143,6 +147,8 @@ pub struct FrameOutput {
 pub enum EventKind {
     /// A pedestrian started (from the view track named).
     Birth,
+    /// A pedestrian that had ended came back (from the view track named) with its old id.
+    Return,
     /// A view track joined a pedestrian.
     Link,
     /// A view track left its pedestrian (it drifted away from it).
@@ -237,6 +243,8 @@ pub struct Fuser {
     /// Per pedestrian and view (`k * views + v`): where it is in that view this frame.
     projections: Vec<Option<Projection>>,
     pedestrians: Vec<Pedestrian>,
+    /// Pedestrians that ended not long ago, oldest first, as they were when they ended.
+    lost: Vec<Pedestrian>,
     links: LinkTable,
     next_id: u32,
     totals: RunStats,
@@ -278,6 +286,7 @@ impl Fuser {
             camera_feet,
             projections: Vec::new(),
             pedestrians: Vec::new(),
+            lost: Vec::new(),
             links: LinkTable::new(n),
             next_id: 1,
             totals: RunStats::default(),
@@ -707,18 +716,6 @@ impl Fuser {
                     continue;
                 }
                 let ob = self.observations[o];
-                let crowded = self.pedestrians.iter().any(|p| {
-                    let at = if p.frame == frame {
-                        p.position
-                    } else {
-                        p.predicted(frame)
-                    };
-                    ob.gated_distance(&at, self.config.birth_clearance_m)
-                        .is_some_and(|d| d < 1.0)
-                });
-                if crowded {
-                    continue;
-                }
                 // The other views' free tracks standing there.
                 self.group.clear();
                 self.group.push(o);
@@ -743,6 +740,18 @@ impl Fuser {
                         self.group.push(mo);
                     }
                 }
+                let crowded = self.pedestrians.iter().any(|p| {
+                    let at = if p.frame == frame {
+                        p.position
+                    } else {
+                        p.predicted(frame)
+                    };
+                    ob.gated_distance(&at, self.config.birth_clearance_m)
+                        .is_some_and(|d| d < 1.0)
+                });
+                if crowded {
+                    continue;
+                }
                 // Next to a pedestrian this view already tracks, a lone track is more often a
                 // second track of that person than a new person: another view must agree.
                 let beside_tracked =
@@ -756,16 +765,41 @@ impl Fuser {
                 if beside_tracked {
                     continue;
                 }
-                let id = self.next_id;
+                let returns_before = stats.returns;
+                // Someone lost here not long ago comes back with their id.
+                let returning = self
+                    .lost
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, q)| {
+                        let lost_for = (frame - q.frame.min(frame) + q.unsupported) as f64;
+                        let gate = (self.config.link_gate_m + self.config.lost_gate_growth_m * lost_for)
+                            .min(self.config.return_gate_m);
+                        let d = ob.gated_distance(&q.position, gate)?;
+                        (d <= 1.0).then_some((d, i))
+                    })
+                    .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+                    .map(|(_, i)| self.lost.remove(i));
+                let id = returning.as_ref().map_or(self.next_id, |q| q.id);
                 let k = self.add_pedestrian(id, frame, foot);
+                if let Some(q) = returning {
+                    self.pedestrians[k].born = q.born;
+                    stats.returns += 1;
+                } else {
+                    stats.births += 1;
+                }
                 self.placed.insert(k, None);
-                stats.births += 1;
                 self.links.view_mut(v)[t - 1].pedestrian = Some(id);
                 self.links.view_mut(v)[t - 1].previous = Some(id);
                 self.links.view_mut(v)[t - 1].unlinked = 0;
+                let kind = if stats.returns > returns_before {
+                    EventKind::Return
+                } else {
+                    EventKind::Birth
+                };
                 self.out
                     .events
-                    .push(IdentityEvent::new(EventKind::Birth, id, Some(v), Some(l.track_id)));
+                    .push(IdentityEvent::new(kind, id, Some(v), Some(l.track_id)));
                 for &(w, i) in &self.pending_links {
                     let m = &mut self.links.view_mut(w)[i];
                     if m.previous.is_some_and(|p| p != id) {
@@ -878,6 +912,8 @@ impl Fuser {
 
     /// Pedestrians no view supported coast on their velocity; those unsupported too long end.
     fn retire(&mut self, frame: u32, stats: &mut FrameStats) {
+        let memory = self.config.return_frames;
+        self.lost.retain(|p| frame.saturating_sub(p.frame) <= memory);
         let mut k = 0;
         while k < self.pedestrians.len() {
             if self.placed[k].is_some() {
@@ -891,7 +927,10 @@ impl Fuser {
             p.velocity = p.velocity.map(|v| v * self.config.lost_velocity_decay);
             if p.unsupported > self.config.end_frames {
                 let id = p.id;
-                self.pedestrians.remove(k);
+                let gone = self.pedestrians.remove(k);
+                if self.config.return_frames > 0 {
+                    self.lost.push(gone);
+                }
                 self.placed.remove(k);
                 self.links.forget(id);
                 stats.ends += 1;

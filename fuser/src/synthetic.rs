@@ -116,6 +116,38 @@ pub fn crowd(people: usize, frame: u32) -> Vec<GroundPoint> {
         .collect()
 }
 
+/// The benchmark's frame: `people` of the walking [`crowd`] at `frame` in every view of
+/// `fuser` (view track id = person index + 1, `particles` particles each, 3 pixels apart, weight
+/// 0.6) into `particles`, and 2N samples around each of the fuser's last tracks' next
+/// position into `samples` (the simulator works from the previous frame's ids).
+pub fn crowd_frame(
+    fuser: &crate::Fuser,
+    people: usize,
+    particles_per_tracker: usize,
+    frame: u32,
+    rng: &mut StdRng,
+    particles: &mut [Vec<Particle>],
+    samples: &mut Vec<GroundSample>,
+) {
+    let crowd = crowd(people, frame);
+    for (v, out) in particles.iter_mut().enumerate() {
+        out.clear();
+        for (i, g) in crowd.iter().enumerate() {
+            let cloud = Cloud {
+                count: particles_per_tracker,
+                spread_px: 3.0,
+                weight: 0.6,
+            };
+            person_particles(&fuser.views()[v], i as u32 + 1, g, cloud, rng, out);
+        }
+    }
+    samples.clear();
+    for t in &fuser.last_output().tracks {
+        let next = GroundPoint::new(t.x + t.vx, t.y + t.vy);
+        samples_around(t.id, &next, 2 * particles_per_tracker, 0.15, rng, samples);
+    }
+}
+
 /// A seeded generator for the helpers above.
 pub fn rng(seed: u64) -> StdRng {
     StdRng::seed_from_u64(seed)

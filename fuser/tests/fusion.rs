@@ -473,3 +473,34 @@ fn nobody_is_started_or_reported_outside_the_tracked_area() {
     assert!(inside > 0 && inside < 10);
     assert_eq!(f.pedestrians().len(), inside, "the others were never started");
 }
+
+#[test]
+fn a_person_lost_for_longer_than_end_frames_comes_back_with_their_id() {
+    let cams = cameras(3);
+    let views: Vec<ViewGeometry> = cams.iter().cloned().map(ViewGeometry::new).collect();
+    let config = FuserConfig::default();
+    let (end, remember) = (config.end_frames, config.return_frames);
+    let mut f = Fuser::new(config, cams);
+    let at = |frame: u32| vec![(0u32, GroundPoint::new(-3.0 + 0.05 * frame as f64, 1.0))];
+    let mut first_id = None;
+    let gap = end + 5;
+    assert!(gap < remember);
+    for frame in 1..=40 {
+        let hidden = (11..11 + gap).contains(&frame);
+        let people = if hidden { Vec::new() } else { at(frame) };
+        let mut particles = scene(&views, &people, 2.0, frame as u64, false);
+        if frame >= 11 + gap {
+            // The view trackers started new tracks for the person: new view-local ids.
+            for p in particles.iter_mut().flatten() {
+                p.track_id += 50;
+            }
+        }
+        let out = f.step(frame, &inputs(&particles, 50), FrameSamples::NONE);
+        if let Some(t) = out.tracks.first() {
+            assert_eq!(*first_id.get_or_insert(t.id), t.id, "frame {frame}");
+        }
+    }
+    assert!(first_id.is_some());
+    let totals = f.totals().totals;
+    assert_eq!((totals.births, totals.returns, totals.ends), (1, 1, 1), "{totals:?}");
+}

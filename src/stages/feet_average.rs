@@ -2,25 +2,18 @@
 //! weighted particle feet go onto the ground through its view's calibration and the views'
 //! positions of a pedestrian are averaged. Feedback projects the result back into every view.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
 
 use anyhow::Context;
 use crowdtrack_shared::geometry::{GroundPoint, ImagePoint, TsaiCamera};
 use crowdtrack_shared::messages::{Feedback, Stamps, Track, monotonic_ns};
 use crowdtrack_shared::sequence::SequenceManifest;
-use crowdtrack_shared::transport::{
-    FeedbackStream, Flow, Inbox, Outbox, ParticlesStream, Received, SamplesStream, StageArgs, StageRuntime,
-    TracksStream,
-};
+use crowdtrack_shared::transport::{FeedbackStream, Flow, FusionInputs, Outbox, StageArgs, StageRuntime, TracksStream};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
     #[command(flatten)]
     pub stage: StageArgs,
-}
-
-struct Pending {
-    views: Vec<Option<Received<ParticlesStream>>>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -38,72 +31,30 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let nviews = cameras.len();
-    let particles: Vec<Inbox<ParticlesStream>> = (0..nviews)
-        .map(|v| rt.inbox(Some(v as u16)))
-        .collect::<Result<_, _>>()?;
-    let samples = rt.inbox::<SamplesStream>(None)?;
+    let inputs = FusionInputs::open(&rt, &args.stage.views)?;
     let tracks = rt.outbox::<TracksStream>(None, 64)?;
     let feedback: Vec<Outbox<FeedbackStream>> = (0..nviews)
         .map(|v| rt.outbox(Some(v as u16), 64))
         .collect::<Result<_, _>>()?;
     rt.ready()?;
 
-    let mut pending: BTreeMap<u32, Pending> = BTreeMap::new();
-    let mut pending_samples: BTreeMap<u32, Received<SamplesStream>> = BTreeMap::new();
-    let mut first_frame: Option<u32> = None;
     let mut last_position: HashMap<u32, (f64, f64)> = HashMap::new();
     let mut feet: Vec<(u32, f64, f64)> = Vec::new();
     let mut fused: Vec<Track> = Vec::new();
     let mut projected: Vec<Feedback> = Vec::new();
     let mut handled = 0u64;
-    let mut listeners: Vec<_> = particles.iter().map(|p| p.listener()).collect();
-    listeners.push(samples.listener());
+    let mut last_frame = 0u32;
 
-    let outcome = rt.run(&listeners, |_| {
-        while let Some(s) = samples.receive()? {
-            if !s.is_end() {
-                let h = s.header().stream;
-                rt.arrived(None, &s)?;
-                pending_samples.insert(h.frame, s);
-            }
-        }
-        for (v, inbox) in particles.iter().enumerate() {
-            while let Some(msg) = inbox.receive()? {
-                if msg.is_end() {
-                    continue;
-                }
-                let h = msg.header().stream;
-                rt.arrived(Some(v as u16), &msg)?;
-                first_frame.get_or_insert(h.frame);
-                pending
-                    .entry(h.frame)
-                    .or_insert_with(|| Pending {
-                        views: (0..nviews).map(|_| None).collect(),
-                    })
-                    .views[v] = Some(msg);
-            }
-        }
-        // Fuse complete frames in order; from the second frame on, wait for the simulator's
-        // samples if a simulator is running.
-        while let Some((&frame, p)) = pending.iter().next() {
-            let needs_samples = samples.publishers() > 0 && Some(frame) != first_frame && !samples.ended();
-            if p.views.iter().any(Option::is_none) || (needs_samples && !pending_samples.contains_key(&frame)) {
-                break;
-            }
-            let p = pending.remove(&frame).unwrap();
-            pending_samples.remove(&frame);
+    let outcome = rt.run(&inputs.listeners(), |_| {
+        inputs.receive(&rt)?;
+        // Fuse complete frames in order (from the second frame on with the simulator's samples
+        // if a simulator runs; they are not used here).
+        while let Some(input) = inputs.next() {
+            let frame = input.frame;
             let start = monotonic_ns();
-            let source_ns = p
-                .views
-                .iter()
-                .flatten()
-                .map(|m| m.header().stream.stamps.source_ns)
-                .min()
-                .unwrap_or(0);
-            let received_ns = p.views.iter().flatten().map(|m| m.received_ns).max().unwrap_or(start);
+            let (source_ns, received_ns) = (input.source_ns, input.received_ns);
             feet.clear();
-            for (v, msg) in p.views.iter().enumerate() {
-                let msg = msg.as_ref().unwrap();
+            for (v, msg) in input.views.iter().enumerate() {
                 let per = msg.header().particles_per_tracker.max(1) as usize;
                 for chunk in msg.records().chunks_exact(per) {
                     let w: f64 = chunk.iter().map(|q| q.weight as f64).sum();
@@ -163,9 +114,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             }
             rt.work(frame, start, monotonic_ns())?;
             handled += 1;
+            last_frame = frame;
         }
-        if particles.iter().all(|p| p.ended()) && pending.is_empty() {
-            let last = first_frame.unwrap_or(0) + handled as u32;
+        if inputs.finished() {
+            let last = last_frame.max(inputs.first_frame().unwrap_or(0));
             tracks.send_end(last)?;
             for f in &feedback {
                 f.send_end(last)?;
@@ -174,6 +126,5 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         Ok(Flow::Continue)
     });
-    let lost = particles.iter().map(|p| p.lost()).sum::<u64>() + samples.lost();
-    Ok(rt.conclude(outcome, handled, lost)?)
+    Ok(rt.conclude(outcome, handled, inputs.lost())?)
 }

@@ -3,8 +3,7 @@
 
 use std::time::Instant;
 
-use crowdtrack_shared::geometry::GroundPoint;
-use fuser::synthetic::{Cloud, cameras, crowd, person_particles, rng, samples_around};
+use fuser::synthetic::{cameras, crowd_frame, rng};
 use fuser::{FrameSamples, Fuser, ViewParticles};
 
 use super::ConfigArgs;
@@ -61,36 +60,20 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     anyhow::ensure!((1..=100_000).contains(&args.frames), "--frames must be 1 to 100000");
     let config = args.config.config()?;
     let mut fuser = Fuser::new(config, cameras(args.views));
-    let views: Vec<_> = fuser.views().to_vec();
     let mut r = rng(7);
     let (mut particles, mut samples) = (vec![Vec::new(); args.views], Vec::new());
     let mut times = Vec::with_capacity(args.frames as usize);
     let (mut reported, mut by_axes) = (0u64, 0u64);
     for f in 1..=args.frames {
-        let people = crowd(args.pedestrians, f);
-        for (v, out) in particles.iter_mut().enumerate() {
-            out.clear();
-            for (i, g) in people.iter().enumerate() {
-                person_particles(
-                    &views[v],
-                    i as u32 + 1,
-                    g,
-                    Cloud {
-                        count: args.particles,
-                        spread_px: 3.0,
-                        weight: 0.6,
-                    },
-                    &mut r,
-                    out,
-                );
-            }
-        }
-        samples.clear();
-        // The simulator's samples use the fuser's ids of the previous frame.
-        for t in &fuser.last_output().tracks {
-            let next = GroundPoint::new(t.x + t.vx, t.y + t.vy);
-            samples_around(t.id, &next, 2 * args.particles, 0.15, &mut r, &mut samples);
-        }
+        crowd_frame(
+            &fuser,
+            args.pedestrians,
+            args.particles,
+            f,
+            &mut r,
+            &mut particles,
+            &mut samples,
+        );
         let inputs: Vec<ViewParticles> = particles
             .iter()
             .map(|p| ViewParticles {

@@ -1,6 +1,7 @@
 //! The subcommands.
 
 pub mod bench;
+mod outputs;
 pub mod stage;
 
 use anyhow::Context;

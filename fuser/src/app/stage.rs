@@ -4,20 +4,18 @@
 //! each view's feedback (to that view's tracker, which waits for it before frame t + 1).
 //! Writes each view's fused boxes as MOTChallenge files and a JSON summary (`--out DIR`).
 
-use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::PathBuf;
 
-use anyhow::{Context, bail};
+use anyhow::Context;
 use crowdtrack_shared::messages::{Stamps, monotonic_ns};
 use crowdtrack_shared::sequence::SequenceManifest;
 use crowdtrack_shared::transport::{
-    FeedbackStream, Flow, Inbox, Outbox, ParticlesStream, Received, SamplesStream, StageArgs, StageError, StageRuntime,
-    TracksStream,
+    FeedbackStream, Flow, FusionFrame, FusionInputs, Outbox, StageArgs, StageRuntime, TracksStream,
 };
 use fuser::{FrameSamples, Fuser, ViewParticles};
 
 use super::ConfigArgs;
+use super::outputs::Outputs;
 
 pub const EXAMPLES: &str = "\
 Example (in a pipeline file):
@@ -59,11 +57,6 @@ struct Summary<'a> {
     stats: &'a fuser::RunStats,
 }
 
-/// One frame's inputs while they gather.
-struct Pending {
-    views: Vec<Option<Received<ParticlesStream>>>,
-}
-
 pub fn run(args: &StageCli) -> anyhow::Result<()> {
     let mut config = args.config.config()?;
     let rt = StageRuntime::connect(&args.stage)?;
@@ -86,132 +79,37 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let nviews = cameras.len();
-    let (delta, sigma, correspondence, area) = (config.delta, config.sigma_sim_m, config.correspondence, config.area);
+    let settings = (config.delta, config.sigma_sim_m, config.correspondence, config.area);
     let mut fuser = Fuser::new(config, cameras);
-    let mut files = match &args.out {
-        Some(dir) => Some(
-            names
-                .iter()
-                .map(|v| {
-                    let d = dir.join("views").join(v);
-                    std::fs::create_dir_all(&d).with_context(|| format!("creating {}", d.display()))?;
-                    let p = d.join("fused.txt");
-                    Ok((
-                        std::io::BufWriter::new(
-                            std::fs::File::create(&p).with_context(|| format!("creating {}", p.display()))?,
-                        ),
-                        p,
-                    ))
-                })
-                .collect::<anyhow::Result<Vec<_>>>()?,
-        ),
-        None => None,
-    };
-    let mut links_file = match &args.out {
-        Some(dir) => {
-            let p = dir.join("links.csv");
-            let mut f = std::io::BufWriter::new(
-                std::fs::File::create(&p).with_context(|| format!("creating {}", p.display()))?,
-            );
-            writeln!(f, "frame,pedestrian,view,track").with_context(|| format!("writing {}", p.display()))?;
-            Some((f, p))
-        }
-        None => None,
-    };
-    let mut events_file = match &args.out {
-        Some(dir) => {
-            let p = dir.join("identity_events.csv");
-            let mut f = std::io::BufWriter::new(
-                std::fs::File::create(&p).with_context(|| format!("creating {}", p.display()))?,
-            );
-            writeln!(f, "frame,event,pedestrian,view,track,other")
-                .with_context(|| format!("writing {}", p.display()))?;
-            Some((f, p))
-        }
-        None => None,
-    };
-    let particles: Vec<Inbox<ParticlesStream>> = (0..nviews)
-        .map(|v| rt.inbox(Some(v as u16)))
-        .collect::<Result<_, _>>()?;
-    let samples = rt.inbox::<SamplesStream>(None)?;
+    let mut outputs = args.out.as_ref().map(|dir| Outputs::create(dir, names)).transpose()?;
+    let inputs = FusionInputs::open(&rt, names)?;
     let tracks = rt.outbox::<TracksStream>(None, 64)?;
     let feedback: Vec<Outbox<FeedbackStream>> = (0..nviews)
         .map(|v| rt.outbox(Some(v as u16), 64))
         .collect::<Result<_, _>>()?;
     rt.ready()?;
 
-    let mut pending: BTreeMap<u32, Pending> = BTreeMap::new();
-    let mut pending_samples: BTreeMap<u32, Received<SamplesStream>> = BTreeMap::new();
-    let mut first_frame: Option<u32> = None;
-    let (mut handled, mut with_samples) = (0u64, 0u64);
-    let mut last_frame = 0u32;
-    let mut write_error: Option<(std::io::Error, PathBuf)> = None;
-    let mut listeners: Vec<_> = particles.iter().map(|p| p.listener()).collect();
-    listeners.push(samples.listener());
-
-    let outcome = rt.run(&listeners, |_| {
-        while let Some(s) = samples.receive()? {
-            if !s.is_end() {
-                rt.arrived(None, &s)?;
-                pending_samples.insert(s.header().stream.frame, s);
-            }
-        }
-        for (v, inbox) in particles.iter().enumerate() {
-            while let Some(msg) = inbox.receive()? {
-                if msg.is_end() {
-                    continue;
-                }
-                let h = *msg.header();
-                let expected = h.trackers as usize * h.particles_per_tracker as usize;
-                if msg.records().len() != expected {
-                    return Err(StageError::stage(format!(
-                        "view {}: frame {}: {} particles for {} trackers of {}",
-                        names[v],
-                        h.stream.frame,
-                        msg.records().len(),
-                        h.trackers,
-                        h.particles_per_tracker
-                    )));
-                }
-                rt.arrived(Some(v as u16), &msg)?;
-                first_frame.get_or_insert(h.stream.frame);
-                pending
-                    .entry(h.stream.frame)
-                    .or_insert_with(|| Pending {
-                        views: (0..nviews).map(|_| None).collect(),
-                    })
-                    .views[v] = Some(msg);
-            }
-        }
-        // Fuse complete frames in order. From the second frame on, a running simulator's
-        // samples for the frame must be there too (it makes them from the previous tracks).
-        while let Some((&frame, p)) = pending.iter().next() {
-            let needs_samples = samples.publishers() > 0 && Some(frame) != first_frame && !samples.ended();
-            if p.views.iter().any(Option::is_none) || (needs_samples && !pending_samples.contains_key(&frame)) {
-                break;
-            }
-            let p = pending.remove(&frame).expect("the first pending frame");
-            // Samples of older frames can no longer be used.
-            while pending_samples.first_key_value().is_some_and(|(&f, _)| f < frame) {
-                pending_samples.pop_first();
-            }
-            let sample_msg = pending_samples.remove(&frame);
+    let (mut handled, mut with_samples, mut last_frame) = (0u64, 0u64, 0u32);
+    let outcome = rt.run(&inputs.listeners(), |_| {
+        inputs.receive(&rt)?;
+        // Fuse complete frames in order (see FusionInputs for when a frame is complete).
+        while let Some(input) = inputs.next() {
+            let FusionFrame {
+                frame,
+                views,
+                samples,
+                source_ns,
+                received_ns,
+            } = &input;
             let start = monotonic_ns();
-            let views: Vec<&Received<ParticlesStream>> = p.views.iter().flatten().collect();
-            let source_ns = views
-                .iter()
-                .map(|m| m.header().stream.stamps.source_ns)
-                .min()
-                .unwrap_or(0);
-            let received_ns = views.iter().map(|m| m.received_ns).max().unwrap_or(start);
-            let inputs: Vec<ViewParticles> = views
+            let particles: Vec<ViewParticles> = views
                 .iter()
                 .map(|m| ViewParticles {
                     particles: m.records(),
                     per_tracker: m.header().particles_per_tracker as usize,
                 })
                 .collect();
-            let frame_samples = match &sample_msg {
+            let frame_samples = match samples {
                 Some(s) => FrameSamples {
                     samples: s.records(),
                     per_pedestrian: s.header().samples_per_pedestrian as usize,
@@ -221,61 +119,25 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
             if !frame_samples.samples.is_empty() {
                 with_samples += 1;
             }
-            let out = fuser.step(frame, &inputs, frame_samples);
-            let stamps = Stamps::work_done(source_ns, received_ns, start);
-            tracks.send(frame, out.tracks.len(), stamps, |_, recs| {
+            let out = fuser.step(*frame, &particles, frame_samples);
+            let stamps = Stamps::work_done(*source_ns, *received_ns, start);
+            tracks.send(*frame, out.tracks.len(), stamps, |_, recs| {
                 recs.copy_from_slice(&out.tracks)
             })?;
             for (v, outbox) in feedback.iter().enumerate() {
-                outbox.send(frame, out.feedback[v].len(), stamps, |_, recs| {
+                outbox.send(*frame, out.feedback[v].len(), stamps, |_, recs| {
                     recs.copy_from_slice(&out.feedback[v])
                 })?;
             }
-            rt.work(frame, start, monotonic_ns())?;
-            if let Some(files) = files.as_mut() {
-                for (v, (file, path)) in files.iter_mut().enumerate() {
-                    for b in &out.boxes[v] {
-                        let t = out.tracks.iter().find(|t| t.id == b.id);
-                        let (wx, wy) = t.map_or((-1.0, -1.0), |t| (t.x, t.y));
-                        let r = &b.bbox;
-                        if let Err(e) = writeln!(
-                            file,
-                            "{frame},{},{:.2},{:.2},{:.2},{:.2},1,{wx:.4},{wy:.4},0",
-                            b.id, r.x, r.y, r.w, r.h
-                        ) {
-                            write_error.get_or_insert((e, path.clone()));
-                        }
-                    }
-                }
-            }
-            if let Some((file, path)) = links_file.as_mut() {
-                for l in &out.links {
-                    if let Err(e) = writeln!(
-                        file,
-                        "{frame},{},{},{}",
-                        l.pedestrian, names[l.view as usize], l.track_id
-                    ) {
-                        write_error.get_or_insert((e, path.clone()));
-                    }
-                }
-            }
-            if let Some((file, path)) = events_file.as_mut() {
-                for e in &out.events {
-                    let kind = serde_json::to_value(e.kind).ok();
-                    let kind = kind.as_ref().and_then(|k| k.as_str()).unwrap_or("?");
-                    let view = e.view.map(|v| names[v as usize].as_str()).unwrap_or("");
-                    let track = e.track_id.map(|t| t.to_string()).unwrap_or_default();
-                    let other = e.other.map(|t| t.to_string()).unwrap_or_default();
-                    if let Err(err) = writeln!(file, "{frame},{kind},{},{view},{track},{other}", e.pedestrian) {
-                        write_error.get_or_insert((err, path.clone()));
-                    }
-                }
+            rt.work(*frame, start, monotonic_ns())?;
+            if let Some(o) = outputs.as_mut() {
+                o.write(*frame, out);
             }
             handled += 1;
-            last_frame = frame;
+            last_frame = *frame;
         }
-        if particles.iter().all(|p| p.ended()) && pending.is_empty() {
-            let last = last_frame.max(first_frame.unwrap_or(0));
+        if inputs.finished() {
+            let last = last_frame.max(inputs.first_frame().unwrap_or(0));
             tracks.send_end(last)?;
             for f in &feedback {
                 f.send_end(last)?;
@@ -286,36 +148,29 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
     });
     let totals = *fuser.totals();
     eprintln!(
-        "fused {} frames: {} pedestrian-frames by axes, {} by one view, {} by feet (axes near-parallel), {} births, {} relinks",
+        "fused {} frames: {} pedestrian-frames by axes, {} by one view, {} by feet (axes near-parallel), {} births, {} returns, {} merges, {} relinks",
         totals.frames,
         totals.totals.by_axes,
         totals.totals.one_view,
         totals.totals.parallel_fallback,
         totals.totals.births,
+        totals.totals.returns,
+        totals.totals.merges,
         totals.totals.relinks
     );
-    for (file, path) in links_file.iter_mut().chain(events_file.iter_mut()) {
-        if let Err(e) = file.flush() {
-            write_error.get_or_insert((e, path.clone()));
-        }
-    }
-    if let Some(files) = files.as_mut() {
-        for (file, path) in files.iter_mut() {
-            if let Err(e) = file.flush() {
-                write_error.get_or_insert((e, path.clone()));
-            }
-        }
-    }
-    if let Some((e, p)) = write_error {
+    if let Some(o) = outputs
+        && let Err(e) = o.finish()
+    {
         rt.fail();
-        bail!(anyhow::Error::new(e).context(format!("writing {}", p.display())));
+        return Err(e);
     }
     if let Some(dir) = &args.out {
+        let (delta, sigma_sim_m, correspondence, area) = settings;
         let summary = Summary {
             views: names,
             area,
             delta,
-            sigma_sim_m: sigma,
+            sigma_sim_m,
             correspondence,
             frames_with_samples: with_samples,
             stats: &totals,
@@ -324,6 +179,5 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
         std::fs::write(&path, serde_json::to_string_pretty(&summary)?)
             .with_context(|| format!("writing {}", path.display()))?;
     }
-    let lost = particles.iter().map(|p| p.lost()).sum::<u64>() + samples.lost();
-    Ok(rt.conclude(outcome, handled, lost)?)
+    Ok(rt.conclude(outcome, handled, inputs.lost())?)
 }

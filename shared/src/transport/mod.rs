@@ -7,6 +7,7 @@
 //! a WaitSet instead of polling.
 
 mod cleanup;
+mod fusion_inputs;
 mod names;
 mod ports;
 mod runtime;
@@ -14,6 +15,7 @@ mod settings;
 mod streams;
 
 pub use cleanup::{ICEORYX_ROOT, remove_run_files, run_files};
+pub use fusion_inputs::{FusionFrame, FusionInputs};
 pub use names::{RunPrefix, RunPrefixError, iceoryx_config, service_name};
 pub use ports::{Inbox, Outbox, Received, StreamServices, TransportError, open_node};
 pub use runtime::{Flow, StageArgs, StageError, StageRuntime, StopReason, Wake};

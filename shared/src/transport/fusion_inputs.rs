@@ -1,0 +1,148 @@
+//! What a fuser-role stage waits for, frame by frame: every view's particle sets of frame t and,
+//! from its second frame on while a simulator publishes, the simulator's samples for t (made
+//! from the tracks of t - 1). Messages are gathered as they arrive; frames come out in order
+//! once complete.
+
+use std::cell::{Cell, RefCell};
+use std::collections::BTreeMap;
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::prelude::ipc;
+
+use super::ports::{Inbox, Received};
+use super::runtime::{StageError, StageRuntime};
+use super::streams::{ParticlesStream, SamplesStream};
+
+/// One frame's inputs, complete.
+pub struct FusionFrame {
+    pub frame: u32,
+    /// Every view's particle sets, in view order.
+    pub views: Vec<Received<ParticlesStream>>,
+    /// The simulator's samples for this frame, if it has sent any.
+    pub samples: Option<Received<SamplesStream>>,
+    /// The earliest source stamp of the views' messages (the frame's end-to-end origin).
+    pub source_ns: u64,
+    /// When the last of the views' messages arrived.
+    pub received_ns: u64,
+}
+
+/// The particle inboxes of every view and the samples inbox, with what arrived so far. Its
+/// methods take `&self` (the state is in cells), so a stage can wait on its listeners while its
+/// handler receives.
+pub struct FusionInputs {
+    names: Vec<String>,
+    particles: Vec<Inbox<ParticlesStream>>,
+    samples: Inbox<SamplesStream>,
+    pending: RefCell<BTreeMap<u32, Vec<Option<Received<ParticlesStream>>>>>,
+    pending_samples: RefCell<BTreeMap<u32, Received<SamplesStream>>>,
+    first_frame: Cell<Option<u32>>,
+}
+
+impl FusionInputs {
+    /// Opens the particles of every view in `names` (view index = position) and the samples.
+    pub fn open(rt: &StageRuntime, names: &[String]) -> Result<FusionInputs, StageError> {
+        Ok(FusionInputs {
+            names: names.to_vec(),
+            particles: (0..names.len())
+                .map(|v| rt.inbox(Some(v as u16)))
+                .collect::<Result<_, _>>()?,
+            samples: rt.inbox(None)?,
+            pending: RefCell::new(BTreeMap::new()),
+            pending_samples: RefCell::new(BTreeMap::new()),
+            first_frame: Cell::new(None),
+        })
+    }
+
+    /// The listeners to wake the stage on.
+    pub fn listeners(&self) -> Vec<&Listener<ipc::Service>> {
+        let mut l: Vec<_> = self.particles.iter().map(|p| p.listener()).collect();
+        l.push(self.samples.listener());
+        l
+    }
+
+    /// Takes everything off the queues, recording each edge. A particle message whose record
+    /// count does not match its header is an error naming the view and frame.
+    pub fn receive(&self, rt: &StageRuntime) -> Result<(), StageError> {
+        while let Some(s) = self.samples.receive()? {
+            if !s.is_end() {
+                rt.arrived(None, &s)?;
+                self.pending_samples.borrow_mut().insert(s.header().stream.frame, s);
+            }
+        }
+        let nviews = self.particles.len();
+        for (v, inbox) in self.particles.iter().enumerate() {
+            while let Some(msg) = inbox.receive()? {
+                if msg.is_end() {
+                    continue;
+                }
+                let h = *msg.header();
+                let expected = h.trackers as usize * h.particles_per_tracker as usize;
+                if msg.records().len() != expected {
+                    return Err(StageError::stage(format!(
+                        "view {}: frame {}: {} particles for {} trackers of {}",
+                        self.names[v],
+                        h.stream.frame,
+                        msg.records().len(),
+                        h.trackers,
+                        h.particles_per_tracker
+                    )));
+                }
+                rt.arrived(Some(v as u16), &msg)?;
+                if self.first_frame.get().is_none() {
+                    self.first_frame.set(Some(h.stream.frame));
+                }
+                self.pending
+                    .borrow_mut()
+                    .entry(h.stream.frame)
+                    .or_insert_with(|| (0..nviews).map(|_| None).collect())[v] = Some(msg);
+            }
+        }
+        Ok(())
+    }
+
+    /// The oldest frame whose inputs are all there, taken out; `None` while it must wait.
+    pub fn next(&self) -> Option<FusionFrame> {
+        let mut pending = self.pending.borrow_mut();
+        let mut pending_samples = self.pending_samples.borrow_mut();
+        let (&frame, views) = pending.iter().next()?;
+        let needs_samples =
+            self.samples.publishers() > 0 && Some(frame) != self.first_frame.get() && !self.samples.ended();
+        if views.iter().any(Option::is_none) || (needs_samples && !pending_samples.contains_key(&frame)) {
+            return None;
+        }
+        let views: Vec<Received<ParticlesStream>> = pending.remove(&frame)?.into_iter().flatten().collect();
+        // Samples of older frames can no longer be used.
+        while pending_samples.first_key_value().is_some_and(|(&f, _)| f < frame) {
+            pending_samples.pop_first();
+        }
+        let samples = pending_samples.remove(&frame);
+        let source_ns = views
+            .iter()
+            .map(|m| m.header().stream.stamps.source_ns)
+            .min()
+            .unwrap_or(0);
+        let received_ns = views.iter().map(|m| m.received_ns).max().unwrap_or(0);
+        Some(FusionFrame {
+            frame,
+            views,
+            samples,
+            source_ns,
+            received_ns,
+        })
+    }
+
+    /// Whether every view has ended and every frame was taken.
+    pub fn finished(&self) -> bool {
+        self.particles.iter().all(|p| p.ended()) && self.pending.borrow().is_empty()
+    }
+
+    /// The first frame any view sent.
+    pub fn first_frame(&self) -> Option<u32> {
+        self.first_frame.get()
+    }
+
+    /// Input messages lost on the way (sequence gaps).
+    pub fn lost(&self) -> u64 {
+        self.particles.iter().map(|p| p.lost()).sum::<u64>() + self.samples.lost()
+    }
+}
