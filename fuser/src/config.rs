@@ -108,6 +108,13 @@ pub struct FuserConfig {
     pub ghost_memory: f64,
     /// ... and a pedestrian whose average reaches this is not reported.
     pub ghost_threshold: f64,
+    /// Automatic correspondence: a pedestrian that has stayed within `static_radius_m` of
+    /// where it was born for this many frames (0: never) is static clutter (a tree or a post
+    /// the detector fires on) and is not reported until it moves. A person who walks in and
+    /// then waits has moved since birth and stays reported; one standing still from first
+    /// sight is hidden until they move. 100 frames: 14 s of PETS 2009 (a walker covers 18 m).
+    pub static_frames: u32,
+    pub static_radius_m: f64,
     /// Velocity from the fused history: v = s v + (1 - s) (G_t - G_t-1), metres per frame.
     pub velocity_smoothing: f64,
     /// Boxes drawn for fused positions in views where no track is linked: a person this tall
@@ -151,6 +158,8 @@ impl Default for FuserConfig {
             ghost_cover: 0.4,
             ghost_memory: 0.8,
             ghost_threshold: 0.5,
+            static_frames: 100,
+            static_radius_m: 2.5,
             velocity_smoothing: 0.5,
             person_height_m: 1.75,
             box_aspect: 0.4,
@@ -266,6 +275,7 @@ impl FuserConfig {
             ("birth_frames", self.birth_frames),
             ("end_frames", self.end_frames),
             ("report_unsupported", self.report_unsupported),
+            ("static_frames", self.static_frames),
         ] {
             check(v <= 10_000, field, v, "must be at most 10000 frames")?;
         }
@@ -289,6 +299,12 @@ impl FuserConfig {
         ] {
             check(v.is_finite() && (0.0..=1.0).contains(&v), field, v, "must be in [0, 1]")?;
         }
+        check(
+            self.static_radius_m.is_finite() && (0.0..=100.0).contains(&self.static_radius_m),
+            "static_radius_m",
+            self.static_radius_m,
+            "must be in [0, 100] metres",
+        )?;
         check(
             (0.0..1.0).contains(&self.velocity_smoothing),
             "velocity_smoothing",

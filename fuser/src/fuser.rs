@@ -65,6 +65,9 @@ pub struct FrameStats {
     /// Pedestrians not reported because views that should see them do not (see
     /// [`FuserConfig::ghost_check`]).
     pub ghosts: u64,
+    /// Pedestrians not reported because they have not moved since birth (static clutter, see
+    /// [`FuserConfig::static_frames`]).
+    pub static_clutter: u64,
     /// Pedestrians not reported because they stood outside the tracked area.
     pub outside_area: u64,
     pub births: u64,
@@ -101,6 +104,7 @@ impl FrameStats {
         self.parallel_fallback += o.parallel_fallback;
         self.coasting += o.coasting;
         self.ghosts += o.ghosts;
+        self.static_clutter += o.static_clutter;
         self.outside_area += o.outside_area;
         self.births += o.births;
         self.returns += o.returns;
@@ -365,8 +369,8 @@ impl Fuser {
         }
         self.retire(frame, &mut stats);
         self.project_all();
-        if self.config.correspondence == Correspondence::Automatic && self.config.ghost_check {
-            self.judge_ghosts();
+        if self.config.correspondence == Correspondence::Automatic {
+            self.judge_clutter(frame);
         }
         self.report(&mut stats);
         self.out.stats = stats;
@@ -460,6 +464,9 @@ impl Fuser {
             unsupported: 0,
             twin: None,
             ghost: 0.0,
+            anchor: at,
+            moved: false,
+            clutter: false,
         };
         let k = self.pedestrians.partition_point(|q| q.id < id);
         self.pedestrians.insert(k, p);
@@ -783,7 +790,10 @@ impl Fuser {
                 let id = returning.as_ref().map_or(self.next_id, |q| q.id);
                 let k = self.add_pedestrian(id, frame, foot);
                 if let Some(q) = returning {
-                    self.pedestrians[k].born = q.born;
+                    let p = &mut self.pedestrians[k];
+                    p.born = q.born;
+                    p.anchor = q.anchor;
+                    p.moved = q.moved;
                     stats.returns += 1;
                 } else {
                     stats.births += 1;
@@ -979,16 +989,22 @@ impl Fuser {
     /// Automatic correspondence: a pedestrian standing where more views should see it than do
     /// (its box wholly in their images, nobody nearer their cameras covering it, and none of
     /// their tracks near it) is a ghost, a false track of one view, and is not reported while
-    /// the evidence lasts.
-    fn judge_ghosts(&mut self) {
+    /// the evidence lasts. One that has not moved since its birth for `static_frames` frames
+    /// is static clutter and is not reported until it moves.
+    fn judge_clutter(&mut self, frame: u32) {
         let nv = self.views.len();
         let c = &self.config;
         for k in 0..self.pedestrians.len() {
-            if self.placed[k].is_none() {
+            let p = &mut self.pedestrians[k];
+            if p.position.distance(&p.anchor) > c.static_radius_m {
+                p.moved = true;
+            }
+            p.clutter = c.static_frames > 0 && !p.moved && frame.saturating_sub(p.born) >= c.static_frames;
+            if !c.ghost_check || self.placed[k].is_none() {
                 continue;
             }
-            let id = self.pedestrians[k].id;
-            let position = self.pedestrians[k].position;
+            let id = p.id;
+            let position = p.position;
             let mut supporting = 0u32;
             let mut unexplained = 0u32;
             for v in 0..nv {
@@ -1079,6 +1095,10 @@ impl Fuser {
             }
             if p.ghost >= self.config.ghost_threshold {
                 stats.ghosts += 1;
+                continue;
+            }
+            if p.clutter {
+                stats.static_clutter += 1;
                 continue;
             }
             if !self.config.in_area(&p.position) {

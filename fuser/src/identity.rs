@@ -30,6 +30,12 @@ pub struct Pedestrian {
     pub twin: Option<(u32, u32)>,
     /// How consistently views that should see it have not (a moving average of 0/1 evidence).
     pub ghost: f64,
+    /// Where it was born, and whether it has ever been farther than
+    /// [`FuserConfig::static_radius_m`](crate::config::FuserConfig) from there.
+    pub anchor: GroundPoint,
+    pub moved: bool,
+    /// Judged static clutter this frame (see [`FuserConfig::static_frames`](crate::config::FuserConfig)).
+    pub clutter: bool,
 }
 
 impl Pedestrian {

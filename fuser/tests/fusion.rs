@@ -504,3 +504,44 @@ fn a_person_lost_for_longer_than_end_frames_comes_back_with_their_id() {
     let totals = f.totals().totals;
     assert_eq!((totals.births, totals.returns, totals.ends), (1, 1, 1), "{totals:?}");
 }
+
+#[test]
+fn something_that_never_moves_from_birth_is_hidden_as_clutter_but_a_walker_who_stops_is_not() {
+    let cams = cameras(3);
+    let views: Vec<ViewGeometry> = cams.iter().cloned().map(ViewGeometry::new).collect();
+    let config = FuserConfig {
+        static_frames: 30,
+        ..FuserConfig::default()
+    };
+    let mut f = Fuser::new(config, cams);
+    // Person 0 stands still from the start (a tree the detector fires on); person 1 walks
+    // 3 m and then waits where they stopped.
+    let people = |frame: u32| {
+        let walked = (0.1 * frame.min(30) as f64).min(3.0);
+        vec![
+            (0u32, GroundPoint::new(-2.0, -2.0)),
+            (1u32, GroundPoint::new(-1.0 + walked, 2.0)),
+        ]
+    };
+    let reported_near =
+        |out: &fuser::FrameOutput, x: f64, y: f64| out.tracks.iter().any(|t| (t.x - x).hypot(t.y - y) < 0.5);
+    let mut hidden_from = None;
+    for frame in 1..=80 {
+        let particles = scene(&views, &people(frame), 2.0, frame as u64, false);
+        let out = f.step(frame, &inputs(&particles, 50), FrameSamples::NONE);
+        let still_seen = reported_near(out, -2.0, -2.0);
+        if frame > 45 {
+            assert!(!still_seen, "frame {frame}: clutter reported");
+            let p = people(frame)[1].1;
+            assert!(
+                reported_near(out, p.x, p.y),
+                "frame {frame}: the waiting walker is hidden"
+            );
+        } else if !still_seen && hidden_from.is_none() && frame > 5 {
+            hidden_from = Some(frame);
+        }
+    }
+    let h = hidden_from.expect("clutter hidden");
+    assert!((30..=40).contains(&h), "hidden from frame {h}");
+    assert!(f.totals().totals.static_clutter > 0);
+}
