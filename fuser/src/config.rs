@@ -115,6 +115,9 @@ pub struct FuserConfig {
     /// sight is hidden until they move. 100 frames: 14 s of PETS 2009 (a walker covers 18 m).
     pub static_frames: u32,
     pub static_radius_m: f64,
+    /// A pedestrian three views or more support is placed again without the track whose feet
+    /// lie beyond the link gate of the first estimate (a view tracker that swapped people).
+    pub reject_outliers: bool,
     /// Velocity from the fused history: v = s v + (1 - s) (G_t - G_t-1), metres per frame.
     pub velocity_smoothing: f64,
     /// Boxes drawn for fused positions in views where no track is linked: a person this tall
@@ -160,6 +163,7 @@ impl Default for FuserConfig {
             ghost_threshold: 0.5,
             static_frames: 100,
             static_radius_m: 2.5,
+            reject_outliers: true,
             velocity_smoothing: 0.5,
             person_height_m: 1.75,
             box_aspect: 0.4,

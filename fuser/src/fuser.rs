@@ -81,6 +81,9 @@ pub struct FrameStats {
     pub relinks: u64,
     /// Links broken because a track drifted from its pedestrian.
     pub link_breaks: u64,
+    /// Placements that left out one view's track because it stood away from where the other
+    /// views agreed (see [`FuserConfig::reject_outliers`]).
+    pub outlier_tracks: u64,
     pub pairs: PairCounts,
     /// What the simulator's term did (Eq. 12): over pedestrians placed with samples, the summed
     /// distance it moved G, ...
@@ -112,6 +115,7 @@ impl FrameStats {
         self.merges += o.merges;
         self.relinks += o.relinks;
         self.link_breaks += o.link_breaks;
+        self.outlier_tracks += o.outlier_tracks;
         self.pairs.add(&o.pairs);
         self.sim_shift_sum_m += o.sim_shift_sum_m;
         self.sim_placements += o.sim_placements;
@@ -606,6 +610,56 @@ impl Fuser {
 
     /// Eqs. 10-13 for pedestrian `k` from the observations in `self.group`; updates its state.
     fn place(&mut self, frame: u32, k: usize, views: &[ViewParticles], stats: &mut FrameStats) -> bool {
+        let Some((mut estimate, mut placement)) = self.estimate_group(frame, k, views, stats) else {
+            return false;
+        };
+        // A track on someone else (its tracker swapped people) while two or more views agree:
+        // placed without it.
+        if self.config.reject_outliers && self.group.len() >= 3 && placement == Placement::Axes {
+            let worst = self
+                .group
+                .iter()
+                .enumerate()
+                .filter_map(|(i, &o)| {
+                    self.observations[o]
+                        .gated_distance(&estimate.position, self.config.link_gate_m)
+                        .map(|d| (d, i))
+                })
+                .max_by(|a, b| a.0.total_cmp(&b.0));
+            if let Some((d, i)) = worst
+                && d > 1.0
+            {
+                self.group.remove(i);
+                stats.outlier_tracks += 1;
+                if let Some(again) = self.estimate_group(frame, k, views, stats) {
+                    (estimate, placement) = again;
+                }
+            }
+        }
+        if estimate.mean_sim > 0.0 {
+            stats.sim_placements += 1;
+            stats.sim_shift_sum_m += estimate.sim_shift_m;
+            if estimate.sim_shift_m > 0.1 {
+                stats.sim_shifts_over_10cm += 1;
+            }
+            if estimate.mean_w0 < 0.05 {
+                stats.weak_vision_placements += 1;
+                stats.weak_vision_shift_sum_m += estimate.sim_shift_m;
+            }
+        }
+        self.update(frame, k, &estimate);
+        self.placed[k] = Some(placement);
+        true
+    }
+
+    /// Eqs. 10-13 over the observations in `self.group`.
+    fn estimate_group(
+        &mut self,
+        frame: u32,
+        k: usize,
+        views: &[ViewParticles],
+        stats: &mut FrameStats,
+    ) -> Option<(Estimate, Placement)> {
         let c = &self.config;
         let id = self.pedestrians[k].id;
         self.points.clear();
@@ -659,23 +713,7 @@ impl Fuser {
                 }
             }
         }
-        let Some(estimate) = fuse(&self.points, self.samples.of(id), c.delta, c.sigma_sim_m) else {
-            return false;
-        };
-        if estimate.mean_sim > 0.0 {
-            stats.sim_placements += 1;
-            stats.sim_shift_sum_m += estimate.sim_shift_m;
-            if estimate.sim_shift_m > 0.1 {
-                stats.sim_shifts_over_10cm += 1;
-            }
-            if estimate.mean_w0 < 0.05 {
-                stats.weak_vision_placements += 1;
-                stats.weak_vision_shift_sum_m += estimate.sim_shift_m;
-            }
-        }
-        self.update(frame, k, &estimate);
-        self.placed[k] = Some(placement);
-        true
+        fuse(&self.points, self.samples.of(id), c.delta, c.sigma_sim_m).map(|e| (e, placement))
     }
 
     /// Eq. 13's G becomes the pedestrian's position; velocity from the fused history.

@@ -545,3 +545,45 @@ fn something_that_never_moves_from_birth_is_hidden_as_clutter_but_a_walker_who_s
     assert!((30..=40).contains(&h), "hidden from frame {h}");
     assert!(f.totals().totals.static_clutter > 0);
 }
+
+#[test]
+fn a_view_track_on_someone_else_is_left_out_where_two_views_agree() {
+    let cams = cameras(3);
+    let views: Vec<ViewGeometry> = cams.iter().cloned().map(ViewGeometry::new).collect();
+    let (truth, elsewhere) = (GroundPoint::new(0.0, 0.0), GroundPoint::new(1.8, 1.2));
+    // Views 0 and 1 track person 7 where they stand; view 2's track 7 swapped onto someone else.
+    let particles: Vec<Vec<Particle>> = views
+        .iter()
+        .enumerate()
+        .map(|(v, view)| {
+            let mut out = Vec::new();
+            let at = if v == 2 { &elsewhere } else { &truth };
+            let cloud = Cloud {
+                count: 50,
+                spread_px: 1.0,
+                weight: 0.5,
+            };
+            person_particles(view, 7, at, cloud, &mut rng(v as u64), &mut out);
+            out
+        })
+        .collect();
+    let fused = |reject_outliers: bool| {
+        let config = FuserConfig {
+            correspondence: Correspondence::Annotations,
+            reject_outliers,
+            ..FuserConfig::default()
+        };
+        let mut f = Fuser::new(config, cams.clone());
+        let out = f.step(1, &inputs(&particles, 50), FrameSamples::NONE);
+        let t = out.tracks[0];
+        (GroundPoint::new(t.x, t.y).distance(&truth), out.stats.outlier_tracks)
+    };
+    let (kept_error, kept) = fused(false);
+    let (left_out_error, left_out) = fused(true);
+    assert_eq!((kept, left_out), (0, 1));
+    assert!(left_out_error < 0.05, "{left_out_error} m with the outlier left out");
+    assert!(
+        kept_error > 3.0 * left_out_error.max(0.02),
+        "{kept_error} m with it kept"
+    );
+}
