@@ -53,8 +53,15 @@ fn run(pipeline: &Path, twin: &Path, out: &Path, prefix: &str) -> Value {
     serde_json::from_slice(&o.stdout).unwrap()
 }
 
+/// Runs a `crowdtrack` subcommand that must succeed; its JSON output.
+fn crowdtrack_json(args: &[&str]) -> Value {
+    let o = crowdtrack(args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
 fn ground_scores(twin: &Path, out: &Path) -> Value {
-    let o = crowdtrack(&[
+    crowdtrack_json(&[
         "eval",
         "--gt",
         twin.join("ground_truth.csv").to_str().unwrap(),
@@ -63,9 +70,7 @@ fn ground_scores(twin: &Path, out: &Path) -> Value {
         "--dist",
         "1",
         "--json",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_slice(&o.stdout).unwrap()
+    ])
 }
 
 #[test]
@@ -164,7 +169,7 @@ fn the_demo_tracks_a_twin_it_renders_scores_it_and_draws_pictures() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("demo");
     let prefix = unique_prefix("demo");
-    let o = crowdtrack(&[
+    let demo = crowdtrack_json(&[
         "demo",
         "--frames",
         "12",
@@ -174,9 +179,7 @@ fn the_demo_tracks_a_twin_it_renders_scores_it_and_draws_pictures() {
         &prefix,
         "--json",
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(leftovers(&prefix), Vec::<PathBuf>::new());
-    let demo: Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(demo["frames_dropped"], 0, "{demo}");
     let mota = demo["ground"]["mota"].as_f64().unwrap();
     assert!(mota.is_finite() && mota > -1.0 && mota < 1.0, "{demo}");
@@ -221,7 +224,7 @@ fn the_ablation_runs_every_variant_and_the_papers_protocol_on_one_detection() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("ablation");
     let prefix = unique_prefix("ablation");
-    let o = crowdtrack(&[
+    let results = crowdtrack_json(&[
         "ablation",
         "--seeds",
         "1",
@@ -235,11 +238,9 @@ fn the_ablation_runs_every_variant_and_the_papers_protocol_on_one_detection() {
         &prefix,
         "--json",
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     for k in 0..4 {
         assert_eq!(leftovers(&format!("{prefix}_{k}")), Vec::<PathBuf>::new());
     }
-    let results: Value = serde_json::from_slice(&o.stdout).unwrap();
     let runs = results["runs"].as_array().unwrap();
     let names: Vec<String> = runs
         .iter()

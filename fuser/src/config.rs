@@ -180,6 +180,12 @@ impl FuserConfig {
             .is_none_or(|[x0, y0, x1, y1]| p.x >= x0 && p.x <= x1 && p.y >= y0 && p.y <= y1)
     }
 
+    /// The link gate of a pedestrian nobody has seen for `frames` frames: it grows by
+    /// `lost_gate_growth_m` a frame from `link_gate_m`, up to `cap` metres.
+    pub fn lost_gate_m(&self, frames: u32, cap: f64) -> f64 {
+        (self.link_gate_m + self.lost_gate_growth_m * frames as f64).min(cap)
+    }
+
     /// Reads a TOML file of overrides (`source_name` names it in errors) and checks it.
     pub fn from_toml(text: &str, source_name: &str) -> Result<FuserConfig, ConfigError> {
         let config: FuserConfig = toml::from_str(text).map_err(|e| ConfigError::Syntax {

@@ -374,9 +374,12 @@ impl Fuser {
         self.retire(frame, &mut stats);
         self.project_all();
         if self.config.correspondence == Correspondence::Automatic {
-            self.judge_clutter(frame);
+            self.track_movement();
+            if self.config.ghost_check {
+                self.judge_ghosts();
+            }
         }
-        self.report(&mut stats);
+        self.report(frame, &mut stats);
         self.out.stats = stats;
         self.totals.frames += 1;
         self.totals.totals.add(&stats);
@@ -470,7 +473,6 @@ impl Fuser {
             ghost: 0.0,
             anchor: at,
             moved: false,
-            clutter: false,
         };
         let k = self.pedestrians.partition_point(|q| q.id < id);
         self.pedestrians.insert(k, p);
@@ -558,7 +560,7 @@ impl Fuser {
                         continue;
                     }
                     // A pedestrian nobody has seen for a while may be farther from its prediction.
-                    let gate = (c.link_gate_m + c.lost_gate_growth_m * p.unsupported as f64).min(c.keep_gate_m);
+                    let gate = c.lost_gate_m(p.unsupported, c.keep_gate_m);
                     let d = self.observations[o].gated_distance(&p.predicted(frame), gate);
                     if let Some(d) = d.filter(|d| *d <= 1.0) {
                         self.candidates.push((d, t, k));
@@ -810,16 +812,14 @@ impl Fuser {
                 if beside_tracked {
                     continue;
                 }
-                let returns_before = stats.returns;
                 // Someone lost here not long ago comes back with their id.
                 let returning = self
                     .lost
                     .iter()
                     .enumerate()
                     .filter_map(|(i, q)| {
-                        let lost_for = (frame - q.frame.min(frame) + q.unsupported) as f64;
-                        let gate = (self.config.link_gate_m + self.config.lost_gate_growth_m * lost_for)
-                            .min(self.config.return_gate_m);
+                        let lost_for = frame - q.frame.min(frame) + q.unsupported;
+                        let gate = self.config.lost_gate_m(lost_for, self.config.return_gate_m);
                         let d = ob.gated_distance(&q.position, gate)?;
                         (d <= 1.0).then_some((d, i))
                     })
@@ -827,24 +827,21 @@ impl Fuser {
                     .map(|(_, i)| self.lost.remove(i));
                 let id = returning.as_ref().map_or(self.next_id, |q| q.id);
                 let k = self.add_pedestrian(id, frame, foot);
-                if let Some(q) = returning {
+                let kind = if let Some(q) = returning {
                     let p = &mut self.pedestrians[k];
                     p.born = q.born;
                     p.anchor = q.anchor;
                     p.moved = q.moved;
                     stats.returns += 1;
+                    EventKind::Return
                 } else {
                     stats.births += 1;
-                }
+                    EventKind::Birth
+                };
                 self.placed.insert(k, None);
                 self.links.view_mut(v)[t - 1].pedestrian = Some(id);
                 self.links.view_mut(v)[t - 1].previous = Some(id);
                 self.links.view_mut(v)[t - 1].unlinked = 0;
-                let kind = if stats.returns > returns_before {
-                    EventKind::Return
-                } else {
-                    EventKind::Birth
-                };
                 self.out
                     .events
                     .push(IdentityEvent::new(kind, id, Some(v), Some(l.track_id)));
@@ -1024,25 +1021,28 @@ impl Fuser {
         debug_assert_eq!(self.projections.len(), self.pedestrians.len() * nv);
     }
 
+    /// Marks the pedestrians that have gone farther than `static_radius_m` from where they
+    /// were born (the others may be static clutter, see [`FuserConfig::static_frames`]).
+    fn track_movement(&mut self) {
+        let r = self.config.static_radius_m;
+        for p in &mut self.pedestrians {
+            p.moved |= p.position.distance(&p.anchor) > r;
+        }
+    }
+
     /// Automatic correspondence: a pedestrian standing where more views should see it than do
     /// (its box wholly in their images, nobody nearer their cameras covering it, and none of
     /// their tracks near it) is a ghost, a false track of one view, and is not reported while
-    /// the evidence lasts. One that has not moved since its birth for `static_frames` frames
-    /// is static clutter and is not reported until it moves.
-    fn judge_clutter(&mut self, frame: u32) {
+    /// the evidence lasts.
+    fn judge_ghosts(&mut self) {
         let nv = self.views.len();
         let c = &self.config;
         for k in 0..self.pedestrians.len() {
-            let p = &mut self.pedestrians[k];
-            if p.position.distance(&p.anchor) > c.static_radius_m {
-                p.moved = true;
-            }
-            p.clutter = c.static_frames > 0 && !p.moved && frame.saturating_sub(p.born) >= c.static_frames;
-            if !c.ghost_check || self.placed[k].is_none() {
+            if self.placed[k].is_none() {
                 continue;
             }
-            let id = p.id;
-            let position = p.position;
+            let id = self.pedestrians[k].id;
+            let position = self.pedestrians[k].position;
             let mut supporting = 0u32;
             let mut unexplained = 0u32;
             for v in 0..nv {
@@ -1089,7 +1089,7 @@ impl Fuser {
     }
 
     /// Tracks, feedback and boxes of the reported pedestrians.
-    fn report(&mut self, stats: &mut FrameStats) {
+    fn report(&mut self, frame: u32, stats: &mut FrameStats) {
         let nv = self.views.len();
         let out = &mut self.out;
         out.tracks.clear();
@@ -1135,7 +1135,9 @@ impl Fuser {
                 stats.ghosts += 1;
                 continue;
             }
-            if p.clutter {
+            let c = &self.config;
+            let automatic = c.correspondence == Correspondence::Automatic;
+            if automatic && c.static_frames > 0 && !p.moved && frame.saturating_sub(p.born) >= c.static_frames {
                 stats.static_clutter += 1;
                 continue;
             }

@@ -34,8 +34,6 @@ pub struct Pedestrian {
     /// [`FuserConfig::static_radius_m`](crate::config::FuserConfig) from there.
     pub anchor: GroundPoint,
     pub moved: bool,
-    /// Judged static clutter this frame (see [`FuserConfig::static_frames`](crate::config::FuserConfig)).
-    pub clutter: bool,
 }
 
 impl Pedestrian {

@@ -73,6 +73,13 @@ fn one_particle(view: &ViewGeometry, g: &GroundPoint, weight: f32) -> Particle {
     out[0]
 }
 
+/// A fuser with `config` over `n` generated cameras, and their geometry for building scenes.
+fn fuser_over(n: usize, config: FuserConfig) -> (Fuser, Vec<ViewGeometry>) {
+    let f = Fuser::new(config, cameras(n));
+    let views = f.views().to_vec();
+    (f, views)
+}
+
 #[test]
 fn axes_of_two_distorted_views_meet_at_the_person() {
     let mut cams = cameras(2);
@@ -262,13 +269,11 @@ fn the_simulators_samples_pull_the_estimate_towards_them() {
 
 #[test]
 fn a_pedestrian_only_one_view_sees_is_placed_by_its_feet() {
-    let cams = cameras(3);
-    let views: Vec<ViewGeometry> = cams.iter().cloned().map(ViewGeometry::new).collect();
+    let (mut f, views) = fuser_over(3, FuserConfig::default());
     let truth = GroundPoint::new(-2.0, 3.0);
     let mut particles = scene(&views, &[(1, truth)], 2.0, 5, false);
     particles[1].clear();
     particles[2].clear();
-    let mut f = Fuser::new(FuserConfig::default(), cams);
     let mut last = None;
     for frame in 1..=4 {
         let out = f.step(frame, &inputs(&particles, 50), FrameSamples::NONE);
@@ -318,9 +323,7 @@ fn walkers(frame: u32) -> Vec<(u32, GroundPoint)> {
 
 #[test]
 fn automatic_correspondence_gives_each_person_one_id_across_views() {
-    let cams = cameras(3);
-    let views: Vec<ViewGeometry> = cams.iter().cloned().map(ViewGeometry::new).collect();
-    let mut f = Fuser::new(FuserConfig::default(), cams);
+    let (mut f, views) = fuser_over(3, FuserConfig::default());
     let mut ids_of = std::collections::BTreeMap::new();
     for frame in 1..=30 {
         let people = walkers(frame);
@@ -364,11 +367,9 @@ fn automatic_correspondence_gives_each_person_one_id_across_views() {
 
 #[test]
 fn a_person_who_leaves_is_no_longer_reported_and_ends() {
-    let cams = cameras(2);
-    let views: Vec<ViewGeometry> = cams.iter().cloned().map(ViewGeometry::new).collect();
     let config = FuserConfig::default();
     let end_frames = config.end_frames;
-    let mut f = Fuser::new(config, cams);
+    let (mut f, views) = fuser_over(2, config);
     for frame in 1..=40 {
         let mut people = walkers(frame);
         if frame > 10 {
@@ -388,14 +389,12 @@ fn a_person_who_leaves_is_no_longer_reported_and_ends() {
 
 #[test]
 fn annotated_ids_are_the_pedestrians_ids() {
-    let cams = cameras(3);
-    let views: Vec<ViewGeometry> = cams.iter().cloned().map(ViewGeometry::new).collect();
-    let mut f = Fuser::new(
+    let (mut f, views) = fuser_over(
+        3,
         FuserConfig {
             correspondence: Correspondence::Annotations,
             ..FuserConfig::default()
         },
-        cams,
     );
     let people: Vec<(u32, GroundPoint)> = walkers(1).into_iter().map(|(i, g)| (i + 40, g)).collect();
     let out = f.step(
@@ -411,9 +410,7 @@ fn annotated_ids_are_the_pedestrians_ids() {
 #[test]
 fn the_same_inputs_give_the_same_tracks() {
     let run = || {
-        let cams = cameras(3);
-        let views: Vec<ViewGeometry> = cams.iter().cloned().map(ViewGeometry::new).collect();
-        let mut f = Fuser::new(FuserConfig::default(), cams);
+        let (mut f, views) = fuser_over(3, FuserConfig::default());
         let mut all = Vec::new();
         let mut samples = Vec::new();
         for frame in 1..=15 {
@@ -448,15 +445,13 @@ fn the_same_inputs_give_the_same_tracks() {
 
 #[test]
 fn nobody_is_started_or_reported_outside_the_tracked_area() {
-    let cams = cameras(3);
-    let views: Vec<ViewGeometry> = cams.iter().cloned().map(ViewGeometry::new).collect();
     // Only the part of the ground with x < 0 is tracked.
-    let mut f = Fuser::new(
+    let (mut f, views) = fuser_over(
+        3,
         FuserConfig {
             area: Some([-10.0, -10.0, 0.0, 10.0]),
             ..FuserConfig::default()
         },
-        cams,
     );
     let mut reported = std::collections::BTreeSet::new();
     for frame in 1..=10 {
@@ -476,11 +471,9 @@ fn nobody_is_started_or_reported_outside_the_tracked_area() {
 
 #[test]
 fn a_person_lost_for_longer_than_end_frames_comes_back_with_their_id() {
-    let cams = cameras(3);
-    let views: Vec<ViewGeometry> = cams.iter().cloned().map(ViewGeometry::new).collect();
     let config = FuserConfig::default();
     let (end, remember) = (config.end_frames, config.return_frames);
-    let mut f = Fuser::new(config, cams);
+    let (mut f, views) = fuser_over(3, config);
     let at = |frame: u32| vec![(0u32, GroundPoint::new(-3.0 + 0.05 * frame as f64, 1.0))];
     let mut first_id = None;
     let gap = end + 5;
@@ -507,13 +500,13 @@ fn a_person_lost_for_longer_than_end_frames_comes_back_with_their_id() {
 
 #[test]
 fn something_that_never_moves_from_birth_is_hidden_as_clutter_but_a_walker_who_stops_is_not() {
-    let cams = cameras(3);
-    let views: Vec<ViewGeometry> = cams.iter().cloned().map(ViewGeometry::new).collect();
-    let config = FuserConfig {
-        static_frames: 30,
-        ..FuserConfig::default()
-    };
-    let mut f = Fuser::new(config, cams);
+    let (mut f, views) = fuser_over(
+        3,
+        FuserConfig {
+            static_frames: 30,
+            ..FuserConfig::default()
+        },
+    );
     // Person 0 stands still from the start (a tree the detector fires on); person 1 walks
     // 3 m and then waits where they stopped.
     let people = |frame: u32| {
@@ -548,8 +541,7 @@ fn something_that_never_moves_from_birth_is_hidden_as_clutter_but_a_walker_who_s
 
 #[test]
 fn a_view_track_on_someone_else_is_left_out_where_two_views_agree() {
-    let cams = cameras(3);
-    let views: Vec<ViewGeometry> = cams.iter().cloned().map(ViewGeometry::new).collect();
+    let views = fuser_over(3, FuserConfig::default()).1;
     let (truth, elsewhere) = (GroundPoint::new(0.0, 0.0), GroundPoint::new(1.8, 1.2));
     // Views 0 and 1 track person 7 where they stand; view 2's track 7 swapped onto someone else.
     let particles: Vec<Vec<Particle>> = views
@@ -573,7 +565,7 @@ fn a_view_track_on_someone_else_is_left_out_where_two_views_agree() {
             reject_outliers,
             ..FuserConfig::default()
         };
-        let mut f = Fuser::new(config, cams.clone());
+        let (mut f, _) = fuser_over(3, config);
         let out = f.step(1, &inputs(&particles, 50), FrameSamples::NONE);
         let t = out.tracks[0];
         (GroundPoint::new(t.x, t.y).distance(&truth), out.stats.outlier_tracks)

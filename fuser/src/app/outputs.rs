@@ -61,11 +61,11 @@ impl Outputs {
         let names = &self.names;
         for (v, sink) in self.fused.iter_mut().enumerate() {
             for b in &out.boxes[v] {
+                // Tracks and boxes come in pedestrian order, by id.
                 let (wx, wy) = out
                     .tracks
-                    .iter()
-                    .find(|t| t.id == b.id)
-                    .map_or((-1.0, -1.0), |t| (t.x, t.y));
+                    .binary_search_by_key(&b.id, |t| t.id)
+                    .map_or((-1.0, -1.0), |i| (out.tracks[i].x, out.tracks[i].y));
                 let r = &b.bbox;
                 let line = writeln!(
                     sink.file,

@@ -79,7 +79,6 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let nviews = cameras.len();
-    let settings = (config.delta, config.sigma_sim_m, config.correspondence, config.area);
     let mut fuser = Fuser::new(config, cameras);
     let mut outputs = args.out.as_ref().map(|dir| Outputs::create(dir, names)).transpose()?;
     let inputs = FusionInputs::open(&rt, names)?;
@@ -165,13 +164,13 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
         return Err(e);
     }
     if let Some(dir) = &args.out {
-        let (delta, sigma_sim_m, correspondence, area) = settings;
+        let c = fuser.config();
         let summary = Summary {
             views: names,
-            area,
-            delta,
-            sigma_sim_m,
-            correspondence,
+            area: c.area,
+            delta: c.delta,
+            sigma_sim_m: c.sigma_sim_m,
+            correspondence: c.correspondence,
             frames_with_samples: with_samples,
             stats: &totals,
         };
