@@ -98,6 +98,15 @@ fn the_whole_method_tracks_a_three_view_twin_and_the_simulator_changes_the_track
     assert!(motp > 0.02 && motp < 0.5, "mean matched distance {motp} m");
     let fuser: Value = serde_json::from_str(&std::fs::read_to_string(out.join("fuser.json")).unwrap()).unwrap();
     assert!(fuser["by_axes"].as_u64().unwrap() > 100, "{fuser}");
+    // The trackers' colour signatures reached the fuser (for re-identification).
+    let (tracks, signed) = (
+        fuser["view_tracks"].as_u64().unwrap(),
+        fuser["signatures"].as_u64().unwrap(),
+    );
+    assert!(
+        signed > tracks / 4 && signed <= tracks,
+        "{signed} of {tracks} view tracks signed"
+    );
     // Samples from the second frame with pedestrians on (tracks of t make samples for t + 1).
     assert!(
         fuser["frames_with_samples"].as_u64().unwrap() >= (FRAMES - 10) as u64,

@@ -94,6 +94,11 @@ pub struct TrackerConfig {
     /// Background patches (the target's box shifted sideways and nearby targets' boxes) per
     /// classifier update, as negatives.
     pub classifier_negatives: usize,
+    /// With pixels: the colour signature of each target with a detection that no nearer
+    /// person covers, sent to the fuser to re-identify people across views and absences.
+    pub signatures: bool,
+    /// A person in front covers a target when their box covers more than this share of its box.
+    pub signature_cover: f32,
     /// Seed of every random draw.
     pub seed: u64,
 }
@@ -133,6 +138,8 @@ impl Default for TrackerConfig {
             boosting_selectors: 30,
             boosting_pool: 100,
             classifier_negatives: 2,
+            signatures: true,
+            signature_cover: 0.1,
             seed: 1,
         }
     }

@@ -24,6 +24,7 @@ fn bench(c: &mut Criterion) {
                 .map(|p| ViewParticles {
                     particles: p,
                     per_tracker: 100,
+                    signatures: &[],
                 })
                 .collect();
             fuser.step(
@@ -46,6 +47,7 @@ fn bench(c: &mut Criterion) {
                     .map(|p| ViewParticles {
                         particles: p,
                         per_tracker: 100,
+                        signatures: &[],
                     })
                     .collect();
                 fuser

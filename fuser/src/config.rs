@@ -118,6 +118,25 @@ pub struct FuserConfig {
     /// A pedestrian three views or more support is placed again without the track whose feet
     /// lie beyond the link gate of the first estimate (a view tracker that swapped people).
     pub reject_outliers: bool,
+    /// Automatic correspondence: re-identification by colour signature (sent by trackers that
+    /// have pixels). A pedestrian at most `reid_window_frames` old whose signature matches one
+    /// of the pedestrians that ended in the last `reid_memory_frames` frames ...
+    pub reid: bool,
+    pub reid_window_frames: u32,
+    pub reid_memory_frames: u32,
+    /// ... at least this well (Bhattacharyya coefficient, mean of torso and legs; on the S2.L2
+    /// twin one person's signatures in two presences agree to 0.94-0.999, but a third of other
+    /// pairs reach 0.9: dark clothes look alike) ...
+    pub reid_similarity: f64,
+    /// ... and better by this margin than any other of them ...
+    pub reid_margin: f64,
+    /// ... both signatures averaged over at least this many observations ...
+    pub reid_min_observations: u32,
+    /// ... and that was born where the ended one could have walked to (the return gate plus
+    /// this many metres per frame unseen), takes its id: a person who left and came back.
+    pub reid_speed_m: f64,
+    /// Signatures are averaged over about this many observations (later ones weigh 1 / this).
+    pub signature_horizon: u32,
     /// Velocity from the fused history: v = s v + (1 - s) (G_t - G_t-1), metres per frame.
     pub velocity_smoothing: f64,
     /// Boxes drawn for fused positions in views where no track is linked: a person this tall
@@ -164,6 +183,14 @@ impl Default for FuserConfig {
             static_frames: 100,
             static_radius_m: 2.5,
             reject_outliers: true,
+            reid: true,
+            reid_window_frames: 60,
+            reid_memory_frames: 1000,
+            reid_similarity: 0.98,
+            reid_margin: 0.03,
+            reid_min_observations: 8,
+            reid_speed_m: 0.3,
+            signature_horizon: 50,
             velocity_smoothing: 0.5,
             person_height_m: 1.75,
             box_aspect: 0.4,
@@ -286,6 +313,9 @@ impl FuserConfig {
             ("end_frames", self.end_frames),
             ("report_unsupported", self.report_unsupported),
             ("static_frames", self.static_frames),
+            ("reid_window_frames", self.reid_window_frames),
+            ("reid_memory_frames", self.reid_memory_frames),
+            ("reid_min_observations", self.reid_min_observations),
         ] {
             check(v <= 10_000, field, v, "must be at most 10000 frames")?;
         }
@@ -306,9 +336,23 @@ impl FuserConfig {
             ("ghost_cover", self.ghost_cover),
             ("ghost_memory", self.ghost_memory),
             ("ghost_threshold", self.ghost_threshold),
+            ("reid_similarity", self.reid_similarity),
+            ("reid_margin", self.reid_margin),
         ] {
             check(v.is_finite() && (0.0..=1.0).contains(&v), field, v, "must be in [0, 1]")?;
         }
+        check(
+            self.reid_speed_m.is_finite() && (0.0..=10.0).contains(&self.reid_speed_m),
+            "reid_speed_m",
+            self.reid_speed_m,
+            "must be in [0, 10] metres per frame",
+        )?;
+        check(
+            (1..=10_000).contains(&self.signature_horizon),
+            "signature_horizon",
+            self.signature_horizon,
+            "must be 1 to 10000 observations",
+        )?;
         check(
             self.static_radius_m.is_finite() && (0.0..=100.0).contains(&self.static_radius_m),
             "static_radius_m",

@@ -2,8 +2,9 @@
 //! particle sets and the simulator's samples in; every pedestrian's ground position, the
 //! feedback for each view's trackers and the fused tracks' boxes in each view out.
 
+use crowdtrack_shared::appearance::SignatureModel;
 use crowdtrack_shared::geometry::{BBox, GroundPoint, TsaiCamera};
-use crowdtrack_shared::messages::{Feedback, GroundSample, Particle, Track};
+use crowdtrack_shared::messages::{Appearance, Feedback, GroundSample, Particle, Track};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use serde::Serialize;
@@ -17,11 +18,13 @@ use crate::intersection::{
 use crate::simulation::SampleIndex;
 use crate::view::ViewGeometry;
 
-/// One view's particle sets of a frame: trackers of `per_tracker` consecutive particles.
+/// One view's particle sets of a frame: trackers of `per_tracker` consecutive particles, and
+/// the colour signatures its tracker sent (of some of those trackers; none without pixels).
 #[derive(Clone, Copy, Debug)]
 pub struct ViewParticles<'a> {
     pub particles: &'a [Particle],
     pub per_tracker: usize,
+    pub signatures: &'a [Appearance],
 }
 
 /// The simulator's samples of a frame: pedestrians of `per_pedestrian` consecutive samples.
@@ -51,6 +54,8 @@ pub struct ViewBox {
 pub struct FrameStats {
     /// View tracks the views reported.
     pub view_tracks: u64,
+    /// Of those, how many came with a colour signature (their tracker had a clean view).
+    pub signatures: u64,
     /// Pedestrians reported.
     pub reported: u64,
     /// Pedestrians placed by principal-axis intersections (two views or more).
@@ -74,6 +79,9 @@ pub struct FrameStats {
     /// Pedestrians that ended and came back with their id (a track appeared where one had
     /// been lost not long before).
     pub returns: u64,
+    /// Young pedestrians recognised by their colour signature as one that had ended, who took
+    /// that one's id (see [`FuserConfig::reid`]).
+    pub reidentified: u64,
     pub ends: u64,
     /// Pairs of pedestrians found to be one person (seen by different views) and merged.
     pub merges: u64,
@@ -101,6 +109,7 @@ pub struct FrameStats {
 impl FrameStats {
     fn add(&mut self, o: &FrameStats) {
         self.view_tracks += o.view_tracks;
+        self.signatures += o.signatures;
         self.reported += o.reported;
         self.by_axes += o.by_axes;
         self.one_view += o.one_view;
@@ -111,6 +120,7 @@ impl FrameStats {
         self.outside_area += o.outside_area;
         self.births += o.births;
         self.returns += o.returns;
+        self.reidentified += o.reidentified;
         self.ends += o.ends;
         self.merges += o.merges;
         self.relinks += o.relinks;
@@ -157,6 +167,9 @@ pub enum EventKind {
     Birth,
     /// A pedestrian that had ended came back (from the view track named) with its old id.
     Return,
+    /// A young pedestrian was recognised by its colour signature as one that had ended, and
+    /// took that one's id (`other`: the id it had).
+    Reidentify,
     /// A view track joined a pedestrian.
     Link,
     /// A view track left its pedestrian (it drifted away from it).
@@ -209,6 +222,8 @@ struct Observation {
     box_h: f32,
     /// Frames since its tracker last had a detection.
     missed: u32,
+    /// Its colour signature this frame: `views[view].signatures[i]`.
+    signature: Option<usize>,
     /// The weighted mean of its particles' feet, on the ground.
     foot: Option<GroundPoint>,
     /// Unit direction of its principal axis on the ground at the foot (towards the camera or
@@ -350,6 +365,7 @@ impl Fuser {
         self.samples.fill(samples.samples, samples.per_pedestrian);
         self.observe(views);
         stats.view_tracks = self.observations.len() as u64;
+        stats.signatures = self.observations.iter().filter(|o| o.signature.is_some()).count() as u64;
         match self.config.correspondence {
             Correspondence::Annotations => self.link_by_id(frame, &mut stats),
             Correspondence::Automatic => self.link_by_distance(frame, &mut stats),
@@ -370,6 +386,10 @@ impl Fuser {
         if self.config.correspondence == Correspondence::Automatic {
             self.births(frame, views, &mut stats);
             self.merge_twins(frame, views, &mut stats);
+            self.learn_appearance(views);
+            if self.config.reid {
+                self.reidentify(frame, &mut stats);
+            }
         }
         self.retire(frame, &mut stats);
         self.project_all();
@@ -428,14 +448,17 @@ impl Fuser {
                     }
                     _ => ([1.0, 0.0], 0.0),
                 };
+                let track_id = chunk[0].track_id;
+                let signature = input.signatures.iter().position(|a| a.track_id == track_id);
                 self.observations.push(Observation {
                     view: v,
-                    track_id: chunk[0].track_id,
+                    track_id,
                     start: c * per,
                     len: chunk.len(),
                     box_w: chunk[0].box_w,
                     box_h: chunk[0].box_h,
                     missed: chunk[0].missed,
+                    signature,
                     foot,
                     along,
                     along_m,
@@ -444,7 +467,11 @@ impl Fuser {
                     self.axes.push(AxisSet::default());
                 }
                 self.axes[index].fill(&self.views[v], chunk);
-                self.links.observe(v, chunk[0].track_id, index);
+                let link = self.links.observe(v, track_id, index);
+                if let Some(i) = signature {
+                    link.appearance
+                        .add(&input.signatures[i].signature, self.config.signature_horizon);
+                }
             }
         }
         self.links.end_frame_observations();
@@ -473,6 +500,8 @@ impl Fuser {
             ghost: 0.0,
             anchor: at,
             moved: false,
+            appearance: SignatureModel::default(),
+            recognised: false,
         };
         let k = self.pedestrians.partition_point(|q| q.id < id);
         self.pedestrians.insert(k, p);
@@ -817,6 +846,7 @@ impl Fuser {
                     .lost
                     .iter()
                     .enumerate()
+                    .filter(|(_, q)| frame.saturating_sub(q.frame) <= self.config.return_frames)
                     .filter_map(|(i, q)| {
                         let lost_for = frame - q.frame.min(frame) + q.unsupported;
                         let gate = self.config.lost_gate_m(lost_for, self.config.return_gate_m);
@@ -832,6 +862,7 @@ impl Fuser {
                     p.born = q.born;
                     p.anchor = q.anchor;
                     p.moved = q.moved;
+                    p.appearance = q.appearance;
                     stats.returns += 1;
                     EventKind::Return
                 } else {
@@ -926,6 +957,8 @@ impl Fuser {
                 (b, a)
             };
             let (keep_id, drop_id) = (self.pedestrians[keep].id, self.pedestrians[drop].id);
+            let dropped = self.pedestrians[drop].appearance;
+            self.pedestrians[keep].appearance.absorb(&dropped);
             self.links.merge(drop_id, keep_id);
             self.pedestrians[keep].twin = None;
             self.pedestrians.remove(drop);
@@ -955,9 +988,99 @@ impl Fuser {
         }
     }
 
+    /// Each pedestrian learns the colour signatures its linked tracks sent this frame (tracks
+    /// that support it and stay near it).
+    fn learn_appearance(&mut self, views: &[ViewParticles]) {
+        let horizon = self.config.signature_horizon;
+        for v in 0..self.links.views() {
+            for l in self.links.view(v) {
+                let (Some(id), Some(o), 0) = (l.pedestrian, l.observation, l.far) else {
+                    continue;
+                };
+                let ob = &self.observations[o];
+                if ob.missed > self.config.support_missed {
+                    continue;
+                }
+                if let (Some(i), Ok(k)) = (ob.signature, self.pedestrians.binary_search_by_key(&id, |p| p.id)) {
+                    self.pedestrians[k]
+                        .appearance
+                        .add(&views[ob.view].signatures[i].signature, horizon);
+                }
+            }
+        }
+    }
+
+    /// A pedestrian born not long ago who looks like one that ended (clearly more than like
+    /// any other that ended) and was born where that one could have walked to, is that one
+    /// back: it takes the old id, birth and history.
+    fn reidentify(&mut self, frame: u32, stats: &mut FrameStats) {
+        let c = &self.config;
+        let mut k = 0;
+        while k < self.pedestrians.len() {
+            let p = &self.pedestrians[k];
+            if p.recognised
+                || frame.saturating_sub(p.born) > c.reid_window_frames
+                || p.appearance.observations < c.reid_min_observations
+            {
+                k += 1;
+                continue;
+            }
+            let (mut best, mut second) = (None::<(f64, usize)>, 0.0f64);
+            for (i, q) in self.lost.iter().enumerate() {
+                let gone = q.last_seen();
+                if gone >= p.born {
+                    continue;
+                }
+                let reach = c.return_gate_m + c.reid_speed_m * (p.born - gone) as f64;
+                if q.position.distance(&p.anchor) > reach {
+                    continue;
+                }
+                let Some(s) = p.appearance.similarity(&q.appearance, c.reid_min_observations) else {
+                    continue;
+                };
+                let s = s as f64;
+                match best {
+                    Some((b, _)) if s <= b => second = second.max(s),
+                    _ => {
+                        second = second.max(best.map_or(0.0, |b| b.0));
+                        best = Some((s, i));
+                    }
+                }
+            }
+            let Some((_, i)) = best.filter(|&(s, _)| s >= c.reid_similarity && s - second >= c.reid_margin) else {
+                k += 1;
+                continue;
+            };
+            let q = self.lost.remove(i);
+            let mut p = self.pedestrians.remove(k);
+            let placed = self.placed.remove(k);
+            // Its own birth, anchor and movement stay: whether it is static clutter is a
+            // question about this presence.
+            let young = p.id;
+            p.id = q.id;
+            p.recognised = true;
+            p.appearance.absorb(&q.appearance);
+            let at = self.pedestrians.partition_point(|x| x.id < q.id);
+            self.pedestrians.insert(at, p);
+            self.placed.insert(at, placed);
+            self.links.merge(young, q.id);
+            stats.reidentified += 1;
+            self.out.events.push(IdentityEvent {
+                other: Some(young),
+                ..IdentityEvent::new(EventKind::Reidentify, q.id, None, None)
+            });
+            // The list changed order: look again from the start (each is renamed once).
+            k = 0;
+        }
+    }
+
     /// Pedestrians no view supported coast on their velocity; those unsupported too long end.
     fn retire(&mut self, frame: u32, stats: &mut FrameStats) {
-        let memory = self.config.return_frames;
+        let memory = if self.config.reid {
+            self.config.return_frames.max(self.config.reid_memory_frames)
+        } else {
+            self.config.return_frames
+        };
         self.lost.retain(|p| frame.saturating_sub(p.frame) <= memory);
         let mut k = 0;
         while k < self.pedestrians.len() {
@@ -973,7 +1096,7 @@ impl Fuser {
             if p.unsupported > self.config.end_frames {
                 let id = p.id;
                 let gone = self.pedestrians.remove(k);
-                if self.config.return_frames > 0 {
+                if memory > 0 {
                     self.lost.push(gone);
                 }
                 self.placed.remove(k);

@@ -9,6 +9,7 @@
 //! for a few frames starts a pedestrian (with the other views' free tracks standing there);
 //! a pedestrian no view supports for a while ends.
 
+use crowdtrack_shared::appearance::SignatureModel;
 use crowdtrack_shared::geometry::GroundPoint;
 
 /// A global pedestrian.
@@ -34,9 +35,18 @@ pub struct Pedestrian {
     /// [`FuserConfig::static_radius_m`](crate::config::FuserConfig) from there.
     pub anchor: GroundPoint,
     pub moved: bool,
+    /// What it looks like: the colour signatures its linked tracks sent, averaged.
+    pub appearance: SignatureModel,
+    /// Whether it was recognised as a pedestrian that had ended and took its id.
+    pub recognised: bool,
 }
 
 impl Pedestrian {
+    /// The last frame a view supported it.
+    pub fn last_seen(&self) -> u32 {
+        self.frame.saturating_sub(self.unsupported)
+    }
+
     /// Where it should be at `frame` by constant velocity.
     pub fn predicted(&self, frame: u32) -> GroundPoint {
         let dt = frame.saturating_sub(self.frame) as f64;
@@ -61,6 +71,8 @@ pub struct TrackLink {
     pub far: u32,
     /// This frame's observation of it, if the view reported it.
     pub observation: Option<usize>,
+    /// What its person looks like in this view, from the signatures its tracker sent.
+    pub appearance: SignatureModel,
 }
 
 impl TrackLink {
@@ -72,6 +84,7 @@ impl TrackLink {
             unlinked: 0,
             far: 0,
             observation: None,
+            appearance: SignatureModel::default(),
         }
     }
 }
@@ -98,8 +111,8 @@ impl LinkTable {
         }
     }
 
-    /// Records that `track_id` of `view` was observed as observation `obs`.
-    pub fn observe(&mut self, view: usize, track_id: u32, obs: usize) {
+    /// Records that `track_id` of `view` was observed as observation `obs`; its link.
+    pub fn observe(&mut self, view: usize, track_id: u32, obs: usize) -> &mut TrackLink {
         let links = &mut self.views[view];
         let k = match links.binary_search_by_key(&track_id, |l| l.track_id) {
             Ok(k) => k,
@@ -109,6 +122,7 @@ impl LinkTable {
             }
         };
         links[k].observation = Some(obs);
+        &mut links[k]
     }
 
     /// Forgets tracks their view no longer reports (their tracker stopped).

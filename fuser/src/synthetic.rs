@@ -1,6 +1,7 @@
 //! Generated cameras and particle sets of people at known ground positions, for the tests and
 //! the benchmark.
 
+use crowdtrack_shared::appearance::{SIGNATURE_BINS, Signature};
 use crowdtrack_shared::geometry::{GroundPoint, TsaiCamera};
 use crowdtrack_shared::messages::{GroundSample, Particle};
 use nalgebra::Vector3;
@@ -146,6 +147,17 @@ pub fn crowd_frame(
         let next = GroundPoint::new(t.x + t.vx, t.y + t.vy);
         samples_around(t.id, &next, 2 * particles_per_tracker, 0.15, rng, samples);
     }
+}
+
+/// A colour signature of someone whose torso is mostly colour bin `top` and legs mostly bin
+/// `legs` (0.8 of each band there, the rest spread evenly): distinct bins, distinct looks.
+pub fn plain_signature(top: usize, legs: usize) -> Signature {
+    use crowdtrack_shared::appearance::BAND_BINS;
+    let rest = 0.2 / (BAND_BINS - 1) as f32;
+    let mut s = [rest; SIGNATURE_BINS];
+    s[top % BAND_BINS] = 0.8;
+    s[BAND_BINS + legs % BAND_BINS] = 0.8;
+    s
 }
 
 /// A seeded generator for the helpers above.

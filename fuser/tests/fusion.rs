@@ -2,9 +2,9 @@
 //! the simulator's term, one-view and near-parallel fallbacks, identities across views.
 
 use crowdtrack_shared::geometry::{GroundPoint, TsaiCamera};
-use crowdtrack_shared::messages::{GroundSample, Particle};
+use crowdtrack_shared::messages::{Appearance, GroundSample, Particle};
 use fuser::intersection::{AxisSet, PairScratch, PairSettings, intersect_views};
-use fuser::synthetic::{Cloud, cameras, person_particles, rng, samples_around};
+use fuser::synthetic::{Cloud, cameras, person_particles, plain_signature, rng, samples_around};
 use fuser::view::ViewGeometry;
 use fuser::{Correspondence, FrameSamples, Fuser, FuserConfig, ViewParticles};
 use nalgebra::Vector3;
@@ -16,6 +16,7 @@ fn inputs<'a>(particles: &'a [Vec<Particle>], per: usize) -> Vec<ViewParticles<'
         .map(|p| ViewParticles {
             particles: p,
             per_tracker: per,
+            signatures: &[],
         })
         .collect()
 }
@@ -578,4 +579,91 @@ fn a_view_track_on_someone_else_is_left_out_where_two_views_agree() {
         kept_error > 3.0 * left_out_error.max(0.02),
         "{kept_error} m with it kept"
     );
+}
+
+/// The colour signatures of every track in `particles` (one per track), each track's look
+/// given by `look(track_id)`.
+fn signatures_of(particles: &[Vec<Particle>], look: impl Fn(u32) -> (usize, usize)) -> Vec<Vec<Appearance>> {
+    particles
+        .iter()
+        .map(|view| {
+            let mut ids: Vec<u32> = view.iter().map(|p| p.track_id).collect();
+            ids.dedup();
+            ids.into_iter()
+                .map(|track_id| {
+                    let (top, legs) = look(track_id);
+                    Appearance {
+                        track_id,
+                        _reserved: 0,
+                        signature: plain_signature(top, legs),
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn a_person_back_long_after_leaving_is_recognised_by_their_colours_and_a_stranger_is_not() {
+    for (returning_look, recognised) in [((5, 10), true), ((40, 20), false)] {
+        let config = FuserConfig::default();
+        // Longer than the distance-based return remembers, and back 5 m from where they went.
+        let gap = config.return_frames + 60;
+        let (mut f, views) = fuser_over(3, config);
+        let back = 31 + gap;
+        let people = |frame: u32| {
+            let mut p = vec![(1u32, GroundPoint::new(0.0, -5.0 + 0.02 * frame as f64))];
+            if frame <= 30 {
+                p.push((0, GroundPoint::new(-3.0 + 0.05 * frame as f64, 1.0)));
+            } else if frame >= back {
+                p.push((0, GroundPoint::new(2.0 + 0.05 * (frame - back) as f64, -2.5)));
+            }
+            p
+        };
+        let (mut first, mut last) = (None, None);
+        for frame in 1..=back + 30 {
+            let mut particles = scene(&views, &people(frame), 2.0, frame as u64, false);
+            for p in particles.iter_mut().flatten() {
+                // The view trackers start new tracks for the returning person.
+                if frame >= back && p.track_id % 100 == 0 {
+                    p.track_id += 50;
+                }
+            }
+            let sigs = signatures_of(&particles, |id| match id % 100 {
+                0 => (5, 10),
+                50 => returning_look,
+                _ => (30, 50),
+            });
+            let input: Vec<ViewParticles> = particles
+                .iter()
+                .zip(&sigs)
+                .map(|(p, s)| ViewParticles {
+                    particles: p,
+                    per_tracker: 50,
+                    signatures: s,
+                })
+                .collect();
+            let out = f.step(frame, &input, FrameSamples::NONE);
+            let id_near = |x: f64, y: f64| out.tracks.iter().find(|t| (t.x - x).hypot(t.y - y) < 0.5).map(|t| t.id);
+            if frame == 30 {
+                first = id_near(-1.5, 1.0);
+            }
+            if frame == back + 30 {
+                last = id_near(3.5, -2.5);
+            }
+        }
+        let (first, last) = (
+            first.expect("seen before leaving"),
+            last.expect("seen after coming back"),
+        );
+        let totals = f.totals().totals;
+        if recognised {
+            assert_eq!(first, last, "{totals:?}");
+            assert_eq!(totals.reidentified, 1, "{totals:?}");
+        } else {
+            assert_ne!(first, last, "a stranger took the id: {totals:?}");
+            assert_eq!(totals.reidentified, 0, "{totals:?}");
+        }
+        assert_eq!(totals.returns, 0, "too far and too late for the distance-based return");
+    }
 }

@@ -1,5 +1,5 @@
 //! What every crowdtrack stage shares: the PETS 2009 camera model and ground-plane geometry,
-//! sequence manifests and frames, ground-truth and track files, and CLEAR-MOT evaluation.
+//! people's colour signatures, sequence manifests and frames, ground-truth and track files, and CLEAR-MOT evaluation.
 //!
 //! Everything but [`transport`] is plain library code with no inter-process communication, so
 //! each piece can be tested and benchmarked on its own. The `transport` feature adds the
@@ -7,6 +7,7 @@
 //! `ZeroCopySend`; algorithm libraries (the fuser, the trackers) build without it.
 
 pub mod annotations;
+pub mod appearance;
 pub mod data_paths;
 pub mod eval;
 pub mod geometry;

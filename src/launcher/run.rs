@@ -11,9 +11,9 @@ use crowdtrack_shared::geometry::GroundPoint;
 use crowdtrack_shared::messages::{FrameHeader, PixelFormat, Stamps, TimingKind, monotonic_ns};
 use crowdtrack_shared::sequence::{SequenceManifest, decode_frame_into, frame_dimensions};
 use crowdtrack_shared::transport::{
-    ConfidenceStream, DetectionsStream, FeedbackStream, FramesStream, Header, Inbox, Outbox, ParticlesStream,
-    RunPrefix, SamplesStream, ServiceSettings, StreamKind, StreamServices, TimingStream, TracksStream, TransportPlan,
-    open_node, remove_run_files,
+    AppearanceStream, ConfidenceStream, DetectionsStream, FeedbackStream, FramesStream, Header, Inbox, Outbox,
+    ParticlesStream, RunPrefix, SamplesStream, ServiceSettings, StreamKind, StreamServices, TimingStream, TracksStream,
+    TransportPlan, open_node, remove_run_files,
 };
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
@@ -226,6 +226,12 @@ fn create_services(
             prefix,
             view,
             &ServiceSettings::of(StreamKind::Feedback, &plan),
+        )?);
+        services.push(StreamServices::create::<AppearanceStream>(
+            node,
+            prefix,
+            view,
+            &ServiceSettings::of(StreamKind::Appearance, &plan),
         )?);
     }
     let plan = plan_for(0);

@@ -16,11 +16,11 @@ use std::path::PathBuf;
 use anyhow::Context;
 use crowdtrack_shared::geometry::{BBox, ImagePoint, TsaiCamera};
 use crowdtrack_shared::messages::PixelFormat;
-use crowdtrack_shared::messages::{Particle as ParticleRecord, Stamps, Track, monotonic_ns};
+use crowdtrack_shared::messages::{Appearance, Particle as ParticleRecord, Stamps, Track, monotonic_ns};
 use crowdtrack_shared::sequence::SequenceManifest;
 use crowdtrack_shared::transport::{
-    ConfidenceStream, DetectionsStream, FeedbackStream, Flow, FramesStream, Inbox, ParticlesStream, Received,
-    StageArgs, StageRuntime, TracksStream,
+    AppearanceStream, ConfidenceStream, DetectionsStream, FeedbackStream, Flow, FramesStream, Inbox, ParticlesStream,
+    Received, StageArgs, StageRuntime, TracksStream,
 };
 use frame_tracker::observation::ConfidenceMap;
 use frame_tracker::tracker::Pixels;
@@ -147,6 +147,11 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
         )
     };
     let particles = rt.outbox::<ParticlesStream>(Some(view), 64 * per_target)?;
+    // Colour signatures need pixels; without them the fuser does not wait for any.
+    let appearance = match (&frames, tracker.config().signatures) {
+        (Some(_), true) => Some(rt.outbox::<AppearanceStream>(Some(view), 32)?),
+        _ => None,
+    };
     let tracks = if args.publish_tracks {
         Some(rt.outbox::<TracksStream>(None, 64)?)
     } else {
@@ -229,6 +234,9 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
                 }
             }
             if msg.is_end() {
+                if let Some(a) = &appearance {
+                    a.send_end(h.frame)?;
+                }
                 particles.send_end(h.frame)?;
                 if let Some(t) = &tracks {
                     t.send_end(h.frame)?;
@@ -309,6 +317,19 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
                 }
             }
             let stamps = Stamps::work_done(h.stamps.source_ns, msg.received_ns, start);
+            // Signatures before particles: a fuser holding this frame's particles has them too.
+            if let Some(a) = &appearance {
+                let signatures = tracker.signatures();
+                a.send(h.frame, signatures.len(), stamps, |_, buf| {
+                    for (rec, (id, s)) in buf.iter_mut().zip(signatures) {
+                        *rec = Appearance {
+                            track_id: *id as u32,
+                            _reserved: 0,
+                            signature: *s,
+                        };
+                    }
+                })?;
+            }
             let targets = tracker.targets();
             particles.send(h.frame, targets.len() * per_target, stamps, |hdr, buf| {
                 hdr.trackers = targets.len() as u32;

@@ -79,6 +79,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             .map(|p| ViewParticles {
                 particles: p,
                 per_tracker: args.particles,
+                signatures: &[],
             })
             .collect();
         let start = Instant::now();

@@ -96,6 +96,7 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
             let FusionFrame {
                 frame,
                 views,
+                appearance,
                 samples,
                 source_ns,
                 received_ns,
@@ -103,9 +104,11 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
             let start = monotonic_ns();
             let particles: Vec<ViewParticles> = views
                 .iter()
-                .map(|m| ViewParticles {
+                .zip(appearance)
+                .map(|(m, a)| ViewParticles {
                     particles: m.records(),
                     per_tracker: m.header().particles_per_tracker as usize,
+                    signatures: a.as_ref().map_or(&[], |a| a.records()),
                 })
                 .collect();
             let frame_samples = match samples {
@@ -147,13 +150,14 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
     });
     let totals = *fuser.totals();
     eprintln!(
-        "fused {} frames: {} pedestrian-frames by axes, {} by one view, {} by feet (axes near-parallel), {} births, {} returns, {} merges, {} relinks",
+        "fused {} frames: {} pedestrian-frames by axes, {} by one view, {} by feet (axes near-parallel), {} births, {} returns, {} re-identified, {} merges, {} relinks",
         totals.frames,
         totals.totals.by_axes,
         totals.totals.one_view,
         totals.totals.parallel_fallback,
         totals.totals.births,
         totals.totals.returns,
+        totals.totals.reidentified,
         totals.totals.merges,
         totals.totals.relinks
     );

@@ -45,6 +45,30 @@ pub struct Particle {
     pub missed: u32,
 }
 
+/// One view track's colour signature this frame ([`crate::appearance`]), sent only when the
+/// tracker had a detection for it and no nearer person covered it: what the fuser re-identifies
+/// people by.
+#[repr(C)]
+#[cfg_attr(feature = "transport", derive(ZeroCopySend))]
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "transport", type_name("crowdtrack::Appearance"))]
+pub struct Appearance {
+    /// The tracker's id in its view, as in its [`Particle`]s.
+    pub track_id: u32,
+    pub _reserved: u32,
+    pub signature: crate::appearance::Signature,
+}
+
+impl Default for Appearance {
+    fn default() -> Self {
+        Appearance {
+            track_id: 0,
+            _reserved: 0,
+            signature: [0.0; crate::appearance::SIGNATURE_BINS],
+        }
+    }
+}
+
 /// One possible next position of one pedestrian on the ground plane (metres).
 #[repr(C)]
 #[cfg_attr(feature = "transport", derive(ZeroCopySend))]

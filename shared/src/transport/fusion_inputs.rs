@@ -1,7 +1,7 @@
-//! What a fuser-role stage waits for, frame by frame: every view's particle sets of frame t and,
-//! from its second frame on while a simulator publishes, the simulator's samples for t (made
-//! from the tracks of t - 1). Messages are gathered as they arrive; frames come out in order
-//! once complete.
+//! What a fuser-role stage waits for, frame by frame: every view's particle sets of frame t (and
+//! its tracks' colour signatures, from views whose tracker sends them) and, from its second
+//! frame on while a simulator publishes, the simulator's samples for t (made from the tracks of
+//! t - 1). Messages are gathered as they arrive; frames come out in order once complete.
 
 use std::cell::{Cell, RefCell};
 use std::collections::BTreeMap;
@@ -11,13 +11,15 @@ use iceoryx2::prelude::ipc;
 
 use super::ports::{Inbox, Received};
 use super::runtime::{StageError, StageRuntime};
-use super::streams::{ParticlesStream, SamplesStream};
+use super::streams::{AppearanceStream, ParticlesStream, SamplesStream};
 
 /// One frame's inputs, complete.
 pub struct FusionFrame {
     pub frame: u32,
     /// Every view's particle sets, in view order.
     pub views: Vec<Received<ParticlesStream>>,
+    /// Every view's colour signatures, in view order (`None`: the view's tracker sends none).
+    pub appearance: Vec<Option<Received<AppearanceStream>>>,
     /// The simulator's samples for this frame, if it has sent any.
     pub samples: Option<Received<SamplesStream>>,
     /// The earliest source stamp of the views' messages (the frame's end-to-end origin).
@@ -32,18 +34,37 @@ pub struct FusionFrame {
 pub struct FusionInputs {
     names: Vec<String>,
     particles: Vec<Inbox<ParticlesStream>>,
+    appearance: Vec<Inbox<AppearanceStream>>,
     samples: Inbox<SamplesStream>,
-    pending: RefCell<BTreeMap<u32, Vec<Option<Received<ParticlesStream>>>>>,
+    pending: RefCell<BTreeMap<u32, Vec<PendingView>>>,
     pending_samples: RefCell<BTreeMap<u32, Received<SamplesStream>>>,
     first_frame: Cell<Option<u32>>,
 }
 
+/// What arrived of one view for one frame.
+#[derive(Default)]
+struct PendingView {
+    particles: Option<Received<ParticlesStream>>,
+    appearance: Option<Received<AppearanceStream>>,
+}
+
+/// Frame `frame`'s entry, made if new.
+fn slot(pending: &mut BTreeMap<u32, Vec<PendingView>>, frame: u32, views: usize) -> &mut Vec<PendingView> {
+    pending
+        .entry(frame)
+        .or_insert_with(|| (0..views).map(|_| PendingView::default()).collect())
+}
+
 impl FusionInputs {
-    /// Opens the particles of every view in `names` (view index = position) and the samples.
+    /// Opens the particles and signatures of every view in `names` (view index = position) and
+    /// the samples.
     pub fn open(rt: &StageRuntime, names: &[String]) -> Result<FusionInputs, StageError> {
         Ok(FusionInputs {
             names: names.to_vec(),
             particles: (0..names.len())
+                .map(|v| rt.inbox(Some(v as u16)))
+                .collect::<Result<_, _>>()?,
+            appearance: (0..names.len())
                 .map(|v| rt.inbox(Some(v as u16)))
                 .collect::<Result<_, _>>()?,
             samples: rt.inbox(None)?,
@@ -56,6 +77,7 @@ impl FusionInputs {
     /// The listeners to wake the stage on.
     pub fn listeners(&self) -> Vec<&Listener<ipc::Service>> {
         let mut l: Vec<_> = self.particles.iter().map(|p| p.listener()).collect();
+        l.extend(self.appearance.iter().map(|a| a.listener()));
         l.push(self.samples.listener());
         l
     }
@@ -70,6 +92,18 @@ impl FusionInputs {
             }
         }
         let nviews = self.particles.len();
+        // Signatures first: a tracker sends them before its particles, so a frame whose
+        // particles are here has its signatures here too.
+        for (v, inbox) in self.appearance.iter().enumerate() {
+            while let Some(msg) = inbox.receive()? {
+                if msg.is_end() {
+                    continue;
+                }
+                rt.arrived(Some(v as u16), &msg)?;
+                let frame = msg.header().frame;
+                slot(&mut self.pending.borrow_mut(), frame, nviews)[v].appearance = Some(msg);
+            }
+        }
         for (v, inbox) in self.particles.iter().enumerate() {
             while let Some(msg) = inbox.receive()? {
                 if msg.is_end() {
@@ -91,10 +125,7 @@ impl FusionInputs {
                 if self.first_frame.get().is_none() {
                     self.first_frame.set(Some(h.stream.frame));
                 }
-                self.pending
-                    .borrow_mut()
-                    .entry(h.stream.frame)
-                    .or_insert_with(|| (0..nviews).map(|_| None).collect())[v] = Some(msg);
+                slot(&mut self.pending.borrow_mut(), h.stream.frame, nviews)[v].particles = Some(msg);
             }
         }
         Ok(())
@@ -107,10 +138,18 @@ impl FusionInputs {
         let (&frame, views) = pending.iter().next()?;
         let needs_samples =
             self.samples.publishers() > 0 && Some(frame) != self.first_frame.get() && !self.samples.ended();
-        if views.iter().any(Option::is_none) || (needs_samples && !pending_samples.contains_key(&frame)) {
+        let complete = views
+            .iter()
+            .zip(&self.appearance)
+            .all(|(p, a)| p.particles.is_some() && (p.appearance.is_some() || a.publishers() == 0 || a.ended()));
+        if !complete || (needs_samples && !pending_samples.contains_key(&frame)) {
             return None;
         }
-        let views: Vec<Received<ParticlesStream>> = pending.remove(&frame)?.into_iter().flatten().collect();
+        let (views, appearance): (Vec<_>, Vec<_>) = pending
+            .remove(&frame)?
+            .into_iter()
+            .map(|p| (p.particles.expect("checked complete"), p.appearance))
+            .unzip();
         // Samples of older frames can no longer be used.
         while pending_samples.first_key_value().is_some_and(|(&f, _)| f < frame) {
             pending_samples.pop_first();
@@ -125,6 +164,7 @@ impl FusionInputs {
         Some(FusionFrame {
             frame,
             views,
+            appearance,
             samples,
             source_ns,
             received_ns,
@@ -143,6 +183,8 @@ impl FusionInputs {
 
     /// Input messages lost on the way (sequence gaps).
     pub fn lost(&self) -> u64 {
-        self.particles.iter().map(|p| p.lost()).sum::<u64>() + self.samples.lost()
+        self.particles.iter().map(|p| p.lost()).sum::<u64>()
+            + self.appearance.iter().map(|a| a.lost()).sum::<u64>()
+            + self.samples.lost()
     }
 }

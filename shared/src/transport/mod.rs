@@ -21,6 +21,6 @@ pub use ports::{Inbox, Outbox, Received, StreamServices, TransportError, open_no
 pub use runtime::{Flow, StageArgs, StageError, StageRuntime, StopReason, Wake};
 pub use settings::{ServiceSettings, TransportPlan};
 pub use streams::{
-    ConfidenceStream, DetectionsStream, FeedbackStream, FramesStream, Header, ParticlesStream, SamplesStream, Stream,
-    StreamKind, TimingStream, TracksStream,
+    AppearanceStream, ConfidenceStream, DetectionsStream, FeedbackStream, FramesStream, Header, ParticlesStream,
+    SamplesStream, Stream, StreamKind, TimingStream, TracksStream,
 };

@@ -71,6 +71,11 @@ impl ServiceSettings {
                 initial_slice_len: 4096,
                 ..base
             },
+            // Records are half a kilobyte: room for a few dozen tracks before growing.
+            StreamKind::Appearance => ServiceSettings {
+                initial_slice_len: 32,
+                ..base
+            },
             // Every stage publishes timing; only the launcher listens, and must not lose any.
             StreamKind::Timing => ServiceSettings {
                 max_publishers: plan.stages + 1,

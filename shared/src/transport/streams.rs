@@ -5,8 +5,8 @@ use std::fmt::Debug;
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::messages::{
-    ConfidenceMapHeader, Detection, Feedback, FrameHeader, GroundSample, Particle, ParticlesHeader, SamplesHeader,
-    StreamHeader, TimingRecord, Track,
+    Appearance, ConfidenceMapHeader, Detection, Feedback, FrameHeader, GroundSample, Particle, ParticlesHeader,
+    SamplesHeader, StreamHeader, TimingRecord, Track,
 };
 
 /// Which stream a service carries.
@@ -29,11 +29,13 @@ pub enum StreamKind {
     Tracks = 7,
     /// Timing and status records (every stage -> launcher).
     Timing = 8,
+    /// Colour signatures of one view's tracks (frame-tracker -> fuser).
+    Appearance = 9,
 }
 
 impl StreamKind {
     /// All streams, in wire order.
-    pub const ALL: [StreamKind; 8] = [
+    pub const ALL: [StreamKind; 9] = [
         StreamKind::Frames,
         StreamKind::Detections,
         StreamKind::Confidence,
@@ -42,6 +44,7 @@ impl StreamKind {
         StreamKind::Samples,
         StreamKind::Tracks,
         StreamKind::Timing,
+        StreamKind::Appearance,
     ];
 
     /// The name used in service names and reports.
@@ -55,6 +58,7 @@ impl StreamKind {
             StreamKind::Samples => "samples",
             StreamKind::Tracks => "tracks",
             StreamKind::Timing => "timing",
+            StreamKind::Appearance => "appearance",
         }
     }
 
@@ -67,6 +71,7 @@ impl StreamKind {
                 | StreamKind::Confidence
                 | StreamKind::Particles
                 | StreamKind::Feedback
+                | StreamKind::Appearance
         )
     }
 
@@ -167,6 +172,13 @@ stream!(
     Track,
     StreamHeader,
     "[`Track`] records of one frame."
+);
+stream!(
+    AppearanceStream,
+    Appearance,
+    Appearance,
+    StreamHeader,
+    "[`Appearance`] records of one frame."
 );
 stream!(
     TimingStream,
