@@ -445,13 +445,19 @@ fn the_hog_detector_stage_detects_on_real_frames_in_shared_memory() {
         let name = format!("{f:06}.jpg");
         std::fs::copy(img.join(&name), frames_dir.join(&name)).unwrap();
     }
-    let cli =
-        std::process::Command::new(std::path::Path::new(env!("CARGO_BIN_EXE_crowdtrack")).with_file_name("detector"))
-            .args(["detect", "--threads", "1", "--frames"])
-            .arg(&frames_dir)
-            .output()
-            .unwrap();
-    assert!(cli.status.success(), "{}", String::from_utf8_lossy(&cli.stderr));
+    // `detector detect` on the same JPEG files, with `extra` arguments: its MOTChallenge rows.
+    let detect = |extra: &[&std::ffi::OsStr]| {
+        let cli = std::process::Command::new(
+            std::path::Path::new(env!("CARGO_BIN_EXE_crowdtrack")).with_file_name("detector"),
+        )
+        .args(["detect", "--threads", "1", "--frames"])
+        .arg(&frames_dir)
+        .args(extra)
+        .output()
+        .unwrap();
+        assert!(cli.status.success(), "{}", String::from_utf8_lossy(&cli.stderr));
+        String::from_utf8_lossy(&cli.stdout).into_owned()
+    };
     // Same boxes per frame (the launcher writes MOTChallenge rows with its own number format).
     let boxes = |text: &str| -> Vec<(u32, i64, i64, i64, i64)> {
         let mut v: Vec<_> = text
@@ -470,13 +476,37 @@ fn the_hog_detector_stage_detects_on_real_frames_in_shared_memory() {
         v.sort();
         v
     };
-    let (ours, direct) = (boxes(&staged), boxes(&String::from_utf8_lossy(&cli.stdout)));
+    let (ours, direct) = (boxes(&staged), boxes(&detect(&[])));
     assert!(ours.len() >= 8, "people are visible in every frame: {ours:?}");
     assert_eq!(ours, direct);
     let latency = read_latency(&out);
     let det = latency_entry(&latency, "stages", "stage", "detector-View_001");
     assert_eq!(det["frames"], 8, "{det}");
     assert_eq!(det["dropped"], 0, "{det}");
+    assert_clean(&prefix);
+
+    // With --plan the stage takes the view's calibration from the manifest and finds what
+    // `detector detect --calibration` finds.
+    edit_pipeline(
+        &pipeline,
+        &[(
+            "detector stage {common} --threads 1",
+            "detector stage {common} --threads 1 --plan",
+        )],
+    );
+    let planned_out = dir.path().join("planned");
+    let prefix = unique_prefix("hog_plan");
+    let o = run(&pipeline, &planned_out, &prefix, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let log = std::fs::read_to_string(planned_out.join("logs/detector-View_001.log")).unwrap();
+    assert!(log.contains("the plan scores"), "{log}");
+    let staged = std::fs::read_to_string(planned_out.join("views/View_001/detections.txt")).unwrap();
+    let calibration = crowdtrack_shared::data_paths::shared_data("pets2009/calibration/View_001.xml");
+    let direct = detect(&["--calibration".as_ref(), calibration.as_os_str()]);
+    let (planned, direct) = (boxes(&staged), boxes(&direct));
+    assert!(planned.len() >= 8, "{planned:?}");
+    assert_eq!(planned, direct);
+    assert_ne!(planned, ours, "the plan changed nothing");
     assert_clean(&prefix);
 }
 

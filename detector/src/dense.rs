@@ -136,6 +136,21 @@ impl Hog {
         scratch: &mut DenseScratch,
         grid: &mut BlockGrid,
     ) {
+        self.image_block_rows(img, pad, 0..usize::MAX, scratch, grid);
+    }
+
+    /// [`Self::image_block_grid`] for the block rows in `rows` only (clamped to the grid): the
+    /// grid has the full image's shape, those rows hold exactly what the full pass gives them
+    /// (gradients read the true rows around the band), the others are left as they were. Only
+    /// the pixel rows those blocks cover (and one either side) are read.
+    pub fn image_block_rows(
+        &self,
+        img: &ImageView,
+        pad: (usize, usize),
+        rows: std::ops::Range<usize>,
+        scratch: &mut DenseScratch,
+        grid: &mut BlockGrid,
+    ) {
         if !self.separable() {
             self.gradients(img, pad, &mut scratch.grads);
             self.block_grid(&scratch.grads, grid);
@@ -147,12 +162,17 @@ impl Hog {
         let nbins = m.nbins as usize;
         let (w, h) = (img.width + 2 * pad.0, img.height + 2 * pad.1);
         let cols = if w >= bw { (w - bw) / cw + 1 } else { 0 };
-        let rows = if h >= bh { (h - bh) / ch + 1 } else { 0 };
-        grid.reset(cols, rows, 4 * nbins, (cw, ch));
-        if cols == 0 || rows == 0 {
+        let grid_rows = if h >= bh { (h - bh) / ch + 1 } else { 0 };
+        grid.reset(cols, grid_rows, 4 * nbins, (cw, ch));
+        if cols == 0 || grid_rows == 0 {
             return;
         }
-        let (used_w, used_h) = ((cols + 1) * cw, (rows + 1) * ch);
+        let band = rows.start.min(grid_rows)..rows.end.min(grid_rows);
+        if band.is_empty() {
+            return;
+        }
+        let used_w = (cols + 1) * cw;
+        let pixel_rows = band.start * ch..(band.end + 1) * ch;
         let (wx, wy) = (self.axis_weights(bw, cw), self.axis_weights(bh, ch));
         // Per block column: (nbins + 1) bins x 2 cell columns, bin-major (see the fold below).
         let stride = 2 * (nbins + 1);
@@ -169,7 +189,7 @@ impl Hog {
         s.acc.resize(4 * line, 0.0);
         s.rows.start(img, pad);
         let thresh = m.l2_hys_threshold as f32;
-        for y in 0..used_h {
+        for y in pixel_rows {
             let planes = s.rows.around(self, img, y);
             let row = GradientRow {
                 m0: &mut s.m0,
@@ -205,7 +225,7 @@ impl Hog {
             // Pixel row y is row v of cell row t: row v of block row t, row ch + v of t - 1.
             let (t, v) = (y / ch, y % ch);
             for (r, i) in [(t, v), (t.wrapping_sub(1), ch + v)] {
-                if r >= rows {
+                if !band.contains(&r) {
                     continue;
                 }
                 for (c, &f) in wy[i].iter().enumerate() {
@@ -214,7 +234,7 @@ impl Hog {
                     }
                 }
             }
-            if v == ch - 1 && t >= 1 {
+            if v == ch - 1 && t >= 1 && band.contains(&(t - 1)) {
                 // Block row t - 1 is complete: to OpenCV's cell order, normalise, reset its slot.
                 let r = t - 1;
                 let slot = &mut s.acc[(r % 2) * 2 * line..][..2 * line];

@@ -658,6 +658,19 @@ impl Hog {
     /// size (columns, rows). Each window column of blocks is contiguous in the grid and in the
     /// weights, so a score is a few long dot products.
     pub fn window_scores(&self, grid: &BlockGrid, win_stride: (usize, usize), scores: &mut Vec<f32>) -> (usize, usize) {
+        self.window_scores_rows(grid, win_stride, 0..usize::MAX, scores)
+    }
+
+    /// [`Self::window_scores`] of the window rows in `rows` only (clamped to the window grid):
+    /// `scores` holds those rows, row-major. Returns (window columns, window rows of the whole
+    /// grid); the blocks those windows cover must be in `grid`.
+    pub fn window_scores_rows(
+        &self,
+        grid: &BlockGrid,
+        win_stride: (usize, usize),
+        rows: std::ops::Range<usize>,
+        scores: &mut Vec<f32>,
+    ) -> (usize, usize) {
         let svm = &self.model.svm_detector;
         assert_eq!(svm.len(), self.descriptor_len() + 1, "the model has no SVM detector");
         let (sx, sy) = grid.stride;
@@ -670,23 +683,26 @@ impl Hog {
         } else {
             0
         };
-        let rows = if grid.rows >= nby {
+        let window_rows = if grid.rows >= nby {
             (grid.rows - nby) / bpy + 1
         } else {
             0
         };
+        let band = rows.start.min(window_rows)..rows.end.min(window_rows);
         scores.clear();
-        scores.resize(cols * rows, 0.0);
+        scores.resize(cols * band.len(), 0.0);
         let shape = ScoreShape {
             cols,
-            rows,
+            rows: band.len(),
             nbx,
             column: nby * grid.block_len,
             step: (bpx * grid.rows * grid.block_len, bpy * grid.block_len),
             grid_column: grid.rows * grid.block_len,
         };
-        score_windows(&grid.hist, svm, &shape, scores);
-        (cols, rows)
+        if !band.is_empty() {
+            score_windows(&grid.hist[band.start * shape.step.1..], svm, &shape, scores);
+        }
+        (cols, window_rows)
     }
 
     /// `HOGDescriptor::compute` of an image exactly the window's size (one window, no padding).

@@ -6,5 +6,6 @@ pub mod dense;
 pub mod hog;
 pub mod model;
 pub mod multiscale;
+pub mod plan;
 pub mod svm;
 pub mod windows;

@@ -10,6 +10,7 @@ use rayon::prelude::*;
 use crate::confidence::{ConfidenceMap, ConfidenceParams, confidence};
 use crate::dense::DenseScratch;
 use crate::hog::{BlockGrid, Hog, ImageView};
+use crate::plan::{DetectionPlan, block_rows};
 
 /// A detection: box in image pixels (top-left, size) and its SVM score.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -92,6 +93,8 @@ pub struct Workspace {
     workers: Vec<Mutex<LevelScratch>>,
     levels: Vec<Mutex<LevelOut>>,
     hits: Vec<Detection>,
+    /// This frame's levels: scale and the window rows to score (`None`: all).
+    bands: Vec<(f64, Option<std::ops::Range<usize>>)>,
 }
 
 /// What one pyramid level found: its hits and, when asked for, its confidence map.
@@ -122,6 +125,19 @@ pub struct ResizeTables {
 
 /// [`resize_bilinear`] with reusable tables (no allocation once warm).
 pub fn resize_bilinear_with(src: &ImageView, dw: usize, dh: usize, out: &mut Vec<u8>, tables: &mut ResizeTables) {
+    resize_bilinear_rows(src, dw, dh, 0..dh, out, tables);
+}
+
+/// [`resize_bilinear_with`] for output rows `rows` only (`out` has the whole image's size;
+/// other rows are left as they were): each row is exactly what the full resize gives it.
+pub fn resize_bilinear_rows(
+    src: &ImageView,
+    dw: usize,
+    dh: usize,
+    rows: std::ops::Range<usize>,
+    out: &mut Vec<u8>,
+    tables: &mut ResizeTables,
+) {
     let cn = src.channels;
     out.resize(dw * dh * cn, 0);
     // (first index, second index, weight of the second in 1/256).
@@ -179,7 +195,8 @@ pub fn resize_bilinear_with(src: &ImageView, dw: usize, dh: usize, out: &mut Vec
     };
     let (mut top, mut bottom) = (std::mem::take(&mut tables.top), std::mem::take(&mut tables.bottom));
     let (mut held_top, mut held_bottom) = (usize::MAX, usize::MAX);
-    for (y, &(y0, y1, wy)) in ys.iter().enumerate() {
+    let rows = rows.start.min(dh)..rows.end.min(dh);
+    for (y, &(y0, y1, wy)) in ys.iter().enumerate().skip(rows.start).take(rows.len()) {
         if held_top != y0 {
             if held_bottom == y0 {
                 std::mem::swap(&mut top, &mut bottom);
@@ -242,12 +259,48 @@ pub fn detect_with_confidence(
     hog: &Hog,
     img: &ImageView,
     params: &MultiScaleParams,
+    map: Option<(&mut ConfidenceMap, ConfidenceParams)>,
+    ws: &mut Workspace,
+    out: &mut Vec<Detection>,
+) {
+    detect_planned(hog, img, params, None, map, ws, out);
+}
+
+/// [`detect_with_confidence`] scoring only the windows `plan` keeps (`None`: every window).
+/// Kept windows score exactly as in the full pyramid; skipped ones give no hit and leave the
+/// confidence map's cells at 0 (no evidence). The plan must be for this image's size.
+pub fn detect_planned(
+    hog: &Hog,
+    img: &ImageView,
+    params: &MultiScaleParams,
+    plan: Option<&DetectionPlan>,
     mut map: Option<(&mut ConfidenceMap, ConfidenceParams)>,
     ws: &mut Workspace,
     out: &mut Vec<Detection>,
 ) {
     out.clear();
-    let scales = level_scales(hog, img.width, img.height, params.scale0);
+    ws.bands.clear();
+    match plan {
+        Some(p) => {
+            assert_eq!(
+                (p.width, p.height),
+                (img.width, img.height),
+                "the plan is for another image size"
+            );
+            ws.bands.extend(
+                p.levels
+                    .iter()
+                    .filter(|l| !l.window_rows.is_empty())
+                    .map(|l| (l.scale, Some(l.window_rows.clone()))),
+            );
+        }
+        None => ws.bands.extend(
+            level_scales(hog, img.width, img.height, params.scale0)
+                .into_iter()
+                .map(|s| (s, None)),
+        ),
+    }
+    let scales = &ws.bands;
     let workers = rayon::current_num_threads();
     while ws.workers.len() < workers {
         ws.workers.push(Mutex::default());
@@ -257,18 +310,31 @@ pub fn detect_with_confidence(
     }
     let map_params = map.as_ref().map(|(_, p)| *p);
     let (workers, levels) = (&ws.workers, &ws.levels);
-    scales.par_iter().enumerate().with_max_len(1).for_each(|(l, &scale)| {
-        let worker = rayon::current_thread_index().unwrap_or(0) % workers.len();
-        let mut scratch = workers[worker].lock().unwrap_or_else(|e| e.into_inner());
-        let mut level = levels[l].lock().unwrap_or_else(|e| e.into_inner());
-        let level = &mut *level;
-        level.hits.clear();
-        let map = map_params.map(|p| {
-            level.map.reset(img.width, img.height, p.cell_px);
-            (&mut level.map, p)
+    scales
+        .par_iter()
+        .enumerate()
+        .with_max_len(1)
+        .for_each(|(l, (scale, rows))| {
+            let worker = rayon::current_thread_index().unwrap_or(0) % workers.len();
+            let mut scratch = workers[worker].lock().unwrap_or_else(|e| e.into_inner());
+            let mut level = levels[l].lock().unwrap_or_else(|e| e.into_inner());
+            let level = &mut *level;
+            level.hits.clear();
+            let map = map_params.map(|p| {
+                level.map.reset(img.width, img.height, p.cell_px);
+                (&mut level.map, p)
+            });
+            detect_level(
+                hog,
+                img,
+                *scale,
+                rows.clone(),
+                params,
+                map,
+                &mut scratch,
+                &mut level.hits,
+            );
         });
-        detect_level(hog, img, scale, params, map, &mut scratch, &mut level.hits);
-    });
     ws.hits.clear();
     if let Some((m, p)) = map.as_mut() {
         m.reset(img.width, img.height, p.cell_px);
@@ -318,11 +384,13 @@ pub fn non_maximum_suppression(rects: &[Detection], nms: &Nms, out: &mut Vec<Det
     }
 }
 
-/// The hits of one pyramid level, in image coordinates.
+/// The hits of one pyramid level (of its window rows `rows`, or all), in image coordinates.
+#[allow(clippy::too_many_arguments)]
 fn detect_level(
     hog: &Hog,
     img: &ImageView,
     scale: f64,
+    rows: Option<std::ops::Range<usize>>,
     params: &MultiScaleParams,
     map: Option<(&mut ConfidenceMap, ConfidenceParams)>,
     s: &mut LevelScratch,
@@ -336,10 +404,20 @@ fn detect_level(
     if w < ww || h < wh {
         return;
     }
+    let window_rows = rows.unwrap_or(0..usize::MAX);
+    let blocks = if window_rows.end == usize::MAX {
+        0..usize::MAX
+    } else {
+        block_rows(hog, params.win_stride, &window_rows)
+    };
     let level = if (w, h) == (img.width, img.height) {
         *img
     } else {
-        resize_bilinear_with(img, w, h, &mut s.level, &mut s.tables);
+        // Only the pixel rows the blocks cover, and one either side for the gradients.
+        let ch = hog.model().cell_size.1 as usize;
+        let pixels = blocks.start.saturating_mul(ch).saturating_sub(1)
+            ..blocks.end.saturating_add(1).saturating_mul(ch).saturating_add(1);
+        resize_bilinear_rows(img, w, h, pixels, &mut s.level, &mut s.tables);
         ImageView {
             width: w,
             height: h,
@@ -347,12 +425,16 @@ fn detect_level(
             data: &s.level,
         }
     };
-    hog.image_block_grid(&level, (0, 0), &mut s.dense, &mut s.grid);
-    let (cols, _) = hog.window_scores(&s.grid, params.win_stride, &mut s.scores);
+    hog.image_block_rows(&level, (0, 0), blocks, &mut s.dense, &mut s.grid);
+    let (cols, total) = hog.window_scores_rows(&s.grid, params.win_stride, window_rows.clone(), &mut s.scores);
+    let first = window_rows.start.min(total);
     let (sw, sh) = (cv_round(ww as f64 * scale), cv_round(wh as f64 * scale));
     if let Some((map, p)) = map {
         for (k, &score) in s.scores.iter().enumerate() {
-            let (x, y) = ((k % cols) * params.win_stride.0, (k / cols) * params.win_stride.1);
+            let (x, y) = (
+                (k % cols) * params.win_stride.0,
+                (first + k / cols) * params.win_stride.1,
+            );
             let foot = ((x as f64 + ww as f64 / 2.0) * scale, (y + wh) as f64 * scale);
             if let Some(cell) = map.cell_of(foot.0, foot.1) {
                 let c = confidence(score, params.hit_threshold, p.temperature);
@@ -362,7 +444,10 @@ fn detect_level(
     }
     for (k, &score) in s.scores.iter().enumerate() {
         if score >= params.hit_threshold {
-            let (x, y) = ((k % cols) * params.win_stride.0, (k / cols) * params.win_stride.1);
+            let (x, y) = (
+                (k % cols) * params.win_stride.0,
+                (first + k / cols) * params.win_stride.1,
+            );
             hits.push(Detection {
                 x: cv_round(x as f64 * scale),
                 y: cv_round(y as f64 * scale),

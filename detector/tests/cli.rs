@@ -126,6 +126,43 @@ fn detect_writes_json_lines_and_evaluate_scores_them() {
 }
 
 #[test]
+fn the_plan_scores_fewer_windows_and_bad_plan_options_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let frames = copy_frames(dir.path(), "img", [1]);
+    let calibration = shared_data("pets2009/calibration/View_001.xml");
+    let run = |extra: &[&str]| {
+        let mut args = vec!["detect", "--frames", frames.to_str().unwrap(), "--calibration"];
+        args.push(calibration.to_str().unwrap());
+        args.extend_from_slice(extra);
+        detector(&args)
+    };
+    let o = run(&[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("the plan scores"), "{err}");
+    for (bad, says) in [
+        (vec!["--person-height", "2.0"], "--person-height"),
+        (vec!["--person-height", "2.0,1.5"], "MIN <= MAX"),
+        (vec!["--area", "1,2,3"], "--area"),
+        (vec!["--area=5,0,-5,10"], "X0 < X1"),
+        (vec!["--plan-slack", "0.5"], "--plan-slack"),
+    ] {
+        let o = run(&bad);
+        assert!(!o.status.success(), "{bad:?} accepted");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(says), "{bad:?}: {err}");
+    }
+    let o = detector(&[
+        "detect",
+        "--frames",
+        frames.to_str().unwrap(),
+        "--calibration",
+        "/nonexistent.xml",
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent.xml"));
+}
+
+#[test]
 fn bad_input_names_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("000001.jpg");

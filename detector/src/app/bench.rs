@@ -1,4 +1,5 @@
-//! `detector bench`: frames per second of detection on real frames, per upscale and threads.
+//! `detector bench`: frames per second of detection on real frames, per upscale and threads;
+//! with `--calibration`, the full pyramid and the calibration-aware plan side by side.
 //! Frames are decoded (and upscaled) before timing; each frame is detected `--repeat` times
 //! and the median per frame is kept. `scripts/bench-detector.sh` runs OpenCV beside it.
 
@@ -6,11 +7,11 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use detector::hog::ImageView;
-use detector::multiscale::{Detection, Workspace, detect_multi_scale};
+use detector::multiscale::{Detection, Workspace, detect_planned};
 use serde::Serialize;
 
 use super::frames::{self, Rgb};
-use super::options::{DetectorOptions, pool};
+use super::options::{DetectorOptions, PlanOptions, pool};
 
 #[derive(Debug, clap::Args)]
 pub struct BenchArgs {
@@ -19,6 +20,8 @@ pub struct BenchArgs {
     pub frames: PathBuf,
     #[command(flatten)]
     pub detector: DetectorOptions,
+    #[command(flatten)]
+    pub plan: PlanOptions,
     /// Frames used, spread evenly over the folder.
     #[arg(long, default_value_t = 10)]
     pub count: usize,
@@ -38,6 +41,10 @@ pub struct BenchArgs {
 /// One measured setting.
 #[derive(Debug, Serialize)]
 pub struct BenchRow {
+    /// `full` (every window of the pyramid) or `plan` (the calibration-aware plan's).
+    pub mode: &'static str,
+    /// Windows scored per frame.
+    pub windows: usize,
     pub width: usize,
     pub height: usize,
     pub upscale: usize,
@@ -59,7 +66,8 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         .map(|f| frames::load(&f.path))
         .collect::<anyhow::Result<Vec<Rgb>>>()?;
     let mut rows = Vec::new();
-    let progress = indicatif::ProgressBar::new((args.upscale.len() * args.threads.len() * count) as u64);
+    let modes = if args.plan.calibration.is_some() { 2 } else { 1 };
+    let progress = indicatif::ProgressBar::new((modes * args.upscale.len() * args.threads.len() * count) as u64);
     for &k in &args.upscale {
         let images: Vec<Rgb> = decoded
             .iter()
@@ -69,7 +77,14 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                 big
             })
             .collect();
-        for &threads in &args.threads {
+        let size = (images[0].width, images[0].height);
+        let plan = args.plan.plan(&hog, &params, size, k)?;
+        let full_windows = detector::plan::pyramid_windows(&hog, size.0, size.1, &params);
+        let mut settings = vec![("full", None)];
+        if let Some(p) = &plan {
+            settings.push(("plan", Some(p)));
+        }
+        for (&threads, (mode, planned)) in args.threads.iter().flat_map(|t| settings.iter().map(move |s| (t, s))) {
             let pool = pool(threads)?;
             let (mut ws, mut found) = (Workspace::default(), Vec::<Detection>::new());
             let (mut total_ms, mut boxes) = (0.0, 0usize);
@@ -83,7 +98,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                 let mut times: Vec<f64> = (0..args.repeat.max(1))
                     .map(|_| {
                         let t = Instant::now();
-                        pool.install(|| detect_multi_scale(&hog, &view, &params, &mut ws, &mut found));
+                        pool.install(|| detect_planned(&hog, &view, &params, *planned, None, &mut ws, &mut found));
                         t.elapsed().as_secs_f64() * 1e3
                     })
                     .collect();
@@ -94,6 +109,8 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             }
             let ms = total_ms / images.len() as f64;
             rows.push(BenchRow {
+                mode,
+                windows: planned.map_or(full_windows, |p| p.windows()),
                 width: images[0].width,
                 height: images[0].height,
                 upscale: k,
@@ -110,10 +127,21 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
         let mut t = comfy_table::Table::new();
-        t.set_header(vec!["size", "threads", "frames", "ms/frame", "frames/s", "boxes/frame"]);
+        t.set_header(vec![
+            "size",
+            "pyramid",
+            "windows/frame",
+            "threads",
+            "frames",
+            "ms/frame",
+            "frames/s",
+            "boxes/frame",
+        ]);
         for r in &rows {
             t.add_row(vec![
                 format!("{}x{}", r.width, r.height),
+                r.mode.to_string(),
+                r.windows.to_string(),
                 r.threads.to_string(),
                 r.frames.to_string(),
                 format!("{:.1}", r.ms_per_frame),

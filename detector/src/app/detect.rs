@@ -7,10 +7,10 @@ use std::time::Instant;
 use anyhow::Context;
 use crowdtrack_shared::geometry::BBox;
 use detector::hog::ImageView;
-use detector::multiscale::{Detection, Workspace, detect_multi_scale};
+use detector::multiscale::{Detection, Workspace, detect_planned};
 
 use super::frames::{self, Rgb};
-use super::options::{DetectorOptions, pool};
+use super::options::{DetectorOptions, PlanOptions, pool};
 
 #[derive(Debug, clap::Args)]
 pub struct DetectArgs {
@@ -19,6 +19,8 @@ pub struct DetectArgs {
     pub frames: PathBuf,
     #[command(flatten)]
     pub detector: DetectorOptions,
+    #[command(flatten)]
+    pub plan: PlanOptions,
     /// Upscale each frame by this integer factor (pixel duplication) before detecting; boxes
     /// are reported in the original frame's pixels.
     #[arg(long, default_value_t = 1)]
@@ -72,6 +74,8 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
     let (mut ws, mut found, mut big) = (Workspace::default(), Vec::<Detection>::new(), Rgb::default());
     let (mut boxes, mut detect_s) = (0usize, 0.0f64);
     let k = args.upscale;
+    // The plan, made for the first frame's size (and again if a frame's size differs).
+    let mut plan: Option<((usize, usize), Option<detector::plan::DetectionPlan>)> = None;
     for f in &files {
         let frame = frames::load(&f.path)?;
         frames::upscale_into(&frame.data, frame.width, frame.height, k, &mut big);
@@ -81,8 +85,13 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
             channels: 3,
             data: &big.data,
         };
+        let size = (img.width, img.height);
+        if plan.as_ref().is_none_or(|(s, _)| *s != size) {
+            plan = Some((size, args.plan.plan(&hog, &params, size, k)?));
+        }
+        let planned = plan.as_ref().and_then(|(_, p)| p.as_ref());
         let t = Instant::now();
-        pool.install(|| detect_multi_scale(&hog, &img, &params, &mut ws, &mut found));
+        pool.install(|| detect_planned(&hog, &img, &params, planned, None, &mut ws, &mut found));
         detect_s += t.elapsed().as_secs_f64();
         boxes += found.len();
         let s = 1.0 / k as f64;
@@ -112,8 +121,17 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
     }
     out.flush()?;
     progress.finish_and_clear();
+    let windows = match plan.as_ref().and_then(|(_, p)| p.as_ref()) {
+        Some(p) => format!(
+            ", the plan scores {} of {} windows ({:.1}x fewer)",
+            p.windows(),
+            p.full_windows(),
+            p.full_windows() as f64 / p.windows().max(1) as f64
+        ),
+        None => String::new(),
+    };
     eprintln!(
-        "{} frames, {boxes} boxes, {:.1} ms per frame detecting ({} threads, upscale {k})",
+        "{} frames, {boxes} boxes, {:.1} ms per frame detecting ({} threads, upscale {k}){windows}",
         files.len(),
         detect_s * 1e3 / files.len() as f64,
         pool.current_num_threads()

@@ -6,6 +6,7 @@ use anyhow::Context;
 use detector::hog::Hog;
 use detector::model::HogModel;
 use detector::multiscale::{MultiScaleParams, Nms, Overlap};
+use detector::plan::{DetectionPlan, PlanParams};
 
 /// The model file and OpenCV's detectMultiScale parameters (OpenCV's defaults).
 #[derive(Debug, Clone, clap::Args)]
@@ -34,6 +35,80 @@ pub struct DetectorOptions {
     /// drops the same person found at another scale, keeps neighbours side by side).
     #[arg(long, value_enum, default_value = "iou")]
     pub nms_overlap: NmsOverlap,
+}
+
+/// Calibration-aware detection: score only the windows that can hold a standing person.
+#[derive(Debug, Clone, clap::Args)]
+pub struct PlanOptions {
+    /// The view's camera (Tsai XML): with it, each pyramid level scores only the rows of
+    /// windows whose size matches a person standing there (docs/detector.md, the plan).
+    #[arg(long, value_name = "XML")]
+    pub calibration: Option<PathBuf>,
+    /// Standing heights looked for, metres.
+    #[arg(long, value_name = "MIN,MAX", value_delimiter = ',', default_values_t = [1.5, 2.0])]
+    pub person_height: Vec<f64>,
+    /// Only feet inside this ground rectangle (metres) are looked for.
+    #[arg(
+        long,
+        value_name = "X0,Y0,X1,Y1",
+        value_delimiter = ',',
+        allow_negative_numbers = true
+    )]
+    pub area: Option<Vec<f64>>,
+    /// How far off a window's scale a person may be and still be looked for (a factor; 1.1
+    /// kept S2.L1's recall within 0.01 of the full pyramid's).
+    #[arg(long, default_value_t = 1.1)]
+    pub plan_slack: f64,
+}
+
+impl PlanOptions {
+    /// The plan for detection images of `width` x `height` (the frame upscaled by `upscale`),
+    /// or `None` without --calibration.
+    pub fn plan(
+        &self,
+        hog: &Hog,
+        params: &MultiScaleParams,
+        (width, height): (usize, usize),
+        upscale: usize,
+    ) -> anyhow::Result<Option<DetectionPlan>> {
+        let Some(path) = &self.calibration else {
+            return Ok(None);
+        };
+        let camera = crowdtrack_shared::geometry::TsaiCamera::from_xml_file(path)
+            .with_context(|| format!("--calibration {}", path.display()))?;
+        let [lo, hi] = match self.person_height[..] {
+            [lo, hi] => [lo, hi],
+            _ => anyhow::bail!("--person-height wants MIN,MAX (metres), got {:?}", self.person_height),
+        };
+        anyhow::ensure!(
+            lo.is_finite() && hi.is_finite() && 0.3 <= lo && lo <= hi && hi <= 3.0,
+            "--person-height {lo},{hi}: want 0.3 <= MIN <= MAX <= 3 metres"
+        );
+        anyhow::ensure!(
+            self.plan_slack.is_finite() && (1.0..=4.0).contains(&self.plan_slack),
+            "--plan-slack {}: want 1 to 4",
+            self.plan_slack
+        );
+        let area = match &self.area {
+            Some(a) if a.len() != 4 => anyhow::bail!("--area wants X0,Y0,X1,Y1 (metres), got {a:?}"),
+            Some(a) => {
+                anyhow::ensure!(
+                    a.iter().all(|v| v.is_finite()) && a[0] < a[2] && a[1] < a[3],
+                    "--area {a:?}: want X0 < X1 and Y0 < Y1"
+                );
+                Some([a[0], a[1], a[2], a[3]])
+            }
+            None => None,
+        };
+        let p = PlanParams {
+            person_height_m: [lo, hi],
+            slack: self.plan_slack,
+            area,
+            upscale: upscale as f64,
+            ..PlanParams::default()
+        };
+        Ok(Some(DetectionPlan::new(hog, &camera, width, height, params, &p)))
+    }
 }
 
 /// Overlap measure of --nms.

@@ -12,13 +12,15 @@
 
 use anyhow::Context;
 use crowdtrack_shared::messages::{Detection as DetectionRecord, PixelFormat, Stamps, monotonic_ns};
-use crowdtrack_shared::transport::{ConfidenceStream, DetectionsStream, Flow, FramesStream, StageArgs, StageRuntime};
+use crowdtrack_shared::transport::{
+    ConfidenceStream, DetectionsStream, Flow, FramesStream, StageArgs, StageError, StageRuntime,
+};
 use detector::confidence::{ConfidenceMap, ConfidenceParams};
 use detector::hog::ImageView;
-use detector::multiscale::{Detection, Workspace, detect_with_confidence};
+use detector::multiscale::{Detection, Workspace, detect_planned};
 
 use super::frames::{Rgb, upscale_into};
-use super::options::{DetectorOptions, pool};
+use super::options::{DetectorOptions, PlanOptions, pool};
 
 #[derive(Debug, clap::Args)]
 pub struct StageCli {
@@ -26,6 +28,14 @@ pub struct StageCli {
     pub stage: StageArgs,
     #[command(flatten)]
     pub detector: DetectorOptions,
+    /// Score only the windows a standing person can fill (calibration-aware detection,
+    /// docs/detector.md), from the view's calibration and the manifest's area unless
+    /// --calibration / --area say otherwise. Without it (or --calibration), every window of
+    /// the pyramid.
+    #[arg(long)]
+    pub plan: bool,
+    #[command(flatten)]
+    pub plan_options: PlanOptions,
     /// Upscale each frame by this integer factor (pixel duplication) before detecting, for
     /// people smaller than the 64x128 window; outputs are in the frame's own pixels.
     #[arg(long, default_value_t = 1)]
@@ -84,6 +94,26 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
     };
     let rt = StageRuntime::connect(&cli.stage)?;
     let view = rt.view()?;
+    let mut plan_options = cli.plan_options.clone();
+    if cli.plan {
+        let path = cli
+            .stage
+            .manifest
+            .as_ref()
+            .context("--plan needs the sequence manifest (--manifest) for the view's calibration")?;
+        let manifest = crowdtrack_shared::sequence::SequenceManifest::load(path)
+            .with_context(|| format!("reading {}", path.display()))?;
+        let spec = manifest
+            .views
+            .get(view as usize)
+            .with_context(|| format!("{}: no view {view}", path.display()))?;
+        plan_options.calibration.get_or_insert_with(|| spec.calibration.clone());
+        if plan_options.area.is_none() {
+            plan_options.area = manifest.area.map(|a| a.to_vec());
+        }
+    }
+    // The plan, made for the first frame's size (and again if a frame's size differs).
+    let mut plan: Option<((usize, usize), Option<detector::plan::DetectionPlan>)> = None;
     let frames = rt.inbox::<FramesStream>(Some(view))?;
     let detections = rt.outbox::<DetectionsStream>(Some(view), 64)?;
     let confidence = rt.outbox::<ConfidenceStream>(Some(view), 96 * 72)?;
@@ -109,6 +139,11 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
                 cli.temperature,
                 super::cache::digest(&model_bytes)
             );
+            let settings = if plan_options.calibration.is_some() {
+                format!("{settings} plan {plan_options:?}")
+            } else {
+                settings
+            };
             Some(super::cache::DetectionCache::open(dir, name, &settings)?)
         }
         None => None,
@@ -157,11 +192,28 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
                             cached += 1;
                         }
                         None => {
+                            let size = (img.width, img.height);
+                            if plan.as_ref().is_none_or(|(s, _)| *s != size) {
+                                let made = plan_options
+                                    .plan(&hog, &params, size, cli.upscale)
+                                    .map_err(|e| StageError::stage(format!("{e:#}")))?;
+                                if let Some(p) = &made {
+                                    eprintln!(
+                                        "{}: the plan scores {} of {} windows per frame",
+                                        cli.stage.stage_name,
+                                        p.windows(),
+                                        p.full_windows()
+                                    );
+                                }
+                                plan = Some((size, made));
+                            }
+                            let planned = plan.as_ref().and_then(|(_, p)| p.as_ref());
                             pool.install(|| {
-                                detect_with_confidence(
+                                detect_planned(
                                     &hog,
                                     &img,
                                     &params,
+                                    planned,
                                     Some((&mut map, map_params)),
                                     &mut ws,
                                     &mut found,

@@ -1,0 +1,213 @@
+//! Calibration-aware detection: on a calibrated view, a standing person of a known range of
+//! heights has, at each image row, a narrow range of image heights. So at each pyramid level only
+//! the rows of windows whose size matches a person standing there (with feet inside the tracked
+//! area) can hold a detection. A [`DetectionPlan`] lists them once per view; the detector scores
+//! only those windows (and computes only the pixel rows they need), with exactly the scores the
+//! full pyramid gives them.
+
+use std::ops::Range;
+
+use crowdtrack_shared::geometry::{ImagePoint, TsaiCamera};
+use nalgebra::Point3;
+
+use crate::hog::Hog;
+use crate::multiscale::{MultiScaleParams, level_scales};
+
+/// What a plan keeps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanParams {
+    /// Standing heights looked for, metres.
+    pub person_height_m: [f64; 2],
+    /// A window is kept when the person it holds is between the shortest person's image height
+    /// divided by this and the tallest's times this: HOG scores people a little off the
+    /// window's scale, and the pyramid steps by `scale0`.
+    pub slack: f64,
+    /// The person's share of the window height (OpenCV's people model: 96 of 128 pixels) ...
+    pub person_share: f64,
+    /// ... and where the feet are: this share of the window height above its bottom.
+    pub foot_margin: f64,
+    /// Ground area `[x0, y0, x1, y1]` (metres): feet outside it are not looked for.
+    pub area: Option<[f64; 4]>,
+    /// Detection-image pixels per camera pixel (the detector's upscale factor).
+    pub upscale: f64,
+    /// Window columns tried per window row (evenly spread).
+    pub samples: usize,
+}
+
+impl Default for PlanParams {
+    fn default() -> Self {
+        PlanParams {
+            person_height_m: [1.5, 2.0],
+            slack: 1.1,
+            person_share: 0.75,
+            foot_margin: 16.0 / 128.0,
+            area: None,
+            upscale: 1.0,
+            samples: 24,
+        }
+    }
+}
+
+/// One pyramid level's share of a plan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LevelPlan {
+    /// The level's scale (detection-image pixels per level pixel).
+    pub scale: f64,
+    /// Window rows to score (of the level's window grid), and how many the level has.
+    pub window_rows: Range<usize>,
+    pub total_rows: usize,
+    /// Window columns per row.
+    pub columns: usize,
+}
+
+/// Which windows of the pyramid of one view can hold a person: per level, a band of window
+/// rows. Computed once per view from its calibration, reused every frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DetectionPlan {
+    /// The detection image size the plan is for.
+    pub width: usize,
+    pub height: usize,
+    /// Every level of the full pyramid, in order (levels with nothing to score have an empty
+    /// band).
+    pub levels: Vec<LevelPlan>,
+}
+
+impl DetectionPlan {
+    /// The plan for detection images of `width` x `height` (camera pixels times
+    /// `plan.upscale`) seen by `camera`, for the pyramid `params` describes.
+    pub fn new(
+        hog: &Hog,
+        camera: &TsaiCamera,
+        width: usize,
+        height: usize,
+        params: &MultiScaleParams,
+        plan: &PlanParams,
+    ) -> DetectionPlan {
+        let m = hog.model();
+        let (ww, wh) = (m.win_size.0 as f64, m.win_size.1 as f64);
+        let levels = level_scales(hog, width, height, params.scale0)
+            .into_iter()
+            .map(|scale| {
+                let (columns, total_rows) = window_grid(hog, width, height, scale, params.win_stride);
+                let (sx, sy) = (params.win_stride.0 as f64, params.win_stride.1 as f64);
+                let keep = |j: usize| {
+                    let top = j as f64 * sy * scale;
+                    let foot_v = (top + wh * (1.0 - plan.foot_margin) * scale) / plan.upscale;
+                    let person_px = wh * plan.person_share * scale / plan.upscale;
+                    let n = plan.samples.max(1).min(columns.max(1));
+                    (0..n).any(|i| {
+                        let c = if n == 1 { 0 } else { i * (columns - 1) / (n - 1) };
+                        let u = (c as f64 * sx + ww / 2.0) * scale / plan.upscale;
+                        holds_person(camera, u, foot_v, person_px, plan)
+                    })
+                };
+                let first = (0..total_rows).find(|&j| keep(j));
+                // One more row either side: feet between two rows of windows, or a person at
+                // the area's edge between two sampled columns, still have their window.
+                let window_rows = match first {
+                    Some(a) => {
+                        let b = (a..total_rows).rev().find(|&j| keep(j)).unwrap_or(a);
+                        a.saturating_sub(1)..(b + 2).min(total_rows)
+                    }
+                    None => 0..0,
+                };
+                LevelPlan {
+                    scale,
+                    window_rows,
+                    total_rows,
+                    columns,
+                }
+            })
+            .collect();
+        DetectionPlan { width, height, levels }
+    }
+
+    /// Windows the plan scores per frame.
+    pub fn windows(&self) -> usize {
+        self.levels.iter().map(|l| l.window_rows.len() * l.columns).sum()
+    }
+
+    /// Windows the full pyramid scores per frame.
+    pub fn full_windows(&self) -> usize {
+        self.levels.iter().map(|l| l.total_rows * l.columns).sum()
+    }
+}
+
+/// Whether a person whose feet are at pixel (`u`, `foot_v`) of `camera` and who is `person_px`
+/// pixels tall in the image can be a standing person of the plan's heights inside its area.
+fn holds_person(camera: &TsaiCamera, u: f64, foot_v: f64, person_px: f64, plan: &PlanParams) -> bool {
+    let foot = ImagePoint::new(u, foot_v);
+    if !camera.in_image(&foot) {
+        return false;
+    }
+    let Some(g) = camera.pixel_to_world(&foot, 0.0) else {
+        return false;
+    };
+    if let Some([x0, y0, x1, y1]) = plan.area {
+        let (x, y) = (g.x / 1000.0, g.y / 1000.0);
+        if !(x >= x0 && x <= x1 && y >= y0 && y <= y1) {
+            return false;
+        }
+    }
+    let height_px = |h_m: f64| {
+        camera
+            .world_to_pixel(&Point3::new(g.x, g.y, h_m * 1000.0))
+            .map(|head| foot_v - head.y)
+    };
+    match (height_px(plan.person_height_m[0]), height_px(plan.person_height_m[1])) {
+        (Some(lo), Some(hi)) if lo > 0.0 && hi > 0.0 => {
+            person_px >= lo.min(hi) / plan.slack && person_px <= lo.max(hi) * plan.slack
+        }
+        _ => false,
+    }
+}
+
+/// (window columns, window rows) of the level at `scale`, as the detector's window grid has
+/// them.
+pub fn window_grid(hog: &Hog, width: usize, height: usize, scale: f64, win_stride: (usize, usize)) -> (usize, usize) {
+    let m = hog.model();
+    let (w, h) = (
+        (width as f64 / scale).round() as usize,
+        (height as f64 / scale).round() as usize,
+    );
+    let (bw, bh) = (m.block_size.0 as usize, m.block_size.1 as usize);
+    let (bsx, bsy) = (m.block_stride.0 as usize, m.block_stride.1 as usize);
+    let (ww, wh) = (m.win_size.0 as usize, m.win_size.1 as usize);
+    let axis = |len: usize, block: usize, stride: usize, win: usize, step: usize| {
+        if len < block || len < win {
+            return 0;
+        }
+        let grid = (len - block) / stride + 1;
+        let per_window = (win - block) / stride + 1;
+        let step = (step / stride).max(1);
+        if grid >= per_window {
+            (grid - per_window) / step + 1
+        } else {
+            0
+        }
+    };
+    (axis(w, bw, bsx, ww, win_stride.0), axis(h, bh, bsy, wh, win_stride.1))
+}
+
+/// Windows the full pyramid of a `width` x `height` image scores.
+pub fn pyramid_windows(hog: &Hog, width: usize, height: usize, params: &MultiScaleParams) -> usize {
+    level_scales(hog, width, height, params.scale0)
+        .into_iter()
+        .map(|s| {
+            let (c, r) = window_grid(hog, width, height, s, params.win_stride);
+            c * r
+        })
+        .sum()
+}
+
+/// The block rows the windows of `window_rows` cover.
+pub fn block_rows(hog: &Hog, win_stride: (usize, usize), window_rows: &Range<usize>) -> Range<usize> {
+    let m = hog.model();
+    let bsy = m.block_stride.1 as usize;
+    let per_window = (m.win_size.1 as usize - m.block_size.1 as usize) / bsy + 1;
+    let step = (win_stride.1 / bsy).max(1);
+    if window_rows.is_empty() {
+        return 0..0;
+    }
+    window_rows.start * step..(window_rows.end - 1) * step + per_window
+}
