@@ -32,7 +32,14 @@ fn transport_bench_delivers_every_frame_and_reports_both_transports() {
     assert_eq!(r["small_sent"], 40);
     assert_eq!(r["small_lost"], 0);
     assert_eq!(r["socket_frames"], 20);
-    for key in ["frame_p50_us", "frame_p99_us", "small_p50_us", "socket_frame_p50_us"] {
+    for key in [
+        "frame_p50_us",
+        "frame_p99_us",
+        "small_p50_us",
+        "socket_frame_p50_us",
+        "frame_write_zeroed_p50_us",
+        "frame_write_uninit_p50_us",
+    ] {
         assert!(r[key].as_f64().is_some_and(|v| v > 0.0), "{key}: {r}");
     }
     assert!(leftovers(&prefix).is_empty(), "{:?}", leftovers(&prefix));

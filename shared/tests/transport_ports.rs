@@ -144,3 +144,52 @@ fn overwritten_frames_are_counted_by_the_receiver() {
     drop((inbox, outbox, _svc, node));
     clean(&p);
 }
+
+#[test]
+fn a_frame_filled_in_place_arrives_whole_and_a_failed_fill_sends_nothing() {
+    use crowdtrack_shared::messages::FrameHeader;
+    use crowdtrack_shared::transport::FramesStream;
+    let p = prefix("filled");
+    let node = open_node(&p, "test").unwrap();
+    let plan = TransportPlan {
+        frame_bytes: 4096,
+        ..plan(false)
+    };
+    let settings = ServiceSettings::of(StreamKind::Frames, &plan);
+    let _svc = StreamServices::create::<FramesStream>(&node, &p, Some(0), &settings).unwrap();
+    let inbox = Inbox::<FramesStream>::open(&node, &p, Some(0)).unwrap();
+    let outbox = Outbox::<FramesStream>::open(&node, &p, Some(0), 4096, true, Duration::from_secs(1)).unwrap();
+    let pixels: Vec<u8> = (0..4096).map(|i| (i % 251) as u8).collect();
+    for frame in 1..=3u32 {
+        // A fill that fails (a frame that does not decode) sends nothing ...
+        let failed = outbox
+            .send_filled(frame, 4096, Stamps::default(), |_, bytes: &mut [u8]| {
+                bytes[..100].fill(7);
+                Err("corrupt")
+            })
+            .unwrap();
+        assert_eq!(failed, Err("corrupt"));
+        assert!(inbox.receive().unwrap().is_none(), "a failed fill was sent");
+        // ... and one that writes every byte arrives as written, header included.
+        outbox
+            .send_filled(
+                frame,
+                4096,
+                Stamps::default(),
+                |h: &mut FrameHeader, bytes: &mut [u8]| {
+                    h.width = 64;
+                    bytes.copy_from_slice(&pixels);
+                    Ok::<(), &str>(())
+                },
+            )
+            .unwrap()
+            .unwrap();
+        let m = inbox.receive().unwrap().unwrap();
+        assert_eq!(m.header().stream.frame, frame);
+        assert_eq!(m.header().width, 64);
+        assert_eq!(m.records(), &pixels[..]);
+    }
+    assert_eq!(inbox.lost(), 0);
+    drop((inbox, outbox, _svc, node));
+    clean(&p);
+}

@@ -90,6 +90,11 @@ pub struct TransportReport {
     pub frame_over_small_p50: f64,
     /// socket frame p50 / shared-memory frame p50.
     pub socket_over_shm_p50: f64,
+    /// Sender's time to loan a frame, write all its pixels and send it, p50: into a
+    /// zero-filled loan ...
+    pub frame_write_zeroed_p50_us: f64,
+    /// ... and into an uninitialised loan (what the launcher does with decoded frames).
+    pub frame_write_uninit_p50_us: f64,
     /// Whether /dev/cpu_dma_latency was held at 0 us (idle CPUs polled) during the run.
     pub cpu_idle_held: bool,
 }
@@ -197,6 +202,9 @@ fn bench(
     }
     let period = Duration::from_secs_f64(1.0 / args.rate);
     let progress = indicatif::ProgressBar::new(args.frames as u64 + args.socket_frames as u64);
+    // A decoded frame's pixels, written into each frame loan.
+    let pixels: Vec<u8> = (0..frame_bytes).map(|i| (i * 7 % 251) as u8).collect();
+    let (mut write_zeroed, mut write_uninit) = (Durations::default(), Durations::default());
     let t0 = Instant::now();
     // Each period: one frame per view, then half a period later one small message on its own,
     // so both kinds meet a receiver that was asleep.
@@ -208,12 +216,36 @@ fn bench(
                 sleep_until(t0 + period * i + period / 2);
             }
             let len = if small { SMALL_BYTES } else { frame_bytes };
-            out.send(i + 1, len, Stamps::default(), |h: &mut FrameHeader, bytes| {
+            let header = |h: &mut FrameHeader| {
                 h.width = if small { SMALL_BYTES as u32 / 3 } else { args.width };
                 h.height = if small { 1 } else { args.height };
                 h.pixel_format = PixelFormat::Rgb8 as u32;
-                bytes[0] = i as u8;
-            })?;
+            };
+            if small {
+                out.send(i + 1, len, Stamps::default(), |h: &mut FrameHeader, bytes| {
+                    header(h);
+                    bytes[0] = i as u8;
+                })?;
+                continue;
+            }
+            // Every frame is written whole in place, as a decoder does; even frames into a
+            // zero-filled loan, odd ones into an uninitialised one.
+            let started = monotonic_ns();
+            if i % 2 == 0 {
+                out.send(i + 1, len, Stamps::default(), |h: &mut FrameHeader, bytes| {
+                    header(h);
+                    bytes.copy_from_slice(&pixels);
+                })?;
+                write_zeroed.record(monotonic_ns() - started);
+            } else {
+                out.send_filled(i + 1, len, Stamps::default(), |h: &mut FrameHeader, bytes| {
+                    header(h);
+                    bytes.copy_from_slice(&pixels);
+                    Ok::<(), std::convert::Infallible>(())
+                })?
+                .unwrap_or_else(|never| match never {});
+                write_uninit.record(monotonic_ns() - started);
+            }
         }
         progress.inc(1);
     }
@@ -260,6 +292,8 @@ fn bench(
         socket_frame_p99_us: r.socket_frame_p99_us,
         frame_over_small_p50: r.frame_p50_us / r.small_p50_us,
         socket_over_shm_p50: r.socket_frame_p50_us / r.frame_p50_us,
+        frame_write_zeroed_p50_us: write_zeroed.percentiles().p50_us,
+        frame_write_uninit_p50_us: write_uninit.percentiles().p50_us,
         cpu_idle_held,
     })
 }

@@ -93,6 +93,13 @@ fn bench_transport(args: &crate::bench::transport::TransportArgs) -> anyhow::Res
             format!("{:.1}x", r.socket_over_shm_p50),
         ),
         (
+            "frame loan + write + send p50 (zeroed / uninitialised loan)",
+            format!(
+                "{:.1} / {:.1} us",
+                r.frame_write_zeroed_p50_us, r.frame_write_uninit_p50_us
+            ),
+        ),
+        (
             "idle CPUs",
             if r.cpu_idle_held {
                 "polling (/dev/cpu_dma_latency held at 0 us)"

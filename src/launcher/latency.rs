@@ -68,6 +68,8 @@ pub struct LatencyCollector {
     frames: Vec<u64>,
     dropped: Vec<u64>,
     edges: BTreeMap<(String, usize), Durations>,
+    /// Every message's (receiving stage, sent, received), to split edge time afterwards.
+    arrivals: Vec<(usize, u64, u64)>,
     end_to_end: Durations,
     publish: Durations,
     slices: Vec<Slice>,
@@ -90,6 +92,24 @@ pub struct EdgeLatency {
     pub latency: Percentiles,
 }
 
+/// Where a frame's time goes, summed over every stage and every edge, per frame (means).
+/// A message's edge time is split in two: the time its receiver was busy working on other
+/// frames (queued: pipelining, not transport) and the rest (in transit: notification,
+/// wake-up, taking it off the queue).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct PipelineOverhead {
+    /// The stages' own work per frame, all stages, ms.
+    pub work_ms_per_frame: f64,
+    /// Messages' time between stages per frame, all edges, ms ...
+    pub edges_ms_per_frame: f64,
+    /// ... of which the receiver was busy with other frames ...
+    pub queued_ms_per_frame: f64,
+    /// ... and the rest, in transit.
+    pub transit_ms_per_frame: f64,
+    /// In-transit time as a share of the work.
+    pub transit_share_of_work: f64,
+}
+
 /// The JSON latency report (`latency.json`).
 #[derive(Serialize)]
 pub struct LatencyReport {
@@ -101,6 +121,7 @@ pub struct LatencyReport {
     pub end_to_end: Option<Percentiles>,
     pub stages: Vec<StageLatency>,
     pub edges: Vec<EdgeLatency>,
+    pub overhead: PipelineOverhead,
 }
 
 impl LatencyCollector {
@@ -132,6 +153,7 @@ impl LatencyCollector {
 
     /// A message of `stream` (e.g. `frames[View_001]`) reaching `stage`.
     pub fn edge(&mut self, stream: String, stage: usize, sent_ns: u64, received_ns: u64) {
+        self.arrivals.push((stage, sent_ns, received_ns));
         self.edges
             .entry((stream, stage))
             .or_default()
@@ -194,6 +216,47 @@ impl LatencyCollector {
                     latency: h.percentiles(),
                 })
                 .collect(),
+            overhead: self.overhead(frames_published),
+        }
+    }
+
+    /// Sums work and edge time over the run and splits edge time by the receivers' work
+    /// slices (see [`PipelineOverhead`]).
+    fn overhead(&self, frames: u64) -> PipelineOverhead {
+        // Per stage, its work intervals sorted by start (a stage works on one frame at a time).
+        let mut busy: Vec<Vec<(u64, u64)>> = vec![Vec::new(); self.instances.len()];
+        let mut work_ns = 0u64;
+        for s in self.slices.iter().filter(|s| s.tid > 0) {
+            busy[s.tid - 1].push((s.start_ns, s.end_ns));
+            work_ns += s.end_ns.saturating_sub(s.start_ns);
+        }
+        for b in &mut busy {
+            b.sort_unstable();
+        }
+        let (mut edge_ns, mut queued_ns) = (0u64, 0u64);
+        for &(stage, sent, received) in &self.arrivals {
+            let received = received.max(sent);
+            edge_ns += received - sent;
+            let Some(b) = busy.get(stage) else { continue };
+            let first = b.partition_point(|&(_, end)| end <= sent);
+            queued_ns += b[first..]
+                .iter()
+                .take_while(|&&(start, _)| start < received)
+                .map(|&(start, end)| end.min(received).saturating_sub(start.max(sent)))
+                .sum::<u64>();
+        }
+        let per_frame = |ns: u64| ns as f64 / 1e6 / frames.max(1) as f64;
+        let transit = edge_ns.saturating_sub(queued_ns);
+        PipelineOverhead {
+            work_ms_per_frame: per_frame(work_ns),
+            edges_ms_per_frame: per_frame(edge_ns),
+            queued_ms_per_frame: per_frame(queued_ns),
+            transit_ms_per_frame: per_frame(transit),
+            transit_share_of_work: if work_ns > 0 {
+                transit as f64 / work_ns as f64
+            } else {
+                0.0
+            },
         }
     }
 
@@ -281,4 +344,37 @@ pub fn table(report: &LatencyReport) -> comfy_table::Table {
         ));
     }
     t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn collector() -> LatencyCollector {
+        let stage = |name: &str| InstanceInfo {
+            name: name.into(),
+            view: None,
+        };
+        LatencyCollector::new(vec![stage("detector"), stage("tracker")], 0)
+    }
+
+    #[test]
+    fn edge_time_while_the_receiver_works_on_another_frame_counts_as_queued() {
+        let mut c = collector();
+        // The tracker works on frame 1 over [100, 200] and on frame 2 over [260, 300] (ns x 1e3).
+        c.work(1, 1, 100_000, 200_000);
+        c.work(1, 2, 260_000, 300_000);
+        c.work(0, 2, 90_000, 150_000);
+        // Frame 2's detections leave at 150 and are taken at 250: 50 queued, 50 in transit.
+        c.edge("detections".into(), 1, 150_000, 250_000);
+        // A message that waits for nobody: all in transit.
+        c.edge("detections".into(), 1, 400_000, 410_000);
+        let o = c.report(2, 1.0).overhead;
+        let ms = |ns: f64| ns / 1e6 / 2.0;
+        assert!((o.work_ms_per_frame - ms(200_000.0)).abs() < 1e-12);
+        assert!((o.edges_ms_per_frame - ms(110_000.0)).abs() < 1e-12);
+        assert!((o.queued_ms_per_frame - ms(50_000.0)).abs() < 1e-12);
+        assert!((o.transit_ms_per_frame - ms(60_000.0)).abs() < 1e-12);
+        assert!((o.transit_share_of_work - 0.3).abs() < 1e-12);
+    }
 }

@@ -696,6 +696,15 @@ impl<'a> Run<'a> {
         )?;
         if !self.opts.json {
             eprintln!("{}", table(&latency));
+            let o = &latency.overhead;
+            eprintln!(
+                "per frame: {:.1} ms of stage work; {:.1} ms between stages, of which {:.1} ms queued behind busy stages and {:.2} ms in transit ({:.1}% of the work)",
+                o.work_ms_per_frame,
+                o.edges_ms_per_frame,
+                o.queued_ms_per_frame,
+                o.transit_ms_per_frame,
+                100.0 * o.transit_share_of_work
+            );
         }
         Ok(RunSummary {
             prefix: self.prefix.to_string(),

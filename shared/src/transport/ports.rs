@@ -244,6 +244,19 @@ impl<S: Stream> Outbox<S> {
             .map_err(|e| service_err(&self.name, "loan", e))?;
         let mut header = S::Header::default();
         fill(&mut header, sample.payload_mut());
+        self.stamp_and_send(sample, header, frame, flags, len, stamps)
+    }
+
+    /// Writes the stream header, sends `sample` and wakes the receivers.
+    fn stamp_and_send(
+        &self,
+        mut sample: iceoryx2::sample_mut::SampleMut<ipc::Service, [S::Record], S::Header>,
+        mut header: S::Header,
+        frame: u32,
+        flags: u16,
+        len: usize,
+        stamps: Stamps,
+    ) -> Result<(), TransportError> {
         let sequence = self.sequence.get();
         *header.stream_mut() = crate::messages::StreamHeader {
             run: self.run,
@@ -274,19 +287,36 @@ impl<S: Stream> Outbox<S> {
             .map_err(|e| service_err(&self.name, "notify", e))?;
         Ok(())
     }
+}
 
-    /// Loans a frame-sized slice for the caller to fill directly (the launcher decodes frames
-    /// into it), then sends it like [`Self::send`]. `fill` may fail; nothing is sent then.
+impl<S: Stream<Record = u8>> Outbox<S> {
+    /// Loans `len` bytes without zeroing them for `fill` to write every one of them (the
+    /// launcher decodes frames straight into it), then sends them like [`Self::send`]. When
+    /// `fill` fails nothing is sent: the loan goes back to the pool unsent.
     pub fn send_filled<E>(
         &self,
         frame: u32,
         len: usize,
         stamps: Stamps,
-        fill: impl FnOnce(&mut S::Header, &mut [S::Record]) -> Result<(), E>,
+        fill: impl FnOnce(&mut S::Header, &mut [u8]) -> Result<(), E>,
     ) -> Result<Result<(), E>, TransportError> {
-        let mut outcome = Ok(());
-        self.send(frame, len, stamps, |h, r| outcome = fill(h, r))?;
-        Ok(outcome)
+        let mut sample = self
+            .publisher
+            .loan_slice_uninit(len)
+            .map_err(|e| service_err(&self.name, "loan", e))?;
+        let mut header = S::Header::default();
+        let payload = sample.payload_mut();
+        // SAFETY: the payload lies in an iceoryx2 data segment, a file in /dev/shm mapped with
+        // mmap: the kernel hands its pages out zeroed and afterwards they hold earlier
+        // messages' bytes, so every byte is an initialised u8 and viewing them as `&mut [u8]`
+        // is sound. (`MaybeUninit` only says iceoryx2 promises nothing about their values.)
+        let bytes = unsafe { std::slice::from_raw_parts_mut(payload.as_mut_ptr().cast::<u8>(), payload.len()) };
+        if let Err(e) = fill(&mut header, bytes) {
+            return Ok(Err(e));
+        }
+        // SAFETY: as above, every byte is initialised; `fill` succeeded, so it wrote them all.
+        let sample = unsafe { sample.assume_init() };
+        self.stamp_and_send(sample, header, frame, 0, len, stamps).map(Ok)
     }
 }
 
