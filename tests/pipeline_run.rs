@@ -476,7 +476,13 @@ fn the_hog_detector_stage_detects_on_real_frames_in_shared_memory() {
         v.sort();
         v
     };
-    let (ours, direct) = (boxes(&staged), boxes(&detect(&[])));
+    // By default the stage plans from the view's calibration in the manifest and finds what
+    // `detector detect --calibration` finds.
+    let log = std::fs::read_to_string(out.join("logs/detector-View_001.log")).unwrap();
+    assert!(log.contains("the plan scores"), "{log}");
+    let calibration = crowdtrack_shared::data_paths::shared_data("pets2009/calibration/View_001.xml");
+    let direct = detect(&["--calibration".as_ref(), calibration.as_os_str()]);
+    let (ours, direct) = (boxes(&staged), boxes(&direct));
     assert!(ours.len() >= 8, "people are visible in every frame: {ours:?}");
     assert_eq!(ours, direct);
     let latency = read_latency(&out);
@@ -485,28 +491,25 @@ fn the_hog_detector_stage_detects_on_real_frames_in_shared_memory() {
     assert_eq!(det["dropped"], 0, "{det}");
     assert_clean(&prefix);
 
-    // With --plan the stage takes the view's calibration from the manifest and finds what
-    // `detector detect --calibration` finds.
+    // With --full-pyramid it scores every window, as `detector detect` without a calibration.
     edit_pipeline(
         &pipeline,
         &[(
             "detector stage {common} --threads 1",
-            "detector stage {common} --threads 1 --plan",
+            "detector stage {common} --threads 1 --full-pyramid",
         )],
     );
-    let planned_out = dir.path().join("planned");
-    let prefix = unique_prefix("hog_plan");
-    let o = run(&pipeline, &planned_out, &prefix, &[]);
+    let full_out = dir.path().join("full");
+    let prefix = unique_prefix("hog_full");
+    let o = run(&pipeline, &full_out, &prefix, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let log = std::fs::read_to_string(planned_out.join("logs/detector-View_001.log")).unwrap();
-    assert!(log.contains("the plan scores"), "{log}");
-    let staged = std::fs::read_to_string(planned_out.join("views/View_001/detections.txt")).unwrap();
-    let calibration = crowdtrack_shared::data_paths::shared_data("pets2009/calibration/View_001.xml");
-    let direct = detect(&["--calibration".as_ref(), calibration.as_os_str()]);
-    let (planned, direct) = (boxes(&staged), boxes(&direct));
-    assert!(planned.len() >= 8, "{planned:?}");
-    assert_eq!(planned, direct);
-    assert_ne!(planned, ours, "the plan changed nothing");
+    let log = std::fs::read_to_string(full_out.join("logs/detector-View_001.log")).unwrap();
+    assert!(!log.contains("the plan scores"), "{log}");
+    let staged = std::fs::read_to_string(full_out.join("views/View_001/detections.txt")).unwrap();
+    let (full, direct) = (boxes(&staged), boxes(&detect(&[])));
+    assert!(full.len() >= 8, "{full:?}");
+    assert_eq!(full, direct);
+    assert_ne!(full, ours, "the plan changed nothing");
     assert_clean(&prefix);
 }
 

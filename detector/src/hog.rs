@@ -191,12 +191,19 @@ mod avx2 {
     /// [`super::score_windows`] with fused multiply-adds, 16 floats per step in two
     /// accumulators (OpenCV's own SIMD dot products use FMA where the CPU has it).
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn score_windows_fma(hist: &[f32], svm: &[f32], shape: &super::ScoreShape, scores: &mut [f32]) {
+    pub(super) unsafe fn score_windows_fma(
+        hist: &[f32],
+        svm: &[f32],
+        shape: &super::ScoreShape,
+        row_columns: Option<&[std::ops::Range<usize>]>,
+        scores: &mut [f32],
+    ) {
         let bias = svm[svm.len() - 1];
         let column = shape.column;
         let body = column / 16 * 16;
         for (r, line) in scores.chunks_exact_mut(shape.cols.max(1)).enumerate().take(shape.rows) {
-            for (c, score) in line.iter_mut().enumerate() {
+            let kept = super::kept_columns(row_columns, r, shape.cols);
+            for (c, score) in line.iter_mut().enumerate().take(kept.end).skip(kept.start) {
                 let base = c * shape.step.0 + r * shape.step.1;
                 let (mut acc0, mut acc1) = (_mm256_setzero_ps(), _mm256_setzero_ps());
                 let mut tail = 0.0f32;
@@ -384,20 +391,39 @@ pub(crate) struct ScoreShape {
     pub(crate) grid_column: usize,
 }
 
-/// Every window's score, `w . descriptor + bias`, row-major; compiled for AVX2 and SSE4.1 and
-/// chosen once per level (the dot products inline into it).
+/// The columns of window row `r` to score: `row_columns[r]` (clamped), or all `cols`.
+fn kept_columns(row_columns: Option<&[std::ops::Range<usize>]>, r: usize, cols: usize) -> std::ops::Range<usize> {
+    match row_columns {
+        Some(rc) => rc.get(r).map_or(0..0, |c| c.start.min(cols)..c.end.min(cols)),
+        None => 0..cols,
+    }
+}
+
+/// The score of a window the plan does not score: below every threshold.
+pub const UNSCORED: f32 = f32::NEG_INFINITY;
+
+/// Every window's score, `w . descriptor + bias`, row-major (windows outside `row_columns`, when
+/// given, keep [`UNSCORED`]); compiled for AVX2 and SSE4.1 and chosen once per level (the dot
+/// products inline into it).
 #[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
-fn score_windows(hist: &[f32], svm: &[f32], shape: &ScoreShape, scores: &mut [f32]) {
+fn score_windows(
+    hist: &[f32],
+    svm: &[f32],
+    shape: &ScoreShape,
+    row_columns: Option<&[std::ops::Range<usize>]>,
+    scores: &mut [f32],
+) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
         // SAFETY: AVX2 and FMA are present (checked above).
-        unsafe { avx2::score_windows_fma(hist, svm, shape, scores) };
+        unsafe { avx2::score_windows_fma(hist, svm, shape, row_columns, scores) };
         return;
     }
     let bias = svm[svm.len() - 1];
     let column = shape.column;
     for (r, line) in scores.chunks_exact_mut(shape.cols.max(1)).enumerate().take(shape.rows) {
-        for (c, score) in line.iter_mut().enumerate() {
+        let kept = kept_columns(row_columns, r, shape.cols);
+        for (c, score) in line.iter_mut().enumerate().take(kept.end).skip(kept.start) {
             let mut s = 0.0f32;
             let base = c * shape.step.0 + r * shape.step.1;
             for j in 0..shape.nbx {
@@ -671,6 +697,19 @@ impl Hog {
         rows: std::ops::Range<usize>,
         scores: &mut Vec<f32>,
     ) -> (usize, usize) {
+        self.window_scores_planned(grid, win_stride, rows, None, scores)
+    }
+
+    /// [`Self::window_scores_rows`] scoring, in the `k`-th row of `rows`, only the columns of
+    /// `row_columns[k]` when given; the other windows get [`UNSCORED`].
+    pub fn window_scores_planned(
+        &self,
+        grid: &BlockGrid,
+        win_stride: (usize, usize),
+        rows: std::ops::Range<usize>,
+        row_columns: Option<&[std::ops::Range<usize>]>,
+        scores: &mut Vec<f32>,
+    ) -> (usize, usize) {
         let svm = &self.model.svm_detector;
         assert_eq!(svm.len(), self.descriptor_len() + 1, "the model has no SVM detector");
         let (sx, sy) = grid.stride;
@@ -690,7 +729,7 @@ impl Hog {
         };
         let band = rows.start.min(window_rows)..rows.end.min(window_rows);
         scores.clear();
-        scores.resize(cols * band.len(), 0.0);
+        scores.resize(cols * band.len(), UNSCORED);
         let shape = ScoreShape {
             cols,
             rows: band.len(),
@@ -700,7 +739,13 @@ impl Hog {
             grid_column: grid.rows * grid.block_len,
         };
         if !band.is_empty() {
-            score_windows(&grid.hist[band.start * shape.step.1..], svm, &shape, scores);
+            score_windows(
+                &grid.hist[band.start * shape.step.1..],
+                svm,
+                &shape,
+                row_columns,
+                scores,
+            );
         }
         (cols, window_rows)
     }

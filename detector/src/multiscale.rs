@@ -9,8 +9,8 @@ use rayon::prelude::*;
 
 use crate::confidence::{ConfidenceMap, ConfidenceParams, confidence};
 use crate::dense::DenseScratch;
-use crate::hog::{BlockGrid, Hog, ImageView};
-use crate::plan::{DetectionPlan, block_rows};
+use crate::hog::{BlockGrid, Hog, ImageView, UNSCORED};
+use crate::plan::{DetectionPlan, LevelPlan, block_rows};
 
 /// A detection: box in image pixels (top-left, size) and its SVM score.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -93,8 +93,8 @@ pub struct Workspace {
     workers: Vec<Mutex<LevelScratch>>,
     levels: Vec<Mutex<LevelOut>>,
     hits: Vec<Detection>,
-    /// This frame's levels: scale and the window rows to score (`None`: all).
-    bands: Vec<(f64, Option<std::ops::Range<usize>>)>,
+    /// Levels to compute: scale, and the index of its plan level when planned.
+    bands: Vec<(f64, Option<usize>)>,
 }
 
 /// What one pyramid level found: its hits and, when asked for, its confidence map.
@@ -290,8 +290,9 @@ pub fn detect_planned(
             ws.bands.extend(
                 p.levels
                     .iter()
-                    .filter(|l| !l.window_rows.is_empty())
-                    .map(|l| (l.scale, Some(l.window_rows.clone()))),
+                    .enumerate()
+                    .filter(|(_, l)| !l.window_rows.is_empty())
+                    .map(|(i, l)| (l.scale, Some(i))),
             );
         }
         None => ws.bands.extend(
@@ -328,7 +329,7 @@ pub fn detect_planned(
                 hog,
                 img,
                 *scale,
-                rows.clone(),
+                rows.and_then(|i| plan.map(|p| &p.levels[i])),
                 params,
                 map,
                 &mut scratch,
@@ -390,7 +391,7 @@ fn detect_level(
     hog: &Hog,
     img: &ImageView,
     scale: f64,
-    rows: Option<std::ops::Range<usize>>,
+    planned: Option<&LevelPlan>,
     params: &MultiScaleParams,
     map: Option<(&mut ConfidenceMap, ConfidenceParams)>,
     s: &mut LevelScratch,
@@ -404,7 +405,7 @@ fn detect_level(
     if w < ww || h < wh {
         return;
     }
-    let window_rows = rows.unwrap_or(0..usize::MAX);
+    let window_rows = planned.map_or(0..usize::MAX, |l| l.window_rows.clone());
     let blocks = if window_rows.end == usize::MAX {
         0..usize::MAX
     } else {
@@ -426,11 +427,17 @@ fn detect_level(
         }
     };
     hog.image_block_rows(&level, (0, 0), blocks, &mut s.dense, &mut s.grid);
-    let (cols, total) = hog.window_scores_rows(&s.grid, params.win_stride, window_rows.clone(), &mut s.scores);
+    let (cols, total) = hog.window_scores_planned(
+        &s.grid,
+        params.win_stride,
+        window_rows.clone(),
+        planned.map(|l| l.row_columns.as_slice()),
+        &mut s.scores,
+    );
     let first = window_rows.start.min(total);
     let (sw, sh) = (cv_round(ww as f64 * scale), cv_round(wh as f64 * scale));
     if let Some((map, p)) = map {
-        for (k, &score) in s.scores.iter().enumerate() {
+        for (k, &score) in s.scores.iter().enumerate().filter(|(_, s)| **s != UNSCORED) {
             let (x, y) = (
                 (k % cols) * params.win_stride.0,
                 (first + k / cols) * params.win_stride.1,

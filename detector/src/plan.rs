@@ -1,9 +1,9 @@
 //! Calibration-aware detection: on a calibrated view, a standing person of a known range of
 //! heights has, at each image row, a narrow range of image heights. So at each pyramid level only
 //! the rows of windows whose size matches a person standing there (with feet inside the tracked
-//! area) can hold a detection. A [`DetectionPlan`] lists them once per view; the detector scores
-//! only those windows (and computes only the pixel rows they need), with exactly the scores the
-//! full pyramid gives them.
+//! area) can hold a detection, and within a row only the columns whose feet are on that ground.
+//! A [`DetectionPlan`] lists them once per view; the detector scores only those windows (and
+//! computes only the pixel rows they need), with exactly the scores the full pyramid gives them.
 
 use std::ops::Range;
 
@@ -30,20 +30,17 @@ pub struct PlanParams {
     pub area: Option<[f64; 4]>,
     /// Detection-image pixels per camera pixel (the detector's upscale factor).
     pub upscale: f64,
-    /// Window columns tried per window row (evenly spread).
-    pub samples: usize,
 }
 
 impl Default for PlanParams {
     fn default() -> Self {
         PlanParams {
             person_height_m: [1.5, 2.0],
-            slack: 1.1,
+            slack: 1.0,
             person_share: 0.75,
             foot_margin: 16.0 / 128.0,
             area: None,
             upscale: 1.0,
-            samples: 24,
         }
     }
 }
@@ -56,8 +53,22 @@ pub struct LevelPlan {
     /// Window rows to score (of the level's window grid), and how many the level has.
     pub window_rows: Range<usize>,
     pub total_rows: usize,
-    /// Window columns per row.
+    /// Window columns per row of the level's grid.
     pub columns: usize,
+    /// The columns to score in each row of `window_rows` (possibly empty).
+    pub row_columns: Vec<Range<usize>>,
+}
+
+impl LevelPlan {
+    /// Whether the window at (`column`, `row`) of the level's grid is scored.
+    pub fn keeps(&self, column: usize, row: usize) -> bool {
+        self.window_rows.contains(&row) && self.row_columns[row - self.window_rows.start].contains(&column)
+    }
+
+    /// Windows of the level the plan scores.
+    pub fn windows(&self) -> usize {
+        self.row_columns.iter().map(|c| c.len()).sum()
+    }
 }
 
 /// Which windows of the pyramid of one view can hold a person: per level, a band of window
@@ -73,6 +84,9 @@ pub struct DetectionPlan {
 }
 
 impl DetectionPlan {
+    /// Changes whenever the same options plan other windows (detection caches key on it).
+    pub const VERSION: u32 = 2;
+
     /// The plan for detection images of `width` x `height` (camera pixels times
     /// `plan.upscale`) seen by `camera`, for the pyramid `params` describes.
     pub fn new(
@@ -90,32 +104,52 @@ impl DetectionPlan {
             .map(|scale| {
                 let (columns, total_rows) = window_grid(hog, width, height, scale, params.win_stride);
                 let (sx, sy) = (params.win_stride.0 as f64, params.win_stride.1 as f64);
-                let keep = |j: usize| {
-                    let top = j as f64 * sy * scale;
-                    let foot_v = (top + wh * (1.0 - plan.foot_margin) * scale) / plan.upscale;
-                    let person_px = wh * plan.person_share * scale / plan.upscale;
-                    let n = plan.samples.max(1).min(columns.max(1));
-                    (0..n).any(|i| {
-                        let c = if n == 1 { 0 } else { i * (columns - 1) / (n - 1) };
-                        let u = (c as f64 * sx + ww / 2.0) * scale / plan.upscale;
-                        holds_person(camera, u, foot_v, person_px, plan)
+                // Per window row, the first and last column whose window can hold a person.
+                let holding: Vec<Option<(usize, usize)>> = (0..total_rows)
+                    .map(|j| {
+                        let top = j as f64 * sy * scale;
+                        let foot_v = (top + wh * (1.0 - plan.foot_margin) * scale) / plan.upscale;
+                        let person_px = wh * plan.person_share * scale / plan.upscale;
+                        let holds = |c: &usize| {
+                            let u = (*c as f64 * sx + ww / 2.0) * scale / plan.upscale;
+                            holds_person(camera, u, foot_v, person_px, plan)
+                        };
+                        let first = (0..columns).find(holds)?;
+                        let last = (first..columns).rev().find(holds).unwrap_or(first);
+                        Some((first, last))
                     })
-                };
-                let first = (0..total_rows).find(|&j| keep(j));
-                // One more row either side: feet between two rows of windows, or a person at
-                // the area's edge between two sampled columns, still have their window.
-                let window_rows = match first {
-                    Some(a) => {
-                        let b = (a..total_rows).rev().find(|&j| keep(j)).unwrap_or(a);
-                        a.saturating_sub(1)..(b + 2).min(total_rows)
+                    .collect();
+                // One more row and column either side: feet between two rows or columns of
+                // windows still have their window. A row's columns are those of its
+                // neighbours too.
+                let (window_rows, row_columns) = match (
+                    holding.iter().position(Option::is_some),
+                    holding.iter().rposition(Option::is_some),
+                ) {
+                    (Some(a), Some(b)) => {
+                        let rows = a.saturating_sub(1)..(b + 2).min(total_rows);
+                        let cols = rows
+                            .clone()
+                            .map(|j| {
+                                let near = &holding[j.saturating_sub(1)..(j + 2).min(total_rows)];
+                                let lo = near.iter().flatten().map(|h| h.0).min();
+                                let hi = near.iter().flatten().map(|h| h.1).max();
+                                match (lo, hi) {
+                                    (Some(lo), Some(hi)) => lo.saturating_sub(1)..(hi + 2).min(columns),
+                                    _ => 0..0,
+                                }
+                            })
+                            .collect();
+                        (rows, cols)
                     }
-                    None => 0..0,
+                    _ => (0..0, Vec::new()),
                 };
                 LevelPlan {
                     scale,
                     window_rows,
                     total_rows,
                     columns,
+                    row_columns,
                 }
             })
             .collect();
@@ -124,7 +158,7 @@ impl DetectionPlan {
 
     /// Windows the plan scores per frame.
     pub fn windows(&self) -> usize {
-        self.levels.iter().map(|l| l.window_rows.len() * l.columns).sum()
+        self.levels.iter().map(LevelPlan::windows).sum()
     }
 
     /// Windows the full pyramid scores per frame.

@@ -119,6 +119,23 @@ fn detect_writes_json_lines_and_evaluate_scores_them() {
     assert!(exact["mean_matched_distance"].as_f64().unwrap() < 1e-9);
     let far = eval(&write(300.0));
     assert_eq!(far["matched"], 0, "{far}");
+    // Scored inside the S2.L1 tracking area only: people outside are not required, and
+    // unmatched detections outside do not count.
+    let in_area = |path: &Path| -> serde_json::Value {
+        let o = evaluate(path, &["--json", "--area=-14.0696,-14.274,4.9813,1.7335"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let exact_in = in_area(&write(0.0));
+    let (all, inside) = (exact["people"].as_u64().unwrap(), exact_in["people"].as_u64().unwrap());
+    assert!(inside > 0 && inside < all, "{inside} of {all} people inside the area");
+    assert_eq!(exact_in["matched"], exact_in["people"]);
+    assert_eq!(exact_in["precision"], 1.0);
+    let far_in = in_area(&write(300.0));
+    assert!(
+        far_in["detections"].as_u64().unwrap() < far["detections"].as_u64().unwrap(),
+        "{far_in} {far}"
+    );
 
     // Our own detections score something in between.
     let ours = eval(&out);

@@ -76,12 +76,13 @@ fn every_person_of_the_height_range_standing_in_the_area_has_their_window_kept()
                     continue;
                 }
                 let row = ((foot.y / level.scale - wh * (1.0 - 16.0 / 128.0)) / stride).round();
-                if row < 0.0 || row as usize >= level.total_rows {
+                let column = ((foot.x / level.scale - 32.0) / params.win_stride.0 as f64).round();
+                if row < 0.0 || row as usize >= level.total_rows || column < 0.0 || column as usize >= level.columns {
                     continue;
                 }
                 assert!(
-                    level.window_rows.contains(&(row as usize)),
-                    "a {height} m person at ({xi}, {yi}) m: row {row} of the level at {:.3} not in {:?}",
+                    level.keeps(column as usize, row as usize),
+                    "a {height} m person at ({xi}, {yi}) m: window ({column}, {row}) of the level at {:.3} not kept (rows {:?})",
                     level.scale,
                     level.window_rows
                 );
@@ -127,7 +128,19 @@ fn kept_windows_score_exactly_as_in_the_full_pyramid_on_a_real_frame() {
         group_threshold: 0,
         ..MultiScaleParams::default()
     };
-    let plan = DetectionPlan::new(&hog, &cam, 768, 576, &params, &PlanParams::default());
+    // The tracking area of PETS 2009 S2.L1's 3D ground truth (Milan et al.): rows keep only the
+    // columns whose feet are on it.
+    let area = PlanParams {
+        area: Some([-14.0696, -14.274, 4.9813, 1.7335]),
+        ..PlanParams::default()
+    };
+    let plan = DetectionPlan::new(&hog, &cam, 768, 576, &params, &area);
+    assert!(
+        plan.levels
+            .iter()
+            .any(|l| l.row_columns.iter().any(|c| !c.is_empty() && c.len() < l.columns)),
+        "no row has its columns narrowed"
+    );
     let (mut ws, mut full, mut planned) = (Workspace::default(), Vec::new(), Vec::new());
     detect_planned(&hog, &img, &params, None, None, &mut ws, &mut full);
     detect_planned(&hog, &img, &params, Some(&plan), None, &mut ws, &mut planned);
@@ -137,9 +150,10 @@ fn kept_windows_score_exactly_as_in_the_full_pyramid_on_a_real_frame() {
     let kept = |d: &Detection| {
         plan.levels.iter().any(|l| {
             d.h == (128.0 * l.scale).round() as i32
-                && l.window_rows
-                    .clone()
-                    .any(|j| d.y == (j as f64 * 8.0 * l.scale).round() as i32)
+                && l.window_rows.clone().any(|j| {
+                    d.y == (j as f64 * 8.0 * l.scale).round() as i32
+                        && (0..l.columns).any(|c| l.keeps(c, j) && d.x == (c as f64 * 8.0 * l.scale).round() as i32)
+                })
         })
     };
     let expected: Vec<Detection> = full.iter().copied().filter(kept).collect();

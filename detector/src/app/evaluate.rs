@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use crowdtrack_shared::annotations::read_tracks;
 use crowdtrack_shared::eval::match_min_cost;
-use crowdtrack_shared::geometry::{BBox, ImagePoint, TsaiCamera};
+use crowdtrack_shared::geometry::{BBox, GroundPoint, ImagePoint, TsaiCamera};
 use serde::Serialize;
 
 #[derive(Debug, clap::Args)]
@@ -49,6 +49,17 @@ pub struct EvaluateArgs {
     /// count towards recall, and a detection matched to one is not a false positive.
     #[arg(long, value_name = "V", default_value_t = 0.0)]
     pub min_visibility: f64,
+    /// Ground protocol: score inside this rectangle only (metres; a tracked area, or the
+    /// `--area` a plan was made with). People whose feet are outside are not required (as with
+    /// --min-visibility), and a detection whose foot is outside counts only when it is matched.
+    #[arg(
+        long,
+        value_name = "X0,Y0,X1,Y1",
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        requires = "calibration"
+    )]
+    pub area: Option<Vec<f64>>,
     #[arg(long)]
     pub json: bool,
 }
@@ -113,15 +124,35 @@ pub fn evaluate(args: &EvaluateArgs) -> anyhow::Result<Quality> {
         "--window-margin {} must be in [0, 0.5)",
         args.window_margin
     );
+    let area = super::options::parse_area(args.area.as_deref())?;
+    let inside = |g: Option<GroundPoint>| match (area, g) {
+        (None, _) => true,
+        (Some([x0, y0, x1, y1]), Some(g)) => g.x >= x0 && g.x <= x1 && g.y >= y0 && g.y <= y1,
+        (Some(_), None) => false,
+    };
     let (mut n_det, mut n_people, mut matched, mut dist_sum) = (0, 0, 0, 0.0);
     for (&frame, boxes) in &detections {
         let rows = people.frame(frame);
+        let truth_boxes: Vec<BBox> = rows.iter().filter_map(|r| r.bbox).collect();
         let required: Vec<bool> = rows
             .iter()
             .filter(|r| r.bbox.is_some())
-            .map(|r| r.visibility.is_none_or(|v| v >= args.min_visibility))
+            .map(|r| {
+                r.visibility.is_none_or(|v| v >= args.min_visibility)
+                    && inside(camera.as_ref().and_then(|c| c.pixel_to_ground(&r.bbox.unwrap().foot())))
+            })
             .collect();
-        let truth_boxes: Vec<BBox> = rows.iter().filter_map(|r| r.bbox).collect();
+        // Detections outside the area: counted only when matched.
+        let outside: Vec<bool> = boxes
+            .iter()
+            .map(|b| {
+                !inside(
+                    camera
+                        .as_ref()
+                        .and_then(|c| c.pixel_to_ground(&ImagePoint::new(b[0] + b[2] / 2.0, b[1] + b[3] * args.foot))),
+                )
+            })
+            .collect();
         // Pair costs (NaN: not a pair) and, for the image protocol, IoU as 1 - cost.
         let costs: Vec<f64> = match (&camera, args.iou) {
             (Some(camera), _) => {
@@ -162,7 +193,10 @@ pub fn evaluate(args: &EvaluateArgs) -> anyhow::Result<Quality> {
         let pairs = match_min_cost(truth_boxes.len(), boxes.len(), &costs);
         // Detections of people who need not be found are neither hits nor false positives.
         let excused = pairs.iter().filter(|&&(t, _)| !required[t]).count();
-        n_det += boxes.len() - excused;
+        let unmatched_outside = (0..boxes.len())
+            .filter(|&f| outside[f] && !pairs.iter().any(|&(_, pf)| pf == f))
+            .count();
+        n_det += boxes.len() - excused - unmatched_outside;
         n_people += required.iter().filter(|&&r| r).count();
         matched += pairs.len() - excused;
         dist_sum += pairs

@@ -55,9 +55,10 @@ pub struct PlanOptions {
         allow_negative_numbers = true
     )]
     pub area: Option<Vec<f64>>,
-    /// How far off a window's scale a person may be and still be looked for (a factor; 1.1
-    /// kept S2.L1's recall within 0.01 of the full pyramid's).
-    #[arg(long, default_value_t = 1.1)]
+    /// How far off a window's scale a person may be and still be looked for (a factor; 1 =
+    /// only the height range itself, the pyramid's 1.05 steps and `--person-height` give the
+    /// tolerance; docs/detector.md has the figures behind the default).
+    #[arg(long, default_value_t = 1.0)]
     pub plan_slack: f64,
 }
 
@@ -89,17 +90,7 @@ impl PlanOptions {
             "--plan-slack {}: want 1 to 4",
             self.plan_slack
         );
-        let area = match &self.area {
-            Some(a) if a.len() != 4 => anyhow::bail!("--area wants X0,Y0,X1,Y1 (metres), got {a:?}"),
-            Some(a) => {
-                anyhow::ensure!(
-                    a.iter().all(|v| v.is_finite()) && a[0] < a[2] && a[1] < a[3],
-                    "--area {a:?}: want X0 < X1 and Y0 < Y1"
-                );
-                Some([a[0], a[1], a[2], a[3]])
-            }
-            None => None,
-        };
+        let area = parse_area(self.area.as_deref())?;
         let p = PlanParams {
             person_height_m: [lo, hi],
             slack: self.plan_slack,
@@ -161,6 +152,21 @@ impl DetectorOptions {
 /// `$CROWDTRACK_SHARED/data`).
 pub fn default_model() -> PathBuf {
     crowdtrack_shared::data_paths::shared_data("opencv/hog_default_people.yml")
+}
+
+/// The ground rectangle of an `--area X0,Y0,X1,Y1` option (metres), checked.
+pub fn parse_area(area: Option<&[f64]>) -> anyhow::Result<Option<[f64; 4]>> {
+    match area {
+        Some(a) if a.len() != 4 => anyhow::bail!("--area wants X0,Y0,X1,Y1 (metres), got {a:?}"),
+        Some(a) => {
+            anyhow::ensure!(
+                a.iter().all(|v| v.is_finite()) && a[0] < a[2] && a[1] < a[3],
+                "--area {a:?}: want X0 < X1 and Y0 < Y1"
+            );
+            Ok(Some([a[0], a[1], a[2], a[3]]))
+        }
+        None => Ok(None),
+    }
 }
 
 /// A rayon pool of `threads` workers (0 = one per core).

@@ -28,12 +28,12 @@ pub struct StageCli {
     pub stage: StageArgs,
     #[command(flatten)]
     pub detector: DetectorOptions,
-    /// Score only the windows a standing person can fill (calibration-aware detection,
-    /// docs/detector.md), from the view's calibration and the manifest's area unless
-    /// --calibration / --area say otherwise. Without it (or --calibration), every window of
-    /// the pyramid.
+    /// Score every window of the pyramid. By default the stage scores only the windows a
+    /// standing person can fill (calibration-aware detection, docs/detector.md), planned from
+    /// the view's calibration and the manifest's area unless --calibration / --area say
+    /// otherwise.
     #[arg(long)]
-    pub plan: bool,
+    pub full_pyramid: bool,
     #[command(flatten)]
     pub plan_options: PlanOptions,
     /// Upscale each frame by this integer factor (pixel duplication) before detecting, for
@@ -95,12 +95,9 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
     let rt = StageRuntime::connect(&cli.stage)?;
     let view = rt.view()?;
     let mut plan_options = cli.plan_options.clone();
-    if cli.plan {
-        let path = cli
-            .stage
-            .manifest
-            .as_ref()
-            .context("--plan needs the sequence manifest (--manifest) for the view's calibration")?;
+    if cli.full_pyramid {
+        plan_options.calibration = None;
+    } else if let Some(path) = &cli.stage.manifest {
         let manifest = crowdtrack_shared::sequence::SequenceManifest::load(path)
             .with_context(|| format!("reading {}", path.display()))?;
         let spec = manifest
@@ -140,7 +137,10 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
                 super::cache::digest(&model_bytes)
             );
             let settings = if plan_options.calibration.is_some() {
-                format!("{settings} plan {plan_options:?}")
+                format!(
+                    "{settings} plan v{} {plan_options:?}",
+                    detector::plan::DetectionPlan::VERSION
+                )
             } else {
                 settings
             };
