@@ -1,8 +1,9 @@
-//! Calibration-aware detection: the plan keeps every window a standing person can fill, none on
-//! a camera that sees no ground, and scores kept windows exactly as the full pyramid does.
+//! Calibration-aware detection: the plan keeps every window a standing person can fill and only
+//! those (within its one-window margin), none on a camera that sees no ground, and scores kept
+//! windows exactly as the full pyramid does.
 
 use crowdtrack_shared::data_paths::{pets2009_s2l1_manifest, shared_data};
-use crowdtrack_shared::geometry::TsaiCamera;
+use crowdtrack_shared::geometry::{ImagePoint, TsaiCamera};
 use crowdtrack_shared::sequence::{SequenceManifest, decode_frame_into};
 use detector::hog::{Hog, ImageView};
 use detector::model::HogModel;
@@ -91,6 +92,63 @@ fn every_person_of_the_height_range_standing_in_the_area_has_their_window_kept()
         }
     }
     assert!(checked > 200, "{checked} people checked");
+}
+
+#[test]
+fn every_kept_window_can_hold_a_person_of_the_height_range_standing_in_the_area() {
+    let hog = hog();
+    let cam = camera(Vector3::new(0.0, 15000.0, -6000.0));
+    let params = MultiScaleParams::default();
+    let area = [-4.0, -2.0, 4.0, 6.0];
+    let plan_params = PlanParams {
+        area: Some(area),
+        ..PlanParams::default()
+    };
+    let plan = DetectionPlan::new(&hog, &cam, 640, 480, &params, &plan_params);
+    let ground = |u: f64, v: f64| {
+        cam.pixel_to_world(&ImagePoint::new(u, v), 0.0)
+            .map(|g| (g.x / 1000.0, g.y / 1000.0))
+    };
+    let (mut kept, mut narrowed) = (0, 0);
+    for level in &plan.levels {
+        let s = level.scale;
+        let step = params.win_stride.0 as f64 * s;
+        for (k, columns) in level.row_columns.iter().enumerate() {
+            let row = level.window_rows.start + k;
+            narrowed += usize::from(!columns.is_empty() && columns.len() < level.columns);
+            for c in columns.clone() {
+                kept += 1;
+                // The window's feet (16 of 128 pixels above its bottom) and its person's height
+                // (96 of 128 pixels), in image pixels.
+                let u = (c as f64 * 8.0 + 32.0) * s;
+                let v = (row as f64 * 8.0 + 112.0) * s;
+                let person_px = 96.0 * s;
+                // Within one window step of the window (the plan's margin), some foot position
+                // is on the area's ground and sees a 1.5-2.0 m person about that tall.
+                let fits = [-1.0, 0.0, 1.0].iter().any(|&dv| {
+                    [-1.0, 0.0, 1.0].iter().any(|&du| {
+                        let (fu, fv) = (u + du * step, v + dv * step);
+                        let Some((x, y)) = ground(fu, fv) else { return false };
+                        let inside =
+                            x >= area[0] - 0.5 && x <= area[2] + 0.5 && y >= area[1] - 0.5 && y <= area[3] + 0.5;
+                        let height = |h: f64| {
+                            cam.world_to_pixel(&Point3::new(x * 1000.0, y * 1000.0, h * 1000.0))
+                                .map_or(0.0, |head| fv - head.y)
+                        };
+                        inside && person_px >= height(1.5) / 1.2 && person_px <= height(2.0) * 1.2
+                    })
+                });
+                assert!(
+                    fits,
+                    "window ({c}, {row}) of the level at {s:.3}: feet at ({u:.0}, {v:.0}) px hold no person"
+                );
+            }
+        }
+    }
+    assert!(
+        kept > 100 && narrowed > 0,
+        "{kept} windows kept, {narrowed} rows narrowed"
+    );
 }
 
 #[test]
