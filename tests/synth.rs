@@ -278,3 +278,98 @@ fn pets_xml_boxes_are_placed_on_the_ground_through_a_calibration() {
     }
     assert!(n > 60, "{n}");
 }
+
+#[test]
+fn a_rendered_person_is_found_with_the_plan_where_the_full_pyramid_finds_them() {
+    // One fully visible person about 7 m from a generated camera, six frames: the detector with
+    // the calibration-aware plan (about 6x fewer windows) finds them in every frame the full
+    // pyramid does, at the same place on the ground.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("one");
+    let o = crowdtrack(&[
+        "synth",
+        "--crowd",
+        "1",
+        "--cameras",
+        "1",
+        "--area",
+        "6",
+        "--camera-distance",
+        "7",
+        "--occluders",
+        "0",
+        "--frames",
+        "6",
+        "--seed",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = SequenceManifest::load(out.join("sequence.toml")).unwrap();
+    let [x0, y0, x1, y1] = m.area.unwrap();
+    let calibration = out.join("View_001/calibration.xml");
+    let detector = Path::new(env!("CARGO_BIN_EXE_crowdtrack")).with_file_name("detector");
+    let detect = |name: &str, extra: &[String]| -> Vec<Vec<[f64; 5]>> {
+        let path = dir.path().join(format!("{name}.jsonl"));
+        let o = std::process::Command::new(&detector)
+            .args(["detect", "--frames"])
+            .arg(out.join("View_001/img"))
+            .args(["--upscale", "2", "--json", "--out"])
+            .arg(&path)
+            .args(extra)
+            .output()
+            .expect("the detector binary is built (cargo test --workspace)");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read_to_string(&path)
+            .unwrap()
+            .lines()
+            .map(|l| {
+                let v: serde_json::Value = serde_json::from_str(l).unwrap();
+                v["boxes"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|b| {
+                        let b: Vec<f64> = b.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+                        [b[0], b[1], b[2], b[3], b[4]]
+                    })
+                    .collect()
+            })
+            .collect()
+    };
+    let full = detect("full", &[]);
+    let planned = detect(
+        "plan",
+        &[
+            "--calibration".into(),
+            calibration.to_str().unwrap().into(),
+            format!("--area={x0},{y0},{x1},{y1}"),
+        ],
+    );
+    assert_eq!((full.len(), planned.len()), (6, 6));
+    let cam = TsaiCamera::from_xml_file(&calibration).unwrap();
+    let truth = read_ground_csv(out.join("ground_truth.csv")).unwrap();
+    // A window's feet are 16 of its 128 pixels above its bottom.
+    let nearest = |boxes: &[[f64; 5]], person: &crowdtrack_shared::geometry::GroundPoint| {
+        boxes
+            .iter()
+            .filter_map(|b| cam.pixel_to_ground(&ImagePoint::new(b[0] + b[2] / 2.0, b[1] + b[3] * 0.875)))
+            .map(|g| g.distance(person))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut found = 0;
+    for (f, (full, planned)) in full.iter().zip(&planned).enumerate() {
+        let person = truth.frame(f as u32 + 1)[0].ground.unwrap();
+        let (d_full, d_plan) = (nearest(full, &person), nearest(planned, &person));
+        if d_full < 1.0 {
+            found += 1;
+            assert!(
+                d_plan < 1.0 && (d_plan - d_full).abs() < 0.3,
+                "frame {}: full pyramid {d_full:.2} m from the person, plan {d_plan:.2} m",
+                f + 1
+            );
+        }
+    }
+    assert!(found >= 5, "the full pyramid found the person in {found} of 6 frames");
+}
