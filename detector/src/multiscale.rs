@@ -195,8 +195,19 @@ pub fn resize_bilinear_rows(
     };
     let (mut top, mut bottom) = (std::mem::take(&mut tables.top), std::mem::take(&mut tables.bottom));
     let (mut held_top, mut held_bottom) = (usize::MAX, usize::MAX);
+    // A source row equal to the one above it (an image upscaled by pixel duplication, as the
+    // detector's --upscale makes) stands for it: its horizontal pass is the same, so it is
+    // computed once, and an output row between two equal rows is that row's pass.
+    let same_as = |y: usize| {
+        if y > 0 && src.data[y * row..][..row] == src.data[(y - 1) * row..][..row] {
+            y - 1
+        } else {
+            y
+        }
+    };
     let rows = rows.start.min(dh)..rows.end.min(dh);
     for (y, &(y0, y1, wy)) in ys.iter().enumerate().skip(rows.start).take(rows.len()) {
+        let (y0, y1) = (same_as(y0), if y1 == y0 { y0 } else { same_as(y1) });
         if held_top != y0 {
             if held_bottom == y0 {
                 std::mem::swap(&mut top, &mut bottom);
@@ -206,11 +217,16 @@ pub fn resize_bilinear_rows(
                 held_top = y0;
             }
         }
+        let dst = &mut out[y * line..][..line];
+        if y1 == y0 {
+            blend_rows(dst, &top[..line], &top[..line], wy);
+            continue;
+        }
         if held_bottom != y1 {
             hpass(y1, &mut bottom);
             held_bottom = y1;
         }
-        blend_rows(&mut out[y * line..][..line], &top[..line], &bottom[..line], wy);
+        blend_rows(dst, &top[..line], &bottom[..line], wy);
     }
     (tables.top, tables.bottom) = (top, bottom);
     tables.padded = padded;
@@ -559,6 +575,66 @@ pub fn group_rectangles(rects: &[Detection], threshold: usize, eps: f64, out: &m
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// OpenCV's INTER_LINEAR as one 2x2 formula per output value (the reference the row-wise
+    /// resize must equal).
+    fn resize_reference(src: &ImageView, dw: usize, dh: usize) -> Vec<u8> {
+        let coord = |d: usize, len: usize, dlen: usize| {
+            let num = (2 * d as i64 + 1) * len as i64 - dlen as i64;
+            let den = 2 * dlen as i64;
+            let i = num.div_euclid(den);
+            if i < 0 {
+                (0, 0, 0)
+            } else if i as usize >= len - 1 {
+                (len - 1, len - 1, 0)
+            } else {
+                let w = (num.rem_euclid(den) as f64 / den as f64 * 256.0).round() as u32;
+                (i as usize, i as usize + 1, w)
+            }
+        };
+        let cn = src.channels;
+        let at = |x: usize, y: usize, c: usize| src.data[(y * src.width + x) * cn + c] as u32;
+        let mut out = vec![0u8; dw * dh * cn];
+        for y in 0..dh {
+            let (y0, y1, wy) = coord(y, src.height, dh);
+            for x in 0..dw {
+                let (x0, x1, wx) = coord(x, src.width, dw);
+                for c in 0..cn {
+                    let top = at(x0, y0, c) * (256 - wx) + at(x1, y0, c) * wx;
+                    let bottom = at(x0, y1, c) * (256 - wx) + at(x1, y1, c) * wx;
+                    out[(y * dw + x) * cn + c] = ((top * (256 - wy) + bottom * wy + (1 << 15)) >> 16).min(255) as u8;
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn resizing_an_image_with_repeated_rows_equals_the_two_by_two_formula() {
+        // A 23x17 RGB image, and the same with every row and column doubled (--upscale 2), whose
+        // repeated rows the resize passes horizontally only once.
+        let (w, h) = (23usize, 17usize);
+        let small: Vec<u8> = (0..w * h * 3).map(|i| ((i * 37 + i / 7 * 11) % 256) as u8).collect();
+        let doubled: Vec<u8> = (0..4 * w * h)
+            .flat_map(|p| {
+                let (x, y) = (p % (2 * w) / 2, p / (2 * w) / 2);
+                small[(y * w + x) * 3..][..3].to_vec()
+            })
+            .collect();
+        for (data, sw, sh) in [(&small, w, h), (&doubled, 2 * w, 2 * h)] {
+            let src = ImageView {
+                width: sw,
+                height: sh,
+                channels: 3,
+                data,
+            };
+            for (dw, dh) in [(sw * 20 / 21, sh * 20 / 21), (sw * 2 / 3, sh * 2 / 3), (sw / 2, sh / 2)] {
+                let mut ours = Vec::new();
+                resize_bilinear(&src, dw, dh, &mut ours);
+                assert_eq!(ours, resize_reference(&src, dw, dh), "{sw}x{sh} -> {dw}x{dh}");
+            }
+        }
+    }
 
     #[test]
     fn non_maximum_suppression_keeps_the_best_of_each_overlapping_set() {
