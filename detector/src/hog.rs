@@ -684,24 +684,13 @@ impl Hog {
     /// size (columns, rows). Each window column of blocks is contiguous in the grid and in the
     /// weights, so a score is a few long dot products.
     pub fn window_scores(&self, grid: &BlockGrid, win_stride: (usize, usize), scores: &mut Vec<f32>) -> (usize, usize) {
-        self.window_scores_rows(grid, win_stride, 0..usize::MAX, scores)
+        self.window_scores_planned(grid, win_stride, 0..usize::MAX, None, scores)
     }
 
-    /// [`Self::window_scores`] of the window rows in `rows` only (clamped to the window grid):
-    /// `scores` holds those rows, row-major. Returns (window columns, window rows of the whole
-    /// grid); the blocks those windows cover must be in `grid`.
-    pub fn window_scores_rows(
-        &self,
-        grid: &BlockGrid,
-        win_stride: (usize, usize),
-        rows: std::ops::Range<usize>,
-        scores: &mut Vec<f32>,
-    ) -> (usize, usize) {
-        self.window_scores_planned(grid, win_stride, rows, None, scores)
-    }
-
-    /// [`Self::window_scores_rows`] scoring, in the `k`-th row of `rows`, only the columns of
-    /// `row_columns[k]` when given; the other windows get [`UNSCORED`].
+    /// [`Self::window_scores`] of the window rows in `rows` only (clamped to the window grid),
+    /// scoring in the `k`-th of them only the columns of `row_columns[k]` when given (the other
+    /// windows get [`UNSCORED`]): `scores` holds those rows, row-major. Returns (window
+    /// columns, window rows of the whole grid); the blocks those windows cover must be in `grid`.
     pub fn window_scores_planned(
         &self,
         grid: &BlockGrid,

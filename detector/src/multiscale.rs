@@ -401,7 +401,7 @@ pub fn non_maximum_suppression(rects: &[Detection], nms: &Nms, out: &mut Vec<Det
     }
 }
 
-/// The hits of one pyramid level (of its window rows `rows`, or all), in image coordinates.
+/// The hits of one pyramid level (of the windows `planned` keeps, or all), in image coordinates.
 #[allow(clippy::too_many_arguments)]
 fn detect_level(
     hog: &Hog,

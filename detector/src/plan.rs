@@ -7,7 +7,7 @@
 
 use std::ops::Range;
 
-use crowdtrack_shared::geometry::{ImagePoint, TsaiCamera};
+use crowdtrack_shared::geometry::{GroundPoint, ImagePoint, TsaiCamera};
 use nalgebra::Point3;
 
 use crate::hog::Hog;
@@ -177,11 +177,11 @@ fn holds_person(camera: &TsaiCamera, u: f64, foot_v: f64, person_px: f64, plan: 
     let Some(g) = camera.pixel_to_world(&foot, 0.0) else {
         return false;
     };
-    if let Some([x0, y0, x1, y1]) = plan.area {
-        let (x, y) = (g.x / 1000.0, g.y / 1000.0);
-        if !(x >= x0 && x <= x1 && y >= y0 && y <= y1) {
-            return false;
-        }
+    if plan
+        .area
+        .is_some_and(|a| !GroundPoint::new(g.x / 1000.0, g.y / 1000.0).within(&a))
+    {
+        return false;
     }
     let height_px = |h_m: f64| {
         camera

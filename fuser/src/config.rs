@@ -203,8 +203,7 @@ impl Default for FuserConfig {
 impl FuserConfig {
     /// Whether ground point `p` lies in the tracked area (everywhere without one).
     pub fn in_area(&self, p: &crowdtrack_shared::geometry::GroundPoint) -> bool {
-        self.area
-            .is_none_or(|[x0, y0, x1, y1]| p.x >= x0 && p.x <= x1 && p.y >= y0 && p.y <= y1)
+        self.area.is_none_or(|a| p.within(&a))
     }
 
     /// The link gate of a pedestrian nobody has seen for `frames` frames: it grows by

@@ -10,7 +10,7 @@ use detector::hog::ImageView;
 use detector::multiscale::{Detection, Workspace, detect_planned};
 
 use super::frames::{self, Rgb};
-use super::options::{DetectorOptions, PlanOptions, pool};
+use super::options::{DetectorOptions, PlanCache, PlanOptions, pool};
 
 #[derive(Debug, clap::Args)]
 pub struct DetectArgs {
@@ -74,8 +74,7 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
     let (mut ws, mut found, mut big) = (Workspace::default(), Vec::<Detection>::new(), Rgb::default());
     let (mut boxes, mut detect_s) = (0usize, 0.0f64);
     let k = args.upscale;
-    // The plan, made for the first frame's size (and again if a frame's size differs).
-    let mut plan: Option<((usize, usize), Option<detector::plan::DetectionPlan>)> = None;
+    let mut plans = PlanCache::default();
     for f in &files {
         let frame = frames::load(&f.path)?;
         frames::upscale_into(&frame.data, frame.width, frame.height, k, &mut big);
@@ -85,11 +84,7 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
             channels: 3,
             data: &big.data,
         };
-        let size = (img.width, img.height);
-        if plan.as_ref().is_none_or(|(s, _)| *s != size) {
-            plan = Some((size, args.plan.plan(&hog, &params, size, k)?));
-        }
-        let planned = plan.as_ref().and_then(|(_, p)| p.as_ref());
+        let (planned, _) = plans.for_size(&args.plan, &hog, &params, (img.width, img.height), k)?;
         let t = Instant::now();
         pool.install(|| detect_planned(&hog, &img, &params, planned, None, &mut ws, &mut found));
         detect_s += t.elapsed().as_secs_f64();
@@ -121,7 +116,7 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
     }
     out.flush()?;
     progress.finish_and_clear();
-    let windows = match plan.as_ref().and_then(|(_, p)| p.as_ref()) {
+    let windows = match plans.current() {
         Some(p) => format!(
             ", the plan scores {} of {} windows ({:.1}x fewer)",
             p.windows(),

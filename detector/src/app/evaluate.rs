@@ -125,52 +125,39 @@ pub fn evaluate(args: &EvaluateArgs) -> anyhow::Result<Quality> {
         args.window_margin
     );
     let area = super::options::parse_area(args.area.as_deref())?;
-    let inside = |g: Option<GroundPoint>| match (area, g) {
-        (None, _) => true,
-        (Some([x0, y0, x1, y1]), Some(g)) => g.x >= x0 && g.x <= x1 && g.y >= y0 && g.y <= y1,
-        (Some(_), None) => false,
-    };
+    let inside = |g: &Option<GroundPoint>| area.is_none_or(|a| g.is_some_and(|g| g.within(&a)));
     let (mut n_det, mut n_people, mut matched, mut dist_sum) = (0, 0, 0, 0.0);
     for (&frame, boxes) in &detections {
         let rows = people.frame(frame);
         let truth_boxes: Vec<BBox> = rows.iter().filter_map(|r| r.bbox).collect();
+        // Ground protocol: the detections' and the people's feet on the ground, once each.
+        let (found_feet, truth_feet): (Vec<Option<GroundPoint>>, Vec<Option<GroundPoint>>) = match &camera {
+            Some(c) => (
+                boxes
+                    .iter()
+                    .map(|b| c.pixel_to_ground(&ImagePoint::new(b[0] + b[2] / 2.0, b[1] + b[3] * args.foot)))
+                    .collect(),
+                truth_boxes.iter().map(|b| c.pixel_to_ground(&b.foot())).collect(),
+            ),
+            None => (vec![None; boxes.len()], vec![None; truth_boxes.len()]),
+        };
         let required: Vec<bool> = rows
             .iter()
             .filter(|r| r.bbox.is_some())
-            .map(|r| {
-                r.visibility.is_none_or(|v| v >= args.min_visibility)
-                    && inside(camera.as_ref().and_then(|c| c.pixel_to_ground(&r.bbox.unwrap().foot())))
-            })
-            .collect();
-        // Detections outside the area: counted only when matched.
-        let outside: Vec<bool> = boxes
-            .iter()
-            .map(|b| {
-                !inside(
-                    camera
-                        .as_ref()
-                        .and_then(|c| c.pixel_to_ground(&ImagePoint::new(b[0] + b[2] / 2.0, b[1] + b[3] * args.foot))),
-                )
-            })
+            .zip(&truth_feet)
+            .map(|(r, g)| r.visibility.is_none_or(|v| v >= args.min_visibility) && inside(g))
             .collect();
         // Pair costs (NaN: not a pair) and, for the image protocol, IoU as 1 - cost.
         let costs: Vec<f64> = match (&camera, args.iou) {
-            (Some(camera), _) => {
-                let found: Vec<_> = boxes
-                    .iter()
-                    .map(|b| camera.pixel_to_ground(&ImagePoint::new(b[0] + b[2] / 2.0, b[1] + b[3] * args.foot)))
-                    .collect();
-                let truth: Vec<_> = truth_boxes.iter().map(|b| camera.pixel_to_ground(&b.foot())).collect();
-                truth
-                    .iter()
-                    .flat_map(|t| {
-                        found.iter().map(move |f| match (t, f) {
-                            (Some(t), Some(f)) => Some(f.distance(t)).filter(|&d| d <= args.dist).unwrap_or(f64::NAN),
-                            _ => f64::NAN,
-                        })
+            (Some(_), _) => truth_feet
+                .iter()
+                .flat_map(|t| {
+                    found_feet.iter().map(move |f| match (t, f) {
+                        (Some(t), Some(f)) => Some(f.distance(t)).filter(|&d| d <= args.dist).unwrap_or(f64::NAN),
+                        _ => f64::NAN,
                     })
-                    .collect()
-            }
+                })
+                .collect(),
             (None, Some(min_iou)) => {
                 let m = args.window_margin;
                 let found: Vec<BBox> = boxes
@@ -193,8 +180,13 @@ pub fn evaluate(args: &EvaluateArgs) -> anyhow::Result<Quality> {
         let pairs = match_min_cost(truth_boxes.len(), boxes.len(), &costs);
         // Detections of people who need not be found are neither hits nor false positives.
         let excused = pairs.iter().filter(|&&(t, _)| !required[t]).count();
+        // Detections outside the area count only when matched.
+        let mut paired = vec![false; boxes.len()];
+        for &(_, f) in &pairs {
+            paired[f] = true;
+        }
         let unmatched_outside = (0..boxes.len())
-            .filter(|&f| outside[f] && !pairs.iter().any(|&(_, pf)| pf == f))
+            .filter(|&f| !paired[f] && !inside(&found_feet[f]))
             .count();
         n_det += boxes.len() - excused - unmatched_outside;
         n_people += required.iter().filter(|&&r| r).count();

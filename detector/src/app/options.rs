@@ -102,6 +102,37 @@ impl PlanOptions {
     }
 }
 
+/// The plan of the current detection image size, made on the first frame and again only when
+/// a frame's size differs.
+#[derive(Default)]
+pub struct PlanCache {
+    made: Option<((usize, usize), Option<DetectionPlan>)>,
+}
+
+impl PlanCache {
+    /// The plan for detection images of `size` (`None` without --calibration), and whether it
+    /// was made just now.
+    pub fn for_size(
+        &mut self,
+        options: &PlanOptions,
+        hog: &Hog,
+        params: &MultiScaleParams,
+        size: (usize, usize),
+        upscale: usize,
+    ) -> anyhow::Result<(Option<&DetectionPlan>, bool)> {
+        let fresh = self.made.as_ref().is_none_or(|(s, _)| *s != size);
+        if fresh {
+            self.made = Some((size, options.plan(hog, params, size, upscale)?));
+        }
+        Ok((self.current(), fresh))
+    }
+
+    /// The plan made last.
+    pub fn current(&self) -> Option<&DetectionPlan> {
+        self.made.as_ref().and_then(|(_, p)| p.as_ref())
+    }
+}
+
 /// Overlap measure of --nms.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum NmsOverlap {

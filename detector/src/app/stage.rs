@@ -20,7 +20,7 @@ use detector::hog::ImageView;
 use detector::multiscale::{Detection, Workspace, detect_planned};
 
 use super::frames::{Rgb, upscale_into};
-use super::options::{DetectorOptions, PlanOptions, pool};
+use super::options::{DetectorOptions, PlanCache, PlanOptions, pool};
 
 #[derive(Debug, clap::Args)]
 pub struct StageCli {
@@ -109,8 +109,7 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
             plan_options.area = manifest.area.map(|a| a.to_vec());
         }
     }
-    // The plan, made for the first frame's size (and again if a frame's size differs).
-    let mut plan: Option<((usize, usize), Option<detector::plan::DetectionPlan>)> = None;
+    let mut plans = PlanCache::default();
     let frames = rt.inbox::<FramesStream>(Some(view))?;
     let detections = rt.outbox::<DetectionsStream>(Some(view), 64)?;
     let confidence = rt.outbox::<ConfidenceStream>(Some(view), 96 * 72)?;
@@ -192,22 +191,17 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
                             cached += 1;
                         }
                         None => {
-                            let size = (img.width, img.height);
-                            if plan.as_ref().is_none_or(|(s, _)| *s != size) {
-                                let made = plan_options
-                                    .plan(&hog, &params, size, cli.upscale)
-                                    .map_err(|e| StageError::stage(format!("{e:#}")))?;
-                                if let Some(p) = &made {
-                                    eprintln!(
-                                        "{}: the plan scores {} of {} windows per frame",
-                                        cli.stage.stage_name,
-                                        p.windows(),
-                                        p.full_windows()
-                                    );
-                                }
-                                plan = Some((size, made));
+                            let (planned, fresh) = plans
+                                .for_size(&plan_options, &hog, &params, (img.width, img.height), cli.upscale)
+                                .map_err(|e| StageError::stage(format!("{e:#}")))?;
+                            if let (Some(p), true) = (planned, fresh) {
+                                eprintln!(
+                                    "{}: the plan scores {} of {} windows per frame",
+                                    cli.stage.stage_name,
+                                    p.windows(),
+                                    p.full_windows()
+                                );
                             }
-                            let planned = plan.as_ref().and_then(|(_, p)| p.as_ref());
                             pool.install(|| {
                                 detect_planned(
                                     &hog,

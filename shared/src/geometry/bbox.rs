@@ -22,6 +22,12 @@ impl GroundPoint {
         (self.x - other.x).hypot(self.y - other.y)
     }
 
+    /// Whether the point lies in the ground rectangle `[x0, y0, x1, y1]` (metres, edges
+    /// included), the form of a manifest's `area`.
+    pub fn within(&self, [x0, y0, x1, y1]: &[f64; 4]) -> bool {
+        self.x >= *x0 && self.x <= *x1 && self.y >= *y0 && self.y <= *y1
+    }
+
     /// Squared Euclidean distance to `other`, in square metres.
     pub fn distance_squared(&self, other: &GroundPoint) -> f64 {
         let (dx, dy) = (self.x - other.x, self.y - other.y);

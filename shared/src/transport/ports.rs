@@ -244,7 +244,7 @@ impl<S: Stream> Outbox<S> {
             .map_err(|e| service_err(&self.name, "loan", e))?;
         let mut header = S::Header::default();
         fill(&mut header, sample.payload_mut());
-        self.stamp_and_send(sample, header, frame, flags, len, stamps)
+        self.stamp_and_send(sample, header, frame, flags, stamps)
     }
 
     /// Writes the stream header, sends `sample` and wakes the receivers.
@@ -254,9 +254,9 @@ impl<S: Stream> Outbox<S> {
         mut header: S::Header,
         frame: u32,
         flags: u16,
-        len: usize,
         stamps: Stamps,
     ) -> Result<(), TransportError> {
+        let len = sample.payload().len();
         let sequence = self.sequence.get();
         *header.stream_mut() = crate::messages::StreamHeader {
             run: self.run,
@@ -316,7 +316,7 @@ impl<S: Stream<Record = u8>> Outbox<S> {
         }
         // SAFETY: as above, every byte is initialised; `fill` succeeded, so it wrote them all.
         let sample = unsafe { sample.assume_init() };
-        self.stamp_and_send(sample, header, frame, 0, len, stamps).map(Ok)
+        self.stamp_and_send(sample, header, frame, 0, stamps).map(Ok)
     }
 }
 
