@@ -8,9 +8,11 @@
 //! row is normalised as soon as its last pixel row is in. No full-image gradient buffer is kept.
 //! Results equal the block-by-block reference ([`Hog::block_grid`]) within float rounding.
 
+use std::ops::Range;
+
 use multiversion::multiversion;
 
-use crate::hog::{BlockGrid, GammaRows, GradientRow, Gradients, Hog, ImageView, l2_hys};
+use crate::hog::{BlockGrid, GammaRows, GradientRow, Gradients, Hog, ImageView};
 
 /// Reusable buffers of [`Hog::image_block_grid`].
 #[derive(Default)]
@@ -27,8 +29,50 @@ pub struct DenseScratch {
     merged: Vec<f32>,
     /// Two block rows in progress: per slot, per cell row, then as `fold`.
     acc: Vec<f32>,
+    /// Blocks being normalised, [`LANES`] at a time, interleaved.
+    tile: Vec<f32>,
     /// The reference path's gradients, for geometries the separable pass does not cover.
     grads: Gradients,
+}
+
+/// Blocks normalised together, one per lane of a vector.
+const LANES: usize = 8;
+
+/// [`l2_hys`] of [`LANES`] blocks at once, block k in lane k (element i at `i * LANES + k`):
+/// each lane's sums in the same order as `l2_hys`, so the results are identical; compiled for
+/// AVX2 and SSE4.1 and chosen at run time.
+#[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+fn l2_hys_lanes(tile: &mut [f32], thresh: f32) {
+    let len = (tile.len() / LANES) as f32;
+    let mut sum = [0.0f32; LANES];
+    for row in tile.chunks_exact(LANES) {
+        for k in 0..LANES {
+            sum[k] += row[k] * row[k];
+        }
+    }
+    let scale = sum.map(|s| 1.0 / (s.sqrt() + len * 0.1));
+    let mut sum2 = [0.0f32; LANES];
+    for row in tile.chunks_exact_mut(LANES) {
+        for k in 0..LANES {
+            row[k] = (row[k] * scale[k]).min(thresh);
+            sum2[k] += row[k] * row[k];
+        }
+    }
+    let scale = sum2.map(|s| 1.0 / (s.sqrt() + 1e-3));
+    for row in tile.chunks_exact_mut(LANES) {
+        for k in 0..LANES {
+            row[k] *= scale[k];
+        }
+    }
+}
+
+/// `out = a + b`, then `a` and `b` zeroed; compiled for AVX2 and SSE4.1 and chosen at run time.
+#[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+fn merge_and_clear(out: &mut [f32], a: &mut [f32], b: &mut [f32]) {
+    for ((out, a), b) in out.iter_mut().zip(a.iter_mut()).zip(b.iter_mut()) {
+        *out = *a + *b;
+        (*a, *b) = (0.0, 0.0);
+    }
 }
 
 /// `y += a * x`, compiled for AVX2 and SSE4.1 and chosen at run time.
@@ -48,16 +92,26 @@ struct Row<'a> {
 
 /// Folds one gradient row horizontally into per-block-column cell histograms (layout: per block
 /// column, `nbins + 1` bins x 2 cell columns; the wrap from the last bin to the first lands in
-/// the extra bin). Each cell-wide segment of the row is the first half of one block column and
-/// the second half of the one before. Even and odd pixels go to two copies (`fold`, `twin`),
-/// which halves the chains of read-modify-writes to one bin (neighbours often share one).
-fn fold_row(row: Row, wx: &[[f32; 2]], cw: usize, cols: usize, fold: &mut [f32], twin: &mut [f32]) {
-    let stride = fold.len() / cols;
-    for seg in 0..=cols {
+/// the extra bin; `stride` floats per block column), for block columns `blocks` only. Each cell-wide segment of the row is the
+/// first half of one block column and the second half of the one before. Even and odd pixels go
+/// to two copies (`fold`, `twin`), which halves the chains of read-modify-writes to one bin
+/// (neighbours often share one). Compiled for AVX2 and SSE4.1
+/// and chosen at run time.
+#[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+fn fold_row(
+    row: Row,
+    wx: &[[f32; 2]],
+    cw: usize,
+    stride: usize,
+    blocks: Range<usize>,
+    fold: &mut [f32],
+    twin: &mut [f32],
+) {
+    for seg in blocks.start..=blocks.end {
         let x0 = seg * cw;
         let (m0, m1, b0) = (&row.m0[x0..x0 + cw], &row.m1[x0..x0 + cw], &row.b0[x0..x0 + cw]);
-        let (mut fold_first, mut fold_second) = halves(&mut *fold, seg, cols, stride);
-        let (mut twin_first, mut twin_second) = halves(&mut *twin, seg, cols, stride);
+        let (mut fold_first, mut fold_second) = halves(&mut *fold, seg, &blocks, stride);
+        let (mut twin_first, mut twin_second) = halves(&mut *twin, seg, &blocks, stride);
         for u in 0..cw {
             let (first, second) = if u % 2 == 0 {
                 (fold_first.as_deref_mut(), fold_second.as_deref_mut())
@@ -75,13 +129,14 @@ fn fold_row(row: Row, wx: &[[f32; 2]], cw: usize, cols: usize, fold: &mut [f32],
     }
 }
 
-/// The block columns segment `seg` is the first and the second half of; at the ends only one.
+/// The block columns segment `seg` is the first and the second half of, within `blocks`; at
+/// its ends only one.
 type Halves<'a> = (Option<&'a mut [f32]>, Option<&'a mut [f32]>);
 
-fn halves(copy: &mut [f32], seg: usize, cols: usize, stride: usize) -> Halves<'_> {
-    if seg == 0 {
-        (Some(&mut copy[..stride]), None)
-    } else if seg == cols {
+fn halves<'a>(copy: &'a mut [f32], seg: usize, blocks: &Range<usize>, stride: usize) -> Halves<'a> {
+    if seg == blocks.start {
+        (Some(&mut copy[seg * stride..(seg + 1) * stride]), None)
+    } else if seg == blocks.end {
         (None, Some(&mut copy[(seg - 1) * stride..seg * stride]))
     } else {
         let (before, this) = copy[(seg - 1) * stride..(seg + 1) * stride].split_at_mut(stride);
@@ -99,6 +154,59 @@ fn add4(col: &mut [f32], o: usize, (m0, m1): (f32, f32), [f0, f1]: [f32; 2]) {
     for k in 0..4 {
         dst[k] += add[k];
     }
+}
+
+/// The blocks computed in a band of block rows: every column, or per block row a range.
+struct BandColumns<'a> {
+    band: Range<usize>,
+    /// The block row `columns[0]` is for.
+    first: usize,
+    columns: Option<&'a [Range<usize>]>,
+    /// Block columns of the grid.
+    cols: usize,
+}
+
+impl BandColumns<'_> {
+    /// The block columns computed in block row `r` (of the band).
+    fn of(&self, r: usize) -> Range<usize> {
+        match self.columns {
+            Some(c) => c
+                .get(r - self.first)
+                .map_or(0..0, |c| c.start.min(self.cols)..c.end.min(self.cols)),
+            None => 0..self.cols,
+        }
+    }
+
+    /// The block columns pixel row `y` feeds (cells `ch` rows high): the hull of those of the
+    /// two block rows it is in, or `None` when neither computes any.
+    fn fed_by(&self, y: usize, ch: usize) -> Option<Range<usize>> {
+        let t = y / ch;
+        [t, t.wrapping_sub(1)]
+            .into_iter()
+            .filter(|r| self.band.contains(r))
+            .map(|r| self.of(r))
+            .filter(|b| !b.is_empty())
+            .reduce(|a, b| a.start.min(b.start)..a.end.max(b.end))
+    }
+}
+
+/// The hull of `reflect101(p)` for `p` in `p0..p1` (an image axis of `len`, padded by
+/// reflection), empty when `p0..p1` is.
+fn reflected_hull(p0: isize, p1: isize, len: usize) -> Range<usize> {
+    if p0 >= p1 || len == 0 {
+        return 0..0;
+    }
+    let n = len as isize;
+    let (mut lo, mut hi) = (p0.clamp(0, n), p1.clamp(0, n));
+    if p0 < 0 {
+        // reflect101(-k) = k.
+        (lo, hi) = (0, hi.max((1 - p0).min(n)));
+    }
+    if p1 > n {
+        // reflect101(n - 1 + k) = n - 1 - k.
+        (lo, hi) = (lo.min((2 * n - 1 - p1).max(0)), n);
+    }
+    lo as usize..hi as usize
 }
 
 impl Hog {
@@ -127,6 +235,58 @@ impl Hog {
             .collect()
     }
 
+    /// For each row of `img` (`height` rows of `width` pixels), the columns
+    /// [`Self::image_block_rows`] reads of it with the same `pad`, `rows` and `columns` (empty:
+    /// the row is not read), into `out`: what a resize has to make of a pyramid level.
+    pub fn pixels_read(
+        &self,
+        (width, height): (usize, usize),
+        pad: (usize, usize),
+        rows: Range<usize>,
+        columns: Option<&[Range<usize>]>,
+        out: &mut Vec<Range<usize>>,
+    ) {
+        out.clear();
+        out.resize(height, 0..0);
+        let m = &self.model;
+        let (bw, bh) = (m.block_size.0 as usize, m.block_size.1 as usize);
+        let (cw, ch) = (m.cell_size.0 as usize, m.cell_size.1 as usize);
+        let (w, h) = (width + 2 * pad.0, height + 2 * pad.1);
+        if !self.separable() {
+            out.fill(0..width);
+            return;
+        }
+        let cols = if w >= bw { (w - bw) / cw + 1 } else { 0 };
+        let grid_rows = if h >= bh { (h - bh) / ch + 1 } else { 0 };
+        let band = rows.start.min(grid_rows)..rows.end.min(grid_rows);
+        if cols == 0 || band.is_empty() {
+            return;
+        }
+        let band_columns = BandColumns {
+            band: band.clone(),
+            first: rows.start,
+            columns,
+            cols,
+        };
+        for y in band.start * ch..(band.end + 1) * ch {
+            let Some(blocks) = band_columns.fed_by(y, ch) else {
+                continue;
+            };
+            // Gradients of padded columns a..b read padded columns a - 1..b + 1 of rows y - 1,
+            // y and y + 1 (see GammaRows).
+            let (a, b) = (blocks.start * cw, (blocks.end + 1) * cw);
+            let read = reflected_hull(a as isize - 1 - pad.0 as isize, b as isize + 1 - pad.0 as isize, width);
+            for yy in y as isize - 1..=y as isize + 1 {
+                let src = &mut out[crate::hog::reflect101(yy - pad.1 as isize, height)];
+                *src = if src.start >= src.end {
+                    read.clone()
+                } else {
+                    src.start.min(read.start)..src.end.max(read.end)
+                };
+            }
+        }
+    }
+
     /// Every normalised block histogram of `img` padded by `pad` (reflect-101) on the block
     /// stride grid, into `grid` (see the module notes).
     pub fn image_block_grid(
@@ -136,18 +296,20 @@ impl Hog {
         scratch: &mut DenseScratch,
         grid: &mut BlockGrid,
     ) {
-        self.image_block_rows(img, pad, 0..usize::MAX, scratch, grid);
+        self.image_block_rows(img, pad, 0..usize::MAX, None, scratch, grid);
     }
 
-    /// [`Self::image_block_grid`] for the block rows in `rows` only (clamped to the grid): the
-    /// grid has the full image's shape, those rows hold exactly what the full pass gives them
-    /// (gradients read the true rows around the band), the others are left as they were. Only
-    /// the pixel rows those blocks cover (and one either side) are read.
+    /// [`Self::image_block_grid`] for the block rows in `rows` only (clamped to the grid) and,
+    /// when `columns` is given, in block row `rows.start + i` only the block columns
+    /// `columns[i]`: the grid has the full image's shape, those blocks hold exactly what the
+    /// full pass gives them (gradients read the true pixels around them), the others are left
+    /// as they were. Only the pixels those blocks cover (and one either side) are read.
     pub fn image_block_rows(
         &self,
         img: &ImageView,
         pad: (usize, usize),
-        rows: std::ops::Range<usize>,
+        rows: Range<usize>,
+        columns: Option<&[Range<usize>]>,
         scratch: &mut DenseScratch,
         grid: &mut BlockGrid,
     ) {
@@ -171,6 +333,12 @@ impl Hog {
         if band.is_empty() {
             return;
         }
+        let band_columns = BandColumns {
+            band: band.clone(),
+            first: rows.start,
+            columns,
+            cols,
+        };
         let used_w = (cols + 1) * cw;
         let pixel_rows = band.start * ch..(band.end + 1) * ch;
         let (wx, wy) = (self.axis_weights(bw, cw), self.axis_weights(bh, ch));
@@ -190,47 +358,46 @@ impl Hog {
         s.rows.start(img, pad);
         let thresh = m.l2_hys_threshold as f32;
         for y in pixel_rows {
-            let planes = s.rows.around(self, img, y);
-            let row = GradientRow {
-                m0: &mut s.m0,
-                m1: &mut s.m1,
-                b0: &mut s.b0,
-                b1: &mut s.b1,
-            };
-            self.gradient_row(planes, img.channels, row);
-            // Pixel x is offset u = x % cw in the first half of block column x / cw and offset
-            // cw + u in the second half of the column before. For each: bins b0 and b0 + 1 (the
-            // wrap from the last bin to the first lands in the extra slot `nbins`) of both cell
-            // columns, four adjacent floats. Even and odd pixels go to two copies of the fold,
-            // which halves the chains of read-modify-writes to one bin (neighbours often share one).
-            let (fold, twin) = s.fold.split_at_mut(line);
-            fold_row(
-                Row {
+            // Pixel row y is row v of cell row t: row v of block row t, row ch + v of t - 1.
+            let (t, v) = (y / ch, y % ch);
+            let targets = [(t, v), (t.wrapping_sub(1), ch + v)];
+            if let Some(blocks) = band_columns.fed_by(y, ch) {
+                let pixels = blocks.start * cw..(blocks.end + 1) * cw;
+                let planes = s.rows.around(self, img, y, pixels.clone());
+                let row = GradientRow {
+                    m0: &mut s.m0,
+                    m1: &mut s.m1,
+                    b0: &mut s.b0,
+                    b1: &mut s.b1,
+                };
+                self.gradient_row(planes, img.channels, row, pixels);
+                // Pixel x is offset u = x % cw in the first half of block column x / cw and
+                // offset cw + u in the second half of the column before. For each: bins b0 and
+                // b0 + 1 (the wrap from the last bin to the first lands in the extra slot
+                // `nbins`) of both cell columns, four adjacent floats. Even and odd pixels go to
+                // two copies of the fold, which halves the chains of read-modify-writes to one
+                // bin (neighbours often share one).
+                let (fold, twin) = s.fold.split_at_mut(line);
+                let row = Row {
                     m0: &s.m0,
                     m1: &s.m1,
                     b0: &s.b0,
-                },
-                &wx,
-                cw,
-                cols,
-                fold,
-                twin,
-            );
-            // Both copies into the row's fold, leaving them zeroed for the next row.
-            let (fold, twin) = s.fold.split_at_mut(line);
-            for ((out, a), b) in s.merged.iter_mut().zip(fold.iter_mut()).zip(twin.iter_mut()) {
-                *out = *a + *b;
-                (*a, *b) = (0.0, 0.0);
-            }
-            // Pixel row y is row v of cell row t: row v of block row t, row ch + v of t - 1.
-            let (t, v) = (y / ch, y % ch);
-            for (r, i) in [(t, v), (t.wrapping_sub(1), ch + v)] {
-                if !band.contains(&r) {
-                    continue;
-                }
-                for (c, &f) in wy[i].iter().enumerate() {
-                    if f != 0.0 {
-                        axpy(&mut s.acc[((r % 2) * 2 + c) * line..][..line], f, &s.merged);
+                };
+                fold_row(row, &wx, cw, stride, blocks.clone(), fold, twin);
+                // Both copies into the row's fold, leaving them zeroed for the next row.
+                let span = blocks.start * stride..blocks.end * stride;
+                let (fold, twin) = s.fold.split_at_mut(line);
+                let merged = &mut s.merged[span.clone()];
+                merge_and_clear(merged, &mut fold[span.clone()], &mut twin[span.clone()]);
+                for (r, i) in targets {
+                    if !band.contains(&r) {
+                        continue;
+                    }
+                    for (c, &f) in wy[i].iter().enumerate() {
+                        if f != 0.0 {
+                            let acc = &mut s.acc[((r % 2) * 2 + c) * line..][..line];
+                            axpy(&mut acc[span.clone()], f, merged);
+                        }
                     }
                 }
             }
@@ -238,22 +405,66 @@ impl Hog {
                 // Block row t - 1 is complete: to OpenCV's cell order, normalise, reset its slot.
                 let r = t - 1;
                 let slot = &mut s.acc[(r % 2) * 2 * line..][..2 * line];
-                for b in 0..cols {
-                    let out = grid.block_mut(b, r);
-                    for cy in 0..2 {
-                        let src = &slot[cy * line + b * stride..][..stride];
-                        for cx in 0..2 {
-                            let cell = &mut out[(cx * 2 + cy) * nbins..][..nbins];
-                            for (k, v) in cell.iter_mut().enumerate() {
-                                *v = src[2 * k + cx];
+                let block_len = 4 * nbins;
+                s.tile.resize(LANES * block_len, 0.0);
+                let computed = band_columns.of(r);
+                for first in computed.clone().step_by(LANES) {
+                    let group = first..(first + LANES).min(computed.end);
+                    // Lane k of the tile holds block first + k, element i at i * LANES + k.
+                    for (k, b) in group.clone().enumerate() {
+                        for cy in 0..2 {
+                            let src = &slot[cy * line + b * stride..][..stride];
+                            for cx in 0..2 {
+                                let cell = (cx * 2 + cy) * nbins;
+                                for j in 0..nbins {
+                                    s.tile[(cell + j) * LANES + k] = src[2 * j + cx];
+                                }
+                                s.tile[cell * LANES + k] += src[2 * nbins + cx];
                             }
-                            cell[0] += src[2 * nbins + cx];
                         }
                     }
-                    l2_hys(out, thresh);
+                    l2_hys_lanes(&mut s.tile, thresh);
+                    for (k, b) in group.enumerate() {
+                        for (i, v) in grid.block_mut(b, r).iter_mut().enumerate() {
+                            *v = s.tile[i * LANES + k];
+                        }
+                    }
                 }
                 slot.fill(0.0);
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn blocks_normalised_in_lanes_equal_one_at_a_time_bit_for_bit() {
+        let len = 36;
+        let mut state = 7u32;
+        let mut blocks: Vec<Vec<f32>> = (0..LANES)
+            .map(|_| {
+                (0..len)
+                    .map(|_| {
+                        state = state.wrapping_mul(1_103_515_245).wrapping_add(12345);
+                        (state >> 8) as f32 / (1u32 << 24) as f32 * 3.0
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut tile = vec![0.0; LANES * len];
+        for (k, b) in blocks.iter().enumerate() {
+            for (i, v) in b.iter().enumerate() {
+                tile[i * LANES + k] = *v;
+            }
+        }
+        l2_hys_lanes(&mut tile, 0.2);
+        for (k, b) in blocks.iter_mut().enumerate() {
+            crate::hog::l2_hys(b, 0.2);
+            let lane: Vec<u32> = (0..len).map(|i| tile[i * LANES + k].to_bits()).collect();
+            assert_eq!(lane, b.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), "block {k}");
         }
     }
 }

@@ -4,6 +4,8 @@
 //! the two nearest of `nbins` bins, a Gaussian block window, bilinear spreading over the cells
 //! of a block, and L2-Hys normalisation. Layouts follow OpenCV: cells and blocks column-major.
 
+use std::ops::Range;
+
 use multiversion::multiversion;
 
 use crate::model::HogModel;
@@ -109,12 +111,12 @@ pub(crate) struct GradientRow<'a> {
     pub b1: &'a mut [u8],
 }
 
-/// The gradient of one row (see [`Hog::gradient_row`]): the rows are `channels` planes of
-/// `plane` floats each; every slice is cut to the row's length first so that the loops carry no
-/// bounds checks and vectorise, compiled for AVX2 and SSE4.1 and chosen at run time. Colour: the
-/// channel of largest magnitude, ties to the first looked at. OpenCV 4.14's SIMD path (columns
-/// below 4 * floor(width / 4)) looks at blue, green, red; its scalar tail at red, green, blue.
-/// Our pixels are RGB.
+/// The gradient of columns `columns` of one row (see [`Hog::gradient_row`]): the rows are
+/// `channels` planes of `plane` floats each; every slice is cut to the columns first so that the
+/// loops carry no bounds checks and vectorise, compiled for AVX2 and SSE4.1 and chosen at run
+/// time. Colour: the channel of largest magnitude, ties to the first looked at. OpenCV 4.14's
+/// SIMD path (columns below 4 * floor(width / 4), width the whole row's) looks at blue, green,
+/// red; its scalar tail at red, green, blue. Our pixels are RGB.
 #[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
 fn gradient_row_kernel(
     rows: [&[f32]; 3],
@@ -122,11 +124,20 @@ fn gradient_row_kernel(
     plane: usize,
     angle_scale: f32,
     nbins: f32,
-    mut out: GradientRow,
+    out: GradientRow,
+    columns: Range<usize>,
 ) {
-    let w = out.m0.len();
+    let row_len = out.m0.len();
+    let (a, b) = (columns.start.min(row_len), columns.end.min(row_len));
+    let mut out = GradientRow {
+        m0: &mut out.m0[a..b],
+        m1: &mut out.m1[a..b],
+        b0: &mut out.b0[a..b],
+        b1: &mut out.b1[a..b],
+    };
+    let w = b - a;
     if channels == 1 {
-        let [l, r, u, d] = taps(rows, plane, w, 0);
+        let [l, r, u, d] = taps(rows, plane, a, w, 0);
         let (m0, m1, b0, b1) = (out.m0, &mut out.m1[..w], &mut out.b0[..w], &mut out.b1[..w]);
         for x in 0..w {
             let (a, b, h0, h1) = orientation(r[x] - l[x], d[x] - u[x], angle_scale, nbins);
@@ -134,28 +145,38 @@ fn gradient_row_kernel(
         }
         return;
     }
-    let planes = [0, 1, 2].map(|c| taps(rows, plane, w, c));
+    let planes = [0, 1, 2].map(|c| taps(rows, plane, a, w, c));
+    // OpenCV's SIMD columns of the whole row, counted from `a`.
+    let simd_cols = (row_len / 4 * 4).saturating_sub(a).min(w);
     let mut start = 0;
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: AVX2 is present (checked above); the kernel reads and writes only below
-        // `w / 8 * 8`, within every slice (all of length w).
-        start = unsafe { avx2::gradients_rgb(planes, angle_scale, nbins, &mut out) };
+        // `simd_cols / 8 * 8 <= w`, within every slice (all of length w).
+        start = unsafe { avx2::gradients_rgb(planes, angle_scale, nbins, &mut out, simd_cols) };
     }
-    gradient_rgb_scalar(planes, angle_scale, nbins, out, start);
+    gradient_rgb_scalar(planes, angle_scale, nbins, out, start, simd_cols);
 }
 
-/// Left, right, up and down neighbours of channel `c` for the first `w` pixels of a row, each cut
+/// Left, right, up and down neighbours of channel `c` for pixels `a..a + w` of a row, each cut
 /// to length `w` so that loops over them carry no bounds checks.
-fn taps(rows: [&[f32]; 3], plane: usize, w: usize, c: usize) -> [&[f32]; 4] {
-    let [p, q, r] = rows.map(|s| &s[c * plane..]);
+fn taps(rows: [&[f32]; 3], plane: usize, a: usize, w: usize, c: usize) -> [&[f32]; 4] {
+    let [p, q, r] = rows.map(|s| &s[c * plane + a..]);
     [&q[..w], &q[2..w + 2], &p[1..w + 1], &r[1..w + 1]]
 }
 
 /// The colour gradient of pixels `start..` of a row from each channel's [`taps`], one at a time
-/// (the reference for the vector kernel, and the tail it leaves).
+/// (the reference for the vector kernel, and the tail it leaves); pixels below `simd_cols` look
+/// at the channels in OpenCV's SIMD order.
 #[inline(always)]
-fn gradient_rgb_scalar(planes: [[&[f32]; 4]; 3], angle_scale: f32, nbins: f32, out: GradientRow, start: usize) {
+fn gradient_rgb_scalar(
+    planes: [[&[f32]; 4]; 3],
+    angle_scale: f32,
+    nbins: f32,
+    out: GradientRow,
+    start: usize,
+    simd_cols: usize,
+) {
     let w = out.m0.len();
     let (m0, m1, b0, b1) = (out.m0, &mut out.m1[..w], &mut out.b0[..w], &mut out.b1[..w]);
     let [[l0, r0, u0, d0], [l1, r1, u1, d1], [l2, r2, u2, d2]] = planes;
@@ -167,7 +188,6 @@ fn gradient_rgb_scalar(planes: [[&[f32]; 4]; 3], angle_scale: f32, nbins: f32, o
             if better { b.2 } else { a.2 },
         )
     }
-    let simd_cols = w / 4 * 4;
     for x in start..w {
         let g = |l: &[f32], r: &[f32], u: &[f32], d: &[f32]| {
             let (dx, dy) = (r[x] - l[x], d[x] - u[x]);
@@ -230,14 +250,15 @@ mod avx2 {
         }
     }
 
-    /// Gradients of pixels `0..w / 8 * 8` (blue-first channel order, OpenCV's SIMD columns);
-    /// returns the first pixel not done.
+    /// Gradients of pixels `0..simd_cols / 8 * 8` (blue-first channel order, OpenCV's SIMD
+    /// columns; `simd_cols` at most the slices' length); returns the first pixel not done.
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn gradients_rgb(
         planes: [[&[f32]; 4]; 3],
         angle_scale: f32,
         nbins: f32,
         out: &mut super::GradientRow,
+        simd_cols: usize,
     ) -> usize {
         let (m0, m1, b0, b1) = (&mut *out.m0, &mut *out.m1, &mut *out.b0, &mut *out.b1);
         let [p1, p3, p5, p7] = super::ATAN_POLY.map(|p| _mm256_set1_ps(p));
@@ -248,11 +269,10 @@ mod avx2 {
         let (d90, d180, d360) = (_mm256_set1_ps(90.0), _mm256_set1_ps(180.0), _mm256_set1_ps(360.0));
         let nb = _mm256_set1_ps(nbins);
         let sign = _mm256_set1_ps(-0.0);
-        let w = m0.len();
-        let end = w / 8 * 8;
+        let end = simd_cols.min(m0.len()) / 8 * 8;
         let mut x = 0;
         while x < end {
-            // SAFETY (all loads and stores): x + 8 <= w, the length of every slice.
+            // SAFETY (all loads and stores): x + 8 <= end <= the length of every slice.
             unsafe {
                 let grad = |p: [&[f32]; 4]| {
                     let ld = |s: &[f32]| _mm256_loadu_ps(s.as_ptr().add(x));
@@ -310,12 +330,12 @@ mod avx2 {
 
 /// Gamma-corrected rows of an image as planes (one per channel, each `padded width + 2` floats:
 /// one reflected pixel beyond the padding on either side), the three a gradient row needs kept
-/// in a ring so that each source row is converted once.
+/// in a ring so that each source row is converted once; only the columns asked for are filled.
 #[derive(Default)]
 pub(crate) struct GammaRows {
     buf: Vec<f32>,
-    /// Padded row index held by each slot.
-    held: [isize; 3],
+    /// Padded row index held by each slot, and the plane indices filled.
+    held: [(isize, usize, usize); 3],
     pad: (usize, usize),
     len: usize,
 }
@@ -326,54 +346,70 @@ impl GammaRows {
         self.pad = pad;
         self.len = img.channels * (img.width + 2 * pad.0 + 2);
         self.buf.resize(3 * self.len, 0.0);
-        self.held = [isize::MIN; 3];
+        self.held = [(isize::MIN, 0, 0); 3];
     }
 
-    /// The planes of padded rows `y - 1`, `y`, `y + 1`.
-    pub(crate) fn around(&mut self, hog: &Hog, img: &ImageView, y: usize) -> [&[f32]; 3] {
+    /// The planes of padded rows `y - 1`, `y`, `y + 1`, filled at least where the gradients of
+    /// padded columns `columns` read them.
+    pub(crate) fn around(&mut self, hog: &Hog, img: &ImageView, y: usize, columns: Range<usize>) -> [&[f32]; 3] {
         let y = y as isize;
+        let n = self.len / img.channels;
+        let want = (columns.start.min(n), (columns.end + 2).min(n));
         for yy in y - 1..=y + 1 {
             let slot = yy.rem_euclid(3) as usize;
-            if self.held[slot] != yy {
-                let src = reflect101(yy - self.pad.1 as isize, img.height);
-                let out = &mut self.buf[slot * self.len..][..self.len];
-                fill_planes(hog, img, src, self.pad.0, out);
-                self.held[slot] = yy;
+            let (row, lo, hi) = self.held[slot];
+            if row == yy && lo <= want.0 && want.1 <= hi {
+                continue;
             }
+            let fill = if row == yy {
+                (lo.min(want.0), hi.max(want.1))
+            } else {
+                want
+            };
+            let src = reflect101(yy - self.pad.1 as isize, img.height);
+            let out = &mut self.buf[slot * self.len..][..self.len];
+            fill_planes(hog, img, src, self.pad.0, fill.0..fill.1, out);
+            self.held[slot] = (yy, fill.0, fill.1);
         }
         let row = |yy: isize| &self.buf[yy.rem_euclid(3) as usize * self.len..][..self.len];
         [row(y - 1), row(y), row(y + 1)]
     }
 }
 
-/// Source row `src` of `img` as gamma-corrected planes padded by `pad` (reflect-101).
-fn fill_planes(hog: &Hog, img: &ImageView, src: usize, pad: usize, out: &mut [f32]) {
+/// Plane indices `fill` of source row `src` of `img` as gamma-corrected planes padded by `pad`
+/// (reflect-101; plane index i is padded column i - 1). Compiled for AVX2 and SSE4.1 and chosen at
+/// run time.
+#[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+fn fill_planes(hog: &Hog, img: &ImageView, src: usize, pad: usize, fill: Range<usize>, out: &mut [f32]) {
     let (w, cn) = (img.width, img.channels);
     let n = w + 2 * pad + 2;
     let row = &img.data[src * w * cn..][..w * cn];
     let gamma = hog.model.gamma_correction;
+    let level = |v: u8| if gamma { (v as f32).sqrt() } else { v as f32 };
+    // The plane indices that hold image pixels, and the image columns they are.
+    let inner = fill.start.max(pad + 1)..fill.end.min(pad + 1 + w);
+    let pixels = inner.start.saturating_sub(pad + 1)..inner.end.saturating_sub(pad + 1);
     for (c, plane) in out.chunks_exact_mut(n).enumerate().take(cn) {
-        let inner = &mut plane[pad + 1..pad + 1 + w];
-        if cn == 3 {
-            // A constant stride, so that the deinterleave and square roots vectorise.
-            let px = row.chunks_exact(3);
-            if gamma {
-                inner.iter_mut().zip(px).for_each(|(o, p)| *o = (p[c] as f32).sqrt());
+        if !inner.is_empty() {
+            let dst = &mut plane[inner.clone()];
+            let px = &row[pixels.start * cn..pixels.end * cn];
+            if cn == 3 {
+                // A constant stride, so that the deinterleave and square roots vectorise.
+                let px = px.chunks_exact(3);
+                if gamma {
+                    dst.iter_mut().zip(px).for_each(|(o, p)| *o = (p[c] as f32).sqrt());
+                } else {
+                    dst.iter_mut().zip(px).for_each(|(o, p)| *o = p[c] as f32);
+                }
             } else {
-                inner.iter_mut().zip(px).for_each(|(o, p)| *o = p[c] as f32);
-            }
-        } else if gamma {
-            // Equal to OpenCV's table of sqrt(0..255): the same correctly rounded square roots.
-            for (o, px) in inner.iter_mut().zip(row.chunks_exact(cn)) {
-                *o = (px[c] as f32).sqrt();
-            }
-        } else {
-            for (o, px) in inner.iter_mut().zip(row.chunks_exact(cn)) {
-                *o = px[c] as f32;
+                // Equal to OpenCV's table of sqrt(0..255): the same correctly rounded square roots.
+                for (o, p) in dst.iter_mut().zip(px.chunks_exact(cn)) {
+                    *o = level(p[c]);
+                }
             }
         }
-        for xi in (0..pad + 1).chain(pad + 1 + w..n) {
-            plane[xi] = plane[reflect101(xi as isize - 1 - pad as isize, w) + pad + 1];
+        for xi in fill.clone().filter(|xi| !inner.contains(xi)) {
+            plane[xi] = level(row[reflect101(xi as isize - 1 - pad as isize, w) * cn + c]);
         }
     }
 }
@@ -465,7 +501,7 @@ pub(crate) fn l2_hys(hist: &mut [f32], thresh: f32) {
 }
 
 /// OpenCV's `borderInterpolate` with BORDER_REFLECT_101.
-fn reflect101(p: isize, len: usize) -> usize {
+pub(crate) fn reflect101(p: isize, len: usize) -> usize {
     let len = len as isize;
     if len == 1 {
         return 0;
@@ -591,14 +627,14 @@ impl Hog {
         rows.start(img, pad);
         let (mut m0, mut m1, mut b0, mut b1) = (vec![0.0; w], vec![0.0; w], vec![0; w], vec![0; w]);
         for y in 0..h {
-            let planes = rows.around(self, img, y);
+            let planes = rows.around(self, img, y, 0..w);
             let row = GradientRow {
                 m0: &mut m0,
                 m1: &mut m1,
                 b0: &mut b0,
                 b1: &mut b1,
             };
-            self.gradient_row(planes, img.channels, row);
+            self.gradient_row(planes, img.channels, row, 0..w);
             for x in 0..w {
                 out.weights[y * w + x] = [m0[x], m1[x]];
                 out.bins[y * w + x] = [b0[x], b1[x]];
@@ -606,9 +642,9 @@ impl Hog {
         }
     }
 
-    /// Gradient of the first `out.m0.len()` pixels of one padded row from the gamma-corrected
-    /// planes of the rows above, at and below it (see [`GammaRows`]).
-    pub(crate) fn gradient_row(&self, rows: [&[f32]; 3], channels: usize, out: GradientRow) {
+    /// Gradient of pixels `columns` of one padded row of `out.m0.len()` pixels, from the
+    /// gamma-corrected planes of the rows above, at and below it (see [`GammaRows`]).
+    pub(crate) fn gradient_row(&self, rows: [&[f32]; 3], channels: usize, out: GradientRow, columns: Range<usize>) {
         let nbins = self.model.nbins as f32;
         let angle_scale = if self.model.signed_gradient {
             (self.model.nbins as f64 / (2.0 * std::f64::consts::PI)) as f32
@@ -616,7 +652,7 @@ impl Hog {
             (self.model.nbins as f64 / std::f64::consts::PI) as f32
         };
         let plane = rows[1].len() / channels;
-        gradient_row_kernel(rows, channels, plane, angle_scale, nbins, out);
+        gradient_row_kernel(rows, channels, plane, angle_scale, nbins, out, columns);
     }
 
     /// The normalised histogram of the block whose top-left is (`x`, `y`) in `grads`.
@@ -830,15 +866,33 @@ mod tests {
                 b1: &mut b1,
             };
             if vector {
-                hog.gradient_row([&rows[0], &rows[1], &rows[2]], 3, out);
+                hog.gradient_row([&rows[0], &rows[1], &rows[2]], 3, out, 0..w);
             } else {
                 let angle_scale = (9.0 / std::f64::consts::PI) as f32;
-                let planes = [0, 1, 2].map(|c| taps([&rows[0], &rows[1], &rows[2]], n, w, c));
-                gradient_rgb_scalar(planes, angle_scale, 9.0, out, 0);
+                let planes = [0, 1, 2].map(|c| taps([&rows[0], &rows[1], &rows[2]], n, 0, w, c));
+                gradient_rgb_scalar(planes, angle_scale, 9.0, out, 0, w / 4 * 4);
             }
             (m0, m1, b0, b1)
         };
-        assert_eq!(run(true), run(false));
+        let full = run(true);
+        assert_eq!(full, run(false));
+        // Some columns alone, across the point where OpenCV's channel order changes (44).
+        for columns in [3..42, 5..45, 41..45, 0..9] {
+            let (mut m0, mut m1, mut b0, mut b1) = (vec![0.0; w], vec![0.0; w], vec![0u8; w], vec![0u8; w]);
+            let out = GradientRow {
+                m0: &mut m0,
+                m1: &mut m1,
+                b0: &mut b0,
+                b1: &mut b1,
+            };
+            hog.gradient_row([&rows[0], &rows[1], &rows[2]], 3, out, columns.clone());
+            let c = columns.clone();
+            assert_eq!(
+                (&m0[c.clone()], &m1[c.clone()], &b0[c.clone()], &b1[c.clone()]),
+                (&full.0[c.clone()], &full.1[c.clone()], &full.2[c.clone()], &full.3[c]),
+                "columns {columns:?}"
+            );
+        }
     }
 
     #[test]

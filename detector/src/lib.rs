@@ -7,5 +7,6 @@ pub mod hog;
 pub mod model;
 pub mod multiscale;
 pub mod plan;
+pub mod resize;
 pub mod svm;
 pub mod windows;

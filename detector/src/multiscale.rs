@@ -11,6 +11,7 @@ use crate::confidence::{ConfidenceMap, ConfidenceParams, confidence};
 use crate::dense::DenseScratch;
 use crate::hog::{BlockGrid, Hog, ImageView, UNSCORED};
 use crate::plan::{DetectionPlan, LevelPlan, block_rows};
+use crate::resize::{ResizeTables, resize_bilinear_rows};
 
 /// A detection: box in image pixels (top-left, size) and its SVM score.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -80,6 +81,8 @@ fn cv_round(v: f64) -> i32 {
 struct LevelScratch {
     level: Vec<u8>,
     tables: ResizeTables,
+    /// The level's pixels a plan reads, per row.
+    read: Vec<std::ops::Range<usize>>,
     dense: DenseScratch,
     grid: BlockGrid,
     scores: Vec<f32>,
@@ -102,144 +105,6 @@ pub struct Workspace {
 struct LevelOut {
     hits: Vec<Detection>,
     map: ConfidenceMap,
-}
-
-/// Bilinear resize as OpenCV's INTER_LINEAR_EXACT (what detectMultiScale uses for its
-/// pyramid): pixel-centre mapping, 8-bit fixed-point weights per axis, one rounded sum.
-/// (OpenCV switches to area averaging for exact 2x downscaling, which the 1.05 pyramid never does.)
-pub fn resize_bilinear(src: &ImageView, dw: usize, dh: usize, out: &mut Vec<u8>) {
-    resize_bilinear_with(src, dw, dh, out, &mut ResizeTables::default());
-}
-
-/// Per-axis source indices and weights of a resize, kept between calls.
-#[derive(Default)]
-pub struct ResizeTables {
-    xs: Vec<(usize, usize, u32)>,
-    ys: Vec<(usize, usize, u32)>,
-    /// Horizontally interpolated source rows.
-    top: Vec<u32>,
-    bottom: Vec<u32>,
-    /// A source row and one more pixel.
-    padded: Vec<u8>,
-}
-
-/// [`resize_bilinear`] with reusable tables (no allocation once warm).
-pub fn resize_bilinear_with(src: &ImageView, dw: usize, dh: usize, out: &mut Vec<u8>, tables: &mut ResizeTables) {
-    resize_bilinear_rows(src, dw, dh, 0..dh, out, tables);
-}
-
-/// [`resize_bilinear_with`] for output rows `rows` only (`out` has the whole image's size;
-/// other rows are left as they were): each row is exactly what the full resize gives it.
-pub fn resize_bilinear_rows(
-    src: &ImageView,
-    dw: usize,
-    dh: usize,
-    rows: std::ops::Range<usize>,
-    out: &mut Vec<u8>,
-    tables: &mut ResizeTables,
-) {
-    let cn = src.channels;
-    out.resize(dw * dh * cn, 0);
-    // (first index, second index, weight of the second in 1/256).
-    let table = |len: usize, dlen: usize, t: &mut Vec<(usize, usize, u32)>| {
-        t.clear();
-        t.extend((0..dlen).map(|d| {
-            // Exact rational coordinate ((2d + 1) len - dlen) / (2 dlen).
-            let num = (2 * d as i64 + 1) * len as i64 - dlen as i64;
-            let den = 2 * dlen as i64;
-            let i = num.div_euclid(den);
-            if i < 0 {
-                return (0, 0, 0);
-            }
-            let i = i as usize;
-            if i >= len - 1 {
-                return (len - 1, len - 1, 0);
-            }
-            let frac = num.rem_euclid(den) as f64 / den as f64;
-            (i, i + 1, (frac * 256.0).round() as u32)
-        }));
-    };
-    table(src.width, dw, &mut tables.xs);
-    table(src.height, dh, &mut tables.ys);
-    let (xs, ys) = (&tables.xs, &tables.ys);
-    let row = src.width * cn;
-    let line = dw * cn;
-    // Horizontal pass of a source row (kept for the next output row, which usually needs it
-    // again), then the vertical blend of two such rows: the same sums as one 2x2 formula.
-    // The source row with one repeated pixel appended, so that every output pixel reads its two
-    // source pixels as one run of 2 * cn bytes (at the right edge the weight of the second is 0).
-    let mut padded = std::mem::take(&mut tables.padded);
-    let mut hpass = |y: usize, out: &mut Vec<u32>| {
-        out.resize(line, 0);
-        let r = &src.data[y * row..][..row];
-        padded.clear();
-        padded.extend_from_slice(r);
-        padded.extend_from_slice(&r[row - cn..]);
-        // a (256 - w) + b w = 256 a + (b - a) w: exact in wrapping u32 arithmetic, one multiply.
-        let mix =
-            |a: u8, b: u8, w: u32| ((a as u32) << 8).wrapping_add((b as u32).wrapping_sub(a as u32).wrapping_mul(w));
-        if cn == 3 {
-            for (o, &(x0, _, wx)) in out.chunks_exact_mut(3).zip(xs.iter()) {
-                let p = &padded[x0 * 3..x0 * 3 + 6];
-                o[0] = mix(p[0], p[3], wx);
-                o[1] = mix(p[1], p[4], wx);
-                o[2] = mix(p[2], p[5], wx);
-            }
-        } else {
-            for (x, &(x0, x1, wx)) in xs.iter().enumerate() {
-                for c in 0..cn {
-                    out[x * cn + c] = mix(r[x0 * cn + c], r[x1 * cn + c], wx);
-                }
-            }
-        }
-    };
-    let (mut top, mut bottom) = (std::mem::take(&mut tables.top), std::mem::take(&mut tables.bottom));
-    let (mut held_top, mut held_bottom) = (usize::MAX, usize::MAX);
-    // A source row equal to the one above it (an image upscaled by pixel duplication, as the
-    // detector's --upscale makes) stands for it: its horizontal pass is the same, so it is
-    // computed once, and an output row between two equal rows is that row's pass.
-    let same_as = |y: usize| {
-        if y > 0 && src.data[y * row..][..row] == src.data[(y - 1) * row..][..row] {
-            y - 1
-        } else {
-            y
-        }
-    };
-    let rows = rows.start.min(dh)..rows.end.min(dh);
-    for (y, &(y0, y1, wy)) in ys.iter().enumerate().skip(rows.start).take(rows.len()) {
-        let (y0, y1) = (same_as(y0), if y1 == y0 { y0 } else { same_as(y1) });
-        if held_top != y0 {
-            if held_bottom == y0 {
-                std::mem::swap(&mut top, &mut bottom);
-                std::mem::swap(&mut held_top, &mut held_bottom);
-            } else {
-                hpass(y0, &mut top);
-                held_top = y0;
-            }
-        }
-        let dst = &mut out[y * line..][..line];
-        if y1 == y0 {
-            blend_rows(dst, &top[..line], &top[..line], wy);
-            continue;
-        }
-        if held_bottom != y1 {
-            hpass(y1, &mut bottom);
-            held_bottom = y1;
-        }
-        blend_rows(dst, &top[..line], &bottom[..line], wy);
-    }
-    (tables.top, tables.bottom) = (top, bottom);
-    tables.padded = padded;
-}
-
-/// The vertical step of the resize: `(top (256 - wy) + bottom wy + 2^15) >> 16`, compiled for
-/// AVX2 and SSE4.1 (32-bit multiplies) and chosen at run time.
-#[multiversion::multiversion(targets("x86_64+avx2", "x86_64+sse4.1"))]
-fn blend_rows(dst: &mut [u8], top: &[u32], bottom: &[u32], wy: u32) {
-    let (cy0, cy1) = (256 - wy, wy);
-    for ((d, &t), &b) in dst.iter_mut().zip(top).zip(bottom) {
-        *d = ((t * cy0 + b * cy1 + (1 << 15)) >> 16).min(255) as u8;
-    }
 }
 
 /// The pyramid's scales (OpenCV's level list).
@@ -427,14 +292,17 @@ fn detect_level(
     } else {
         block_rows(hog, params.win_stride, &window_rows)
     };
+    let block_columns = planned.map(|l| l.block_columns.as_slice());
     let level = if (w, h) == (img.width, img.height) {
         *img
     } else {
-        // Only the pixel rows the blocks cover, and one either side for the gradients.
-        let ch = hog.model().cell_size.1 as usize;
-        let pixels = blocks.start.saturating_mul(ch).saturating_sub(1)
-            ..blocks.end.saturating_add(1).saturating_mul(ch).saturating_add(1);
-        resize_bilinear_rows(img, w, h, pixels, &mut s.level, &mut s.tables);
+        if planned.is_some() {
+            // Only the pixels the planned blocks read.
+            hog.pixels_read((w, h), (0, 0), blocks.clone(), block_columns, &mut s.read);
+            resize_bilinear_rows(img, w, h, 0..h, Some(&s.read), &mut s.level, &mut s.tables);
+        } else {
+            resize_bilinear_rows(img, w, h, 0..h, None, &mut s.level, &mut s.tables);
+        }
         ImageView {
             width: w,
             height: h,
@@ -442,7 +310,7 @@ fn detect_level(
             data: &s.level,
         }
     };
-    hog.image_block_rows(&level, (0, 0), blocks, &mut s.dense, &mut s.grid);
+    hog.image_block_rows(&level, (0, 0), blocks, block_columns, &mut s.dense, &mut s.grid);
     let (cols, total) = hog.window_scores_planned(
         &s.grid,
         params.win_stride,
@@ -575,66 +443,6 @@ pub fn group_rectangles(rects: &[Detection], threshold: usize, eps: f64, out: &m
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// OpenCV's INTER_LINEAR as one 2x2 formula per output value (the reference the row-wise
-    /// resize must equal).
-    fn resize_reference(src: &ImageView, dw: usize, dh: usize) -> Vec<u8> {
-        let coord = |d: usize, len: usize, dlen: usize| {
-            let num = (2 * d as i64 + 1) * len as i64 - dlen as i64;
-            let den = 2 * dlen as i64;
-            let i = num.div_euclid(den);
-            if i < 0 {
-                (0, 0, 0)
-            } else if i as usize >= len - 1 {
-                (len - 1, len - 1, 0)
-            } else {
-                let w = (num.rem_euclid(den) as f64 / den as f64 * 256.0).round() as u32;
-                (i as usize, i as usize + 1, w)
-            }
-        };
-        let cn = src.channels;
-        let at = |x: usize, y: usize, c: usize| src.data[(y * src.width + x) * cn + c] as u32;
-        let mut out = vec![0u8; dw * dh * cn];
-        for y in 0..dh {
-            let (y0, y1, wy) = coord(y, src.height, dh);
-            for x in 0..dw {
-                let (x0, x1, wx) = coord(x, src.width, dw);
-                for c in 0..cn {
-                    let top = at(x0, y0, c) * (256 - wx) + at(x1, y0, c) * wx;
-                    let bottom = at(x0, y1, c) * (256 - wx) + at(x1, y1, c) * wx;
-                    out[(y * dw + x) * cn + c] = ((top * (256 - wy) + bottom * wy + (1 << 15)) >> 16).min(255) as u8;
-                }
-            }
-        }
-        out
-    }
-
-    #[test]
-    fn resizing_an_image_with_repeated_rows_equals_the_two_by_two_formula() {
-        // A 23x17 RGB image, and the same with every row and column doubled (--upscale 2), whose
-        // repeated rows the resize passes horizontally only once.
-        let (w, h) = (23usize, 17usize);
-        let small: Vec<u8> = (0..w * h * 3).map(|i| ((i * 37 + i / 7 * 11) % 256) as u8).collect();
-        let doubled: Vec<u8> = (0..4 * w * h)
-            .flat_map(|p| {
-                let (x, y) = (p % (2 * w) / 2, p / (2 * w) / 2);
-                small[(y * w + x) * 3..][..3].to_vec()
-            })
-            .collect();
-        for (data, sw, sh) in [(&small, w, h), (&doubled, 2 * w, 2 * h)] {
-            let src = ImageView {
-                width: sw,
-                height: sh,
-                channels: 3,
-                data,
-            };
-            for (dw, dh) in [(sw * 20 / 21, sh * 20 / 21), (sw * 2 / 3, sh * 2 / 3), (sw / 2, sh / 2)] {
-                let mut ours = Vec::new();
-                resize_bilinear(&src, dw, dh, &mut ours);
-                assert_eq!(ours, resize_reference(&src, dw, dh), "{sw}x{sh} -> {dw}x{dh}");
-            }
-        }
-    }
 
     #[test]
     fn non_maximum_suppression_keeps_the_best_of_each_overlapping_set() {

@@ -57,6 +57,9 @@ pub struct LevelPlan {
     pub columns: usize,
     /// The columns to score in each row of `window_rows` (possibly empty).
     pub row_columns: Vec<Range<usize>>,
+    /// For each block row of [`block_rows`]`(window_rows)`, the block columns the kept windows
+    /// over it cover (possibly empty): the only blocks the detector computes there.
+    pub block_columns: Vec<Range<usize>>,
 }
 
 impl LevelPlan {
@@ -144,12 +147,14 @@ impl DetectionPlan {
                     }
                     _ => (0..0, Vec::new()),
                 };
+                let block_columns = block_columns(hog, params.win_stride, &window_rows, &row_columns);
                 LevelPlan {
                     scale,
                     window_rows,
                     total_rows,
                     columns,
                     row_columns,
+                    block_columns,
                 }
             })
             .collect();
@@ -232,6 +237,38 @@ pub fn pyramid_windows(hog: &Hog, width: usize, height: usize, params: &MultiSca
             c * r
         })
         .sum()
+}
+
+/// Per block row of [`block_rows`]`(window_rows)`, the hull of the block columns covered by the
+/// windows `row_columns` keeps in the window rows over it.
+fn block_columns(
+    hog: &Hog,
+    win_stride: (usize, usize),
+    window_rows: &Range<usize>,
+    row_columns: &[Range<usize>],
+) -> Vec<Range<usize>> {
+    let m = hog.model();
+    let (bsx, bsy) = (m.block_stride.0 as usize, m.block_stride.1 as usize);
+    let per_window = |win: u32, block: u32, stride: usize| (win as usize - block as usize) / stride + 1;
+    let (nbx, nby) = (
+        per_window(m.win_size.0, m.block_size.0, bsx),
+        per_window(m.win_size.1, m.block_size.1, bsy),
+    );
+    let (step_x, step_y) = ((win_stride.0 / bsx).max(1), (win_stride.1 / bsy).max(1));
+    let blocks = block_rows(hog, win_stride, window_rows);
+    let mut hull = vec![(usize::MAX, 0); blocks.len()];
+    for (j, cols) in window_rows.clone().zip(row_columns) {
+        if cols.is_empty() {
+            continue;
+        }
+        let (lo, hi) = (cols.start * step_x, (cols.end - 1) * step_x + nbx);
+        for h in &mut hull[j * step_y - blocks.start..][..nby] {
+            *h = (h.0.min(lo), h.1.max(hi));
+        }
+    }
+    hull.into_iter()
+        .map(|(lo, hi)| if lo < hi { lo..hi } else { 0..0 })
+        .collect()
 }
 
 /// The block rows the windows of `window_rows` cover.

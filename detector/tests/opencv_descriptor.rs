@@ -142,6 +142,69 @@ fn streaming_block_pass_equals_the_block_by_block_reference() {
 }
 
 #[test]
+fn blocks_of_some_columns_equal_the_full_pass_and_read_only_the_pixels_they_name() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/opencv");
+    let hog = Hog::new(HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap());
+    let img = image::open(format!("{dir}/scene.png")).unwrap().to_rgb8();
+    let grey = image::DynamicImage::ImageRgb8(img.clone()).to_luma8();
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let mut scratch = detector::dense::DenseScratch::default();
+    for (data, channels) in [(img.as_raw(), 3), (grey.as_raw(), 1)] {
+        for pad in [(0, 0), (8, 8), (24, 16)] {
+            let view = ImageView {
+                width: w,
+                height: h,
+                channels,
+                data,
+            };
+            let mut full = detector::hog::BlockGrid::default();
+            hog.image_block_grid(&view, pad, &mut scratch, &mut full);
+            // Per block row a column range that grows, shrinks, touches either edge or is empty.
+            let rows = 3..full.rows - 2;
+            let columns: Vec<std::ops::Range<usize>> = rows
+                .clone()
+                .map(|r| match r % 6 {
+                    0 => 0..4,
+                    1 => 2..9,
+                    2 => 0..0,
+                    3 => full.cols - 5..full.cols,
+                    4 => 5..6,
+                    _ => 1..full.cols - 1,
+                })
+                .collect();
+            // Every pixel the pass does not claim to read is overwritten: it must not matter.
+            let mut read = Vec::new();
+            hog.pixels_read((w, h), pad, rows.clone(), Some(&columns), &mut read);
+            let mut scrambled = data.clone();
+            for (y, cols) in read.iter().enumerate() {
+                for x in (0..w).filter(|x| !cols.contains(x)) {
+                    for c in 0..channels {
+                        scrambled[(y * w + x) * channels + c] = ((x * 31 + y * 17 + c * 5) % 256) as u8;
+                    }
+                }
+            }
+            assert!(read.iter().any(|c| c.len() < w), "no pixel left unread");
+            let view = ImageView {
+                data: &scrambled,
+                ..view
+            };
+            let mut part = detector::hog::BlockGrid::default();
+            hog.image_block_rows(&view, pad, rows.clone(), Some(&columns), &mut scratch, &mut part);
+            assert_eq!((part.cols, part.rows), (full.cols, full.rows));
+            for (r, cols) in rows.clone().zip(&columns) {
+                for c in cols.clone() {
+                    assert_eq!(
+                        part.block(c, r),
+                        full.block(c, r),
+                        "block {c},{r}, pad {pad:?}, {channels} channels"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn window_scores_equal_opencv_detect_at_one_scale() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/opencv");
     let fixture: serde_json::Value =
@@ -190,7 +253,7 @@ fn pyramid_resize_equals_opencv_inter_linear_exact() {
     for (w, h) in [(305, 244), (227, 182)] {
         let theirs = image::open(format!("{dir}/scene_{w}x{h}.png")).unwrap().to_rgb8();
         let mut ours = Vec::new();
-        detector::multiscale::resize_bilinear(&view, w, h, &mut ours);
+        detector::resize::resize_bilinear(&view, w, h, &mut ours);
         let differ = ours.iter().zip(theirs.as_raw()).filter(|(a, b)| a != b).count();
         let worst = ours
             .iter()

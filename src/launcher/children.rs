@@ -2,6 +2,7 @@
 //! stopped with SIGTERM then SIGKILL.
 
 use std::fs::File;
+use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
@@ -19,17 +20,29 @@ pub struct StageProcess {
 }
 
 impl StageProcess {
-    /// Starts `argv` with stdin closed and stdout/stderr appended to `log`.
-    pub fn spawn(name: &str, argv: &[String], log: &Path) -> anyhow::Result<StageProcess> {
+    /// Starts `argv` at niceness `nice` with stdin closed and stdout/stderr appended to `log`.
+    pub fn spawn(name: &str, argv: &[String], log: &Path, nice: i32) -> anyhow::Result<StageProcess> {
         let out = File::create(log).with_context(|| format!("creating {}", log.display()))?;
         let err = out.try_clone()?;
-        let child = Command::new(&argv[0])
-            .args(&argv[1..])
-            .stdin(Stdio::null())
-            .stdout(out)
-            .stderr(err)
+        let mut command = Command::new(&argv[0]);
+        command.args(&argv[1..]).stdin(Stdio::null()).stdout(out).stderr(err);
+        if nice != 0 {
+            // Before exec, so that every thread the stage starts inherits it (Linux's niceness
+            // is per thread).
+            // SAFETY: setpriority is a single async-signal-safe system call.
+            unsafe {
+                command.pre_exec(move || {
+                    if libc::setpriority(libc::PRIO_PROCESS, 0, nice) == 0 {
+                        Ok(())
+                    } else {
+                        Err(std::io::Error::last_os_error())
+                    }
+                });
+            }
+        }
+        let child = command
             .spawn()
-            .with_context(|| format!("stage `{name}`: cannot start `{}`", argv.join(" ")))?;
+            .with_context(|| format!("stage `{name}`: cannot start `{}` at nice {nice}", argv.join(" ")))?;
         Ok(StageProcess {
             name: name.into(),
             log: log.into(),
@@ -117,5 +130,25 @@ pub fn stop_all(stages: &mut [StageProcess], grace: Duration, terminate_first: b
         if let Ok(status) = s.child.wait() {
             s.exit = Some(status);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stage_and_the_processes_it_starts_run_at_its_niceness() {
+        let dir = std::env::temp_dir().join(format!("crowdtrack-nice-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let log = dir.join("stage.log");
+        // The niceness of the process and of one it starts (a subshell), inherited as by threads.
+        let argv = ["sh", "-c", "nice; (nice) & wait"].map(String::from);
+        let mut stage = StageProcess::spawn("probe", &argv, &log, 4).unwrap();
+        stop_all(std::slice::from_mut(&mut stage), Duration::from_secs(5), false);
+        assert!(stage.exit.is_some_and(|s| s.success()));
+        let printed = std::fs::read_to_string(&log).unwrap();
+        std::fs::remove_dir_all(&dir).ok();
+        assert_eq!(printed.split_whitespace().collect::<Vec<_>>(), ["4", "4"]);
     }
 }

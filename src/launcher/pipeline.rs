@@ -12,6 +12,7 @@
 //! per_view = true                   # one process per view
 //! command = "{bin} stage replay-detector {common}"
 //! skip_frames = false               # may this stage miss frames under load? (default false)
+//! nice = 0                          # scheduling niceness, -20 to 19 (below 0 needs privilege)
 //! ```
 //!
 //! Placeholders in `command`: `{bin}` (this crowdtrack executable), `{bin_dir}` (its folder,
@@ -73,6 +74,8 @@ struct StageToml {
     per_view: bool,
     #[serde(default)]
     skip_frames: bool,
+    #[serde(default)]
+    nice: i32,
 }
 
 fn default_in_flight() -> usize {
@@ -92,6 +95,9 @@ pub struct StageSpec {
     pub command: String,
     pub per_view: bool,
     pub skip_frames: bool,
+    /// Scheduling niceness the stage's processes start with (inherited by all their threads):
+    /// a throughput stage at a higher value yields its core to the short stages downstream.
+    pub nice: i32,
 }
 
 /// A checked pipeline file.
@@ -169,6 +175,12 @@ impl Pipeline {
                     format!("`{}` is used twice", s.name),
                 ));
             }
+            if !(-20..=19).contains(&s.nice) {
+                return Err(invalid(
+                    format!("stage[{i}].nice"),
+                    format!("{} is not within -20 to 19", s.nice),
+                ));
+            }
             if shlex::split(&s.command).is_none_or(|w| w.is_empty()) {
                 return Err(invalid(
                     format!("stage[{i}].command"),
@@ -192,6 +204,7 @@ impl Pipeline {
                     command: s.command,
                     per_view: s.per_view,
                     skip_frames: s.skip_frames,
+                    nice: s.nice,
                 })
                 .collect(),
         })
@@ -305,6 +318,24 @@ command = "{bin} stage replay-detector {common} --detections '{pipeline_dir}/d e
             words.contains(&"--view".to_string()) && words.contains(&"/p/d e.csv".to_string()),
             "{words:?}"
         );
+    }
+
+    #[test]
+    fn a_stage_niceness_is_read_and_checked() {
+        let two = format!("{GOOD}\n[[stage]]\nname = \"fuser\"\ncommand = \"{{bin}} stage feet-average {{common}}\"\n");
+        let p = Pipeline::parse(
+            &two.replacen("[[stage]]\n", "[[stage]]\nnice = 5\n", 1),
+            Path::new("/p/pipe.toml"),
+        )
+        .unwrap();
+        assert_eq!((p.stages[0].nice, p.stages[1].nice), (5, 0));
+        let e = Pipeline::parse(
+            &GOOD.replacen("[[stage]]\n", "[[stage]]\nnice = 25\n", 1),
+            Path::new("/p/pipe.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("stage[0].nice") && e.contains("25"), "{e}");
     }
 
     #[test]

@@ -362,7 +362,8 @@ impl<'a> Run<'a> {
                 )
                 .map_err(|e| anyhow!("{}: stage `{}`: command: {e}", pipeline.path.display(), spec.name))?;
                 let log = self.opts.out.join("logs").join(format!("{}.log", inst.name));
-                self.processes.push(StageProcess::spawn(&inst.name, &argv, &log)?);
+                self.processes
+                    .push(StageProcess::spawn(&inst.name, &argv, &log, spec.nice)?);
                 index += 1;
             }
         }

@@ -1,0 +1,293 @@
+//! The pyramid's bilinear resize, as OpenCV's INTER_LINEAR_EXACT (what detectMultiScale uses):
+//! pixel-centre mapping, 8-bit fixed-point weights per axis, one rounded sum. A level of a plan
+//! needs only some rows, and in each row only some columns; those are computed alone, each
+//! exactly as the full resize gives it.
+
+use std::ops::Range;
+
+use crate::hog::ImageView;
+
+/// Bilinear resize of `src` to `dw` x `dh` into `out` (OpenCV switches to area averaging for
+/// exact 2x downscaling, which the 1.05 pyramid never does).
+pub fn resize_bilinear(src: &ImageView, dw: usize, dh: usize, out: &mut Vec<u8>) {
+    resize_bilinear_with(src, dw, dh, out, &mut ResizeTables::default());
+}
+
+/// Per-axis source indices and weights of a resize, kept between calls.
+#[derive(Default)]
+pub struct ResizeTables {
+    xs: Vec<(usize, usize, u32)>,
+    ys: Vec<(usize, usize, u32)>,
+    /// Horizontally interpolated source rows.
+    top: Vec<u32>,
+    bottom: Vec<u32>,
+}
+
+/// [`resize_bilinear`] with reusable tables (no allocation once warm).
+pub fn resize_bilinear_with(src: &ImageView, dw: usize, dh: usize, out: &mut Vec<u8>, tables: &mut ResizeTables) {
+    resize_bilinear_rows(src, dw, dh, 0..dh, None, out, tables);
+}
+
+/// A horizontally interpolated source row held for the next output row: which row, and which
+/// output columns of it are computed.
+#[derive(Clone, Copy, PartialEq)]
+struct Held {
+    row: usize,
+    columns: (usize, usize),
+}
+
+impl Held {
+    const NONE: Held = Held {
+        row: usize::MAX,
+        columns: (0, 0),
+    };
+
+    fn covers(&self, row: usize, want: (usize, usize)) -> bool {
+        self.row == row && self.columns.0 <= want.0 && want.1 <= self.columns.1
+    }
+}
+
+/// [`resize_bilinear_with`] for output rows `rows` only and, when `columns` is given, in output
+/// row y only the columns `columns[y]` (`out` has the whole image's size; other pixels are left
+/// as they were): each pixel is exactly what the full resize gives it. Compiled for AVX2
+/// and SSE4.1 and chosen at run time.
+#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+pub fn resize_bilinear_rows(
+    src: &ImageView,
+    dw: usize,
+    dh: usize,
+    rows: Range<usize>,
+    columns: Option<&[Range<usize>]>,
+    out: &mut Vec<u8>,
+    tables: &mut ResizeTables,
+) {
+    let cn = src.channels;
+    out.resize(dw * dh * cn, 0);
+    // (first index, second index, weight of the second in 1/256).
+    let table = |len: usize, dlen: usize, t: &mut Vec<(usize, usize, u32)>| {
+        t.clear();
+        t.extend((0..dlen).map(|d| {
+            // Exact rational coordinate ((2d + 1) len - dlen) / (2 dlen).
+            let num = (2 * d as i64 + 1) * len as i64 - dlen as i64;
+            let den = 2 * dlen as i64;
+            let i = num.div_euclid(den);
+            if i < 0 {
+                return (0, 0, 0);
+            }
+            let i = i as usize;
+            if i >= len - 1 {
+                return (len - 1, len - 1, 0);
+            }
+            let frac = num.rem_euclid(den) as f64 / den as f64;
+            (i, i + 1, (frac * 256.0).round() as u32)
+        }));
+    };
+    table(src.width, dw, &mut tables.xs);
+    table(src.height, dh, &mut tables.ys);
+    let (xs, ys) = (&tables.xs, &tables.ys);
+    let row = src.width * cn;
+    let line = dw * cn;
+    // Horizontal pass of output columns `cols` of a source row (kept for the next output row,
+    // which usually needs it again), then the vertical blend of two such rows: the same sums as
+    // one 2x2 formula. a (256 - w) + b w = 256 a + (b - a) w: exact in wrapping u32
+    // arithmetic, one multiply.
+    let hpass = |y: usize, (c0, c1): (usize, usize), out: &mut Vec<u32>| {
+        out.resize(line, 0);
+        let r = &src.data[y * row..][..row];
+        let mix =
+            |a: u8, b: u8, w: u32| ((a as u32) << 8).wrapping_add((b as u32).wrapping_sub(a as u32).wrapping_mul(w));
+        if cn == 3 {
+            for (o, &(x0, x1, wx)) in out[c0 * 3..c1 * 3].chunks_exact_mut(3).zip(&xs[c0..c1]) {
+                // x1 is x0 + 1, or x0 at the right edge (where the weight of the second is 0).
+                let (p, q) = (&r[x0 * 3..x0 * 3 + 3], &r[x1 * 3..x1 * 3 + 3]);
+                o[0] = mix(p[0], q[0], wx);
+                o[1] = mix(p[1], q[1], wx);
+                o[2] = mix(p[2], q[2], wx);
+            }
+        } else {
+            for (x, &(x0, x1, wx)) in xs.iter().enumerate().take(c1).skip(c0) {
+                for c in 0..cn {
+                    out[x * cn + c] = mix(r[x0 * cn + c], r[x1 * cn + c], wx);
+                }
+            }
+        }
+    };
+    let (mut top, mut bottom) = (std::mem::take(&mut tables.top), std::mem::take(&mut tables.bottom));
+    let (mut held_top, mut held_bottom) = (Held::NONE, Held::NONE);
+    // Makes `buf` (holding `held`) hold output columns `want` of source row `y`: kept when it
+    // does, widened to both when it holds other columns of the same row.
+    let ensure = |held: &mut Held, buf: &mut Vec<u32>, y: usize, want: (usize, usize)| {
+        if held.covers(y, want) {
+            return;
+        }
+        let cols = if held.row == y {
+            (held.columns.0.min(want.0), held.columns.1.max(want.1))
+        } else {
+            want
+        };
+        hpass(y, cols, buf);
+        *held = Held { row: y, columns: cols };
+    };
+    // A source row equal to the one above it (an image upscaled by pixel duplication, as the
+    // detector's --upscale makes) stands for it: its horizontal pass is the same, so it is
+    // computed once, and an output row between two equal rows is that row's pass.
+    // The last two answers are kept: consecutive output rows ask about the same source rows.
+    let mut answers = [(usize::MAX, 0); 2];
+    let mut same_as = |y: usize| {
+        if let Some(&(_, a)) = answers.iter().find(|(q, _)| *q == y) {
+            return a;
+        }
+        let a = if y > 0 && src.data[y * row..][..row] == src.data[(y - 1) * row..][..row] {
+            y - 1
+        } else {
+            y
+        };
+        answers = [answers[1], (y, a)];
+        a
+    };
+    let rows = rows.start.min(dh)..rows.end.min(dh);
+    for (y, &(y0, y1, wy)) in ys.iter().enumerate().skip(rows.start).take(rows.len()) {
+        let want = match columns {
+            Some(c) => c.get(y).map_or((0, 0), |c| (c.start.min(dw), c.end.min(dw))),
+            None => (0, dw),
+        };
+        if want.0 >= want.1 {
+            continue;
+        }
+        let (y0, y1) = (same_as(y0), if y1 == y0 { y0 } else { same_as(y1) });
+        if held_top.row != y0 && held_bottom.row == y0 {
+            std::mem::swap(&mut top, &mut bottom);
+            std::mem::swap(&mut held_top, &mut held_bottom);
+        }
+        ensure(&mut held_top, &mut top, y0, want);
+        let span = want.0 * cn..want.1 * cn;
+        let dst = &mut out[y * line..][span.clone()];
+        if y1 == y0 {
+            blend_rows(dst, &top[span.clone()], &top[span], wy);
+            continue;
+        }
+        ensure(&mut held_bottom, &mut bottom, y1, want);
+        blend_rows(dst, &top[span.clone()], &bottom[span], wy);
+    }
+    (tables.top, tables.bottom) = (top, bottom);
+}
+
+/// The vertical step of the resize: `(top (256 - wy) + bottom wy + 2^15) >> 16`, compiled for
+/// AVX2 and SSE4.1 (32-bit multiplies) and chosen at run time.
+#[multiversion::multiversion(targets("x86_64+avx2", "x86_64+sse4.1"))]
+fn blend_rows(dst: &mut [u8], top: &[u32], bottom: &[u32], wy: u32) {
+    let (cy0, cy1) = (256 - wy, wy);
+    for ((d, &t), &b) in dst.iter_mut().zip(top).zip(bottom) {
+        *d = ((t * cy0 + b * cy1 + (1 << 15)) >> 16).min(255) as u8;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// OpenCV's INTER_LINEAR as one 2x2 formula per output value (the reference the row-wise
+    /// resize must equal).
+    fn resize_reference(src: &ImageView, dw: usize, dh: usize) -> Vec<u8> {
+        let coord = |d: usize, len: usize, dlen: usize| {
+            let num = (2 * d as i64 + 1) * len as i64 - dlen as i64;
+            let den = 2 * dlen as i64;
+            let i = num.div_euclid(den);
+            if i < 0 {
+                (0, 0, 0)
+            } else if i as usize >= len - 1 {
+                (len - 1, len - 1, 0)
+            } else {
+                let w = (num.rem_euclid(den) as f64 / den as f64 * 256.0).round() as u32;
+                (i as usize, i as usize + 1, w)
+            }
+        };
+        let cn = src.channels;
+        let at = |x: usize, y: usize, c: usize| src.data[(y * src.width + x) * cn + c] as u32;
+        let mut out = vec![0u8; dw * dh * cn];
+        for y in 0..dh {
+            let (y0, y1, wy) = coord(y, src.height, dh);
+            for x in 0..dw {
+                let (x0, x1, wx) = coord(x, src.width, dw);
+                for c in 0..cn {
+                    let top = at(x0, y0, c) * (256 - wx) + at(x1, y0, c) * wx;
+                    let bottom = at(x0, y1, c) * (256 - wx) + at(x1, y1, c) * wx;
+                    out[(y * dw + x) * cn + c] = ((top * (256 - wy) + bottom * wy + (1 << 15)) >> 16).min(255) as u8;
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn resizing_an_image_with_repeated_rows_equals_the_two_by_two_formula() {
+        // A 23x17 RGB image, and the same with every row and column doubled (--upscale 2), whose
+        // repeated rows the resize passes horizontally only once.
+        let (w, h) = (23usize, 17usize);
+        let small: Vec<u8> = (0..w * h * 3).map(|i| ((i * 37 + i / 7 * 11) % 256) as u8).collect();
+        let doubled: Vec<u8> = (0..4 * w * h)
+            .flat_map(|p| {
+                let (x, y) = (p % (2 * w) / 2, p / (2 * w) / 2);
+                small[(y * w + x) * 3..][..3].to_vec()
+            })
+            .collect();
+        for (data, sw, sh) in [(&small, w, h), (&doubled, 2 * w, 2 * h)] {
+            let src = ImageView {
+                width: sw,
+                height: sh,
+                channels: 3,
+                data,
+            };
+            for (dw, dh) in [(sw * 20 / 21, sh * 20 / 21), (sw * 2 / 3, sh * 2 / 3), (sw / 2, sh / 2)] {
+                let mut ours = Vec::new();
+                resize_bilinear(&src, dw, dh, &mut ours);
+                assert_eq!(ours, resize_reference(&src, dw, dh), "{sw}x{sh} -> {dw}x{dh}");
+            }
+        }
+    }
+
+    #[test]
+    fn resizing_some_columns_of_some_rows_equals_the_full_resize_there() {
+        let (w, h) = (41usize, 29usize);
+        let data: Vec<u8> = (0..w * h * 3).map(|i| ((i * 53 + i / 5 * 7) % 256) as u8).collect();
+        let src = ImageView {
+            width: w,
+            height: h,
+            channels: 3,
+            data: &data,
+        };
+        let (dw, dh) = (w * 20 / 21, h * 20 / 21);
+        let mut full = Vec::new();
+        resize_bilinear(&src, dw, dh, &mut full);
+        // Ranges that grow, shrink, jump and vanish from row to row.
+        let columns: Vec<Range<usize>> = (0..dh)
+            .map(|y| match y % 5 {
+                0 => 0..dw,
+                1 => 3..9,
+                2 => 5..dw - 2,
+                3 => 0..0,
+                _ => dw - 4..dw + 10,
+            })
+            .collect();
+        let rows = 2..dh - 3;
+        let mut part = vec![7u8; dw * dh * 3];
+        resize_bilinear_rows(
+            &src,
+            dw,
+            dh,
+            rows.clone(),
+            Some(&columns),
+            &mut part,
+            &mut ResizeTables::default(),
+        );
+        for (y, cols) in columns.iter().enumerate() {
+            for x in 0..dw {
+                let computed = rows.contains(&y) && cols.contains(&x);
+                for c in 0..3 {
+                    let i = (y * dw + x) * 3 + c;
+                    assert_eq!(part[i], if computed { full[i] } else { 7 }, "pixel {x},{y}");
+                }
+            }
+        }
+    }
+}
