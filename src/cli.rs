@@ -43,10 +43,16 @@ pub enum Command {
     #[command(after_help = crate::commands::synth::EXAMPLES)]
     Synth(crate::commands::synth::SynthArgs),
     /// Measuring tools.
-    #[command(subcommand)]
+    #[command(
+        subcommand,
+        after_help = "Examples:\n  crowdtrack bench transport\n  crowdtrack bench transport --views 3 --frames 1000 --rate 30 --json"
+    )]
     Bench(BenchCommand),
     /// Reference stage programs the launcher starts (replayed detections, baselines).
-    #[command(subcommand)]
+    #[command(
+        subcommand,
+        after_help = "Examples (in a pipeline file):\n  command = \"{bin} stage replay-detector {common}\"\n  command = \"{bin} stage feet-average {common}\""
+    )]
     Stage(crate::stages::StageCommand),
 }
 
@@ -94,10 +100,17 @@ Examples:
   # The seed paper's protocol: Eq. 15 distance with r = 0.5 m, plus Eq. 14 feet-area accuracy
   crowdtrack eval --gt PETS2009-S2L2.xml --calibration View_001.xml --hyp tracks.csv \\
                   --paper-radius 0.5 --feet-area --json
+  # Every sequence of a MOTChallenge layout (DIR/<SEQ>/gt/gt.txt against RESULTS/<SEQ>.txt),
+  # per sequence and combined, as py-motmetrics' eval_motchallenge
+  crowdtrack eval --gt-folder MOT17/train --hyp-folder results/ --iou 0.5 --json
+  # 3D ground truth (box -1, world x,y in columns 8-9) against ground-plane tracks
+  crowdtrack eval --gt PETS09-S2L1/gt/gt.txt --hyp tracks.csv --dist 1.0
 
-Files: PETS 2009 XML, MOTChallenge CSV (frame,id,x,y,w,h,conf[,wx,wy,wz]) or ground-plane
-CSV (frame,id,x,y in metres), detected from the content. Frames are 1-based; PETS XML frame
-n is frame n+1.";
+Files: PETS 2009 XML, MOTChallenge (frame,id,x,y,w,h,conf[,wx,wy,wz], or frame,id,-1,-1,-1,
+-1,conf,x,y,z in the 3D layout) or ground-plane tracks (frame,id,x,y in metres), detected from
+the content; fields separated by commas or by whitespace. Frames are 1-based; PETS XML frame
+n is frame n+1. An empty ground truth is an error; an empty hypothesis is scored (every object
+missed) with a warning.";
 
 const GROUND_TRUTH_EXAMPLES: &str = "\
 Examples:
@@ -123,11 +136,29 @@ pub struct MeasureArgs {
 #[derive(Debug, Args)]
 pub struct EvalArgs {
     /// Ground truth (PETS XML, MOTChallenge gt.txt or ground-plane CSV).
-    #[arg(long, value_name = "FILE")]
-    pub gt: PathBuf,
+    #[arg(
+        long,
+        value_name = "FILE",
+        required_unless_present = "gt_folder",
+        conflicts_with = "gt_folder"
+    )]
+    pub gt: Option<PathBuf>,
     /// Hypothesis tracks (MOTChallenge results or ground-plane CSV).
-    #[arg(long, value_name = "FILE")]
-    pub hyp: PathBuf,
+    #[arg(
+        long,
+        value_name = "FILE",
+        required_unless_present = "hyp_folder",
+        conflicts_with = "hyp_folder"
+    )]
+    pub hyp: Option<PathBuf>,
+    /// The MOTChallenge / TrackEval layout: DIR/<SEQUENCE>/gt/gt.txt for every sequence (with
+    /// --hyp-folder; the measure defaults to --iou 0.5, as py-motmetrics' eval_motchallenge).
+    #[arg(long, value_name = "DIR", requires = "hyp_folder", conflicts_with_all = ["calibration", "feet_area"])]
+    pub gt_folder: Option<PathBuf>,
+    /// Results as DIR/<SEQUENCE>.txt (files named eval* are not results); every sequence with
+    /// both is scored, then all of them combined.
+    #[arg(long, value_name = "DIR", requires = "gt_folder")]
+    pub hyp_folder: Option<PathBuf>,
     #[command(flatten)]
     pub measure: MeasureArgs,
     /// PETS 2009 calibration of the view the boxes are in: boxes without ground positions are

@@ -176,3 +176,153 @@ fn help_shows_examples() {
         assert!(out.status.success() && text.contains("Examples:"), "{args:?}: {text}");
     }
 }
+
+/// The MOTChallenge layout scripts/motmetrics/make_fixtures.py's `layout_folder` builds: both
+/// py-motmetrics cases, TUD-Stadtmitte's results space-separated, a file named eval* and a
+/// result without ground truth.
+fn layout_folder(root: &std::path::Path) {
+    for name in ["TUD-Campus", "TUD-Stadtmitte"] {
+        std::fs::create_dir_all(root.join("gt").join(name).join("gt")).unwrap();
+        std::fs::copy(
+            shared_data(&format!("motmetrics/{name}/gt.txt")),
+            root.join("gt").join(name).join("gt/gt.txt"),
+        )
+        .unwrap();
+    }
+    let results = root.join("results");
+    std::fs::create_dir_all(&results).unwrap();
+    std::fs::copy(
+        shared_data("motmetrics/TUD-Campus/test.txt"),
+        results.join("TUD-Campus.txt"),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(shared_data("motmetrics/TUD-Stadtmitte/test.txt")).unwrap();
+    std::fs::write(results.join("TUD-Stadtmitte.txt"), text.replace(',', " ")).unwrap();
+    std::fs::write(results.join("eval-notes.txt"), "not a result\n").unwrap();
+    std::fs::write(results.join("Extra.txt"), "1,1,10,10,20,40,1,-1,-1,-1\n").unwrap();
+}
+
+#[test]
+fn a_motchallenge_folder_scores_as_py_motmetrics_eval_motchallenge() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path();
+    layout_folder(root);
+    let out = crowdtrack(&[
+        "eval",
+        "--gt-folder",
+        s(&root.join("gt")),
+        "--hyp-folder",
+        s(&root.join("results")),
+        "--json",
+    ]);
+    let v = json_of(&out);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    let fixture: Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("shared/tests/fixtures/motmetrics/expected.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let theirs = fixture["folder"]["sequences"].as_object().unwrap();
+    assert_eq!(v["measure"], "IoU >= 0.5", "eval_motchallenge's default");
+    let ours: Vec<(&str, &Value)> = v["sequences"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| (s["name"].as_str().unwrap(), s))
+        .chain([("OVERALL", &v["overall"])])
+        .collect();
+    assert_eq!(ours.len(), theirs.len(), "{v}");
+    for (name, metrics) in ours {
+        let want = theirs[name].as_object().unwrap();
+        assert_eq!(want.len(), 26);
+        for (key, w) in want {
+            let got = &metrics[key];
+            let ok = match (got.as_f64(), w.as_f64()) {
+                (Some(g), Some(w)) => (g - w).abs() <= 1e-9 * w.abs().max(1.0),
+                _ => got.is_null() && w.is_null(),
+            };
+            assert!(ok, "{name} {key}: ours {got}, py-motmetrics {w}");
+        }
+    }
+    assert_eq!(v["not_scored"], serde_json::json!(["Extra"]));
+    assert!(
+        stderr.contains("Extra.txt: no ground truth for sequence Extra; not scored"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn an_empty_ground_truth_is_an_error_and_an_empty_hypothesis_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let (empty, gt) = (
+        dir.path().join("empty.txt"),
+        shared_data("motmetrics/TUD-Campus/gt.txt"),
+    );
+    std::fs::write(&empty, "").unwrap();
+    let out = crowdtrack(&["eval", "--gt", s(&empty), "--hyp", s(&gt), "--iou", "0.5"]);
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("empty.txt: the ground truth has no rows"), "{stderr}");
+    let out = crowdtrack(&["eval", "--gt", s(&gt), "--hyp", s(&empty), "--iou", "0.5", "--json"]);
+    let v = json_of(&out);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(
+        stderr.contains("warning:") && stderr.contains("the hypothesis has no rows"),
+        "{stderr}"
+    );
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 1);
+    assert_eq!(v["recall"].as_f64(), Some(0.0));
+    assert_eq!(v["mota"].as_f64(), Some(0.0));
+    assert!(v["precision"].is_null(), "0/0 is undefined, and said so: {v}");
+}
+
+#[test]
+fn ground_truth_in_the_3d_layout_scores_as_the_same_points_in_metres() {
+    // A constructed py-motmetrics case rewritten as MOT 3D ground truth (box -1, world x,y in
+    // columns 8-9), every other line space-separated; scored against the same hypotheses.
+    let case = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("shared/tests/fixtures/motmetrics/sparse-walk");
+    let dir = tempfile::tempdir().unwrap();
+    let gt3d = dir.path().join("gt.txt");
+    let rows: Vec<String> = std::fs::read_to_string(case.join("gt.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .enumerate()
+        .map(|(i, l)| {
+            let f: Vec<&str> = l.split(',').collect();
+            let row = format!("{},{},-1,-1,-1,-1,1,{},{},0", f[0], f[1], f[2], f[3]);
+            if i % 2 == 0 { row } else { row.replace(',', " ") }
+        })
+        .collect();
+    std::fs::write(&gt3d, rows.join("\n") + "\n").unwrap();
+    let hyp = case.join("hyp.csv");
+    let from_3d = json_of(&crowdtrack(&[
+        "eval",
+        "--gt",
+        s(&gt3d),
+        "--hyp",
+        s(&hyp),
+        "--dist",
+        "1.0",
+        "--json",
+    ]));
+    let from_csv = json_of(&crowdtrack(&[
+        "eval",
+        "--gt",
+        s(&case.join("gt.csv")),
+        "--hyp",
+        s(&hyp),
+        "--dist",
+        "1.0",
+        "--json",
+    ]));
+    for key in ["mota", "motp", "idf1", "num_switches", "num_objects", "num_matches"] {
+        assert_eq!(from_3d[key], from_csv[key], "{key}");
+    }
+    assert!(from_3d["num_objects"].as_u64().unwrap() > 100);
+    // IoU needs boxes, which the 3D layout does not have.
+    let out = crowdtrack(&["eval", "--gt", s(&gt3d), "--hyp", s(&hyp), "--iou", "0.5"]);
+    assert!(!out.status.success());
+}

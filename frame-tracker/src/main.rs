@@ -7,7 +7,12 @@ use clap::{Parser, Subcommand};
 
 /// Per-view tracking-by-detection (particle filters, association, observation model).
 #[derive(Debug, Parser)]
-#[command(name = "frame-tracker", version, about)]
+#[command(
+    name = "frame-tracker",
+    version,
+    about,
+    after_help = "Examples:\n  frame-tracker track --detections det.txt --out tracks.txt\n  frame-tracker bench --targets 40 --particles 100 --json\n  frame-tracker stage {common} --hog-windows            (in a pipeline file)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -7,7 +7,12 @@ use clap::{Parser, Subcommand};
 /// Principal-axis fusion of every view's particles on the ground, with the crowd simulator's
 /// samples (Eqs. 10-13 of Jin & Bhanu).
 #[derive(Debug, Parser)]
-#[command(name = "fuser", version, about)]
+#[command(
+    name = "fuser",
+    version,
+    about,
+    after_help = "Examples:\n  fuser bench --views 3 --pedestrians 40 --particles 100\n  fuser stage {common} --out {out}            (in a pipeline file)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

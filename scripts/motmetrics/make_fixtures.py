@@ -6,17 +6,29 @@ ground-plane cases (seeded, so they regenerate byte for byte) it writes gt.csv /
 (`frame,id,x,y` in metres) and what py-motmetrics computes from the Euclidean distance matrix
 (gated at max_m) and from the seed paper's radius distance (pairs allowed while d < 2 r).
 
+For the MOTChallenge folder layout it builds, in a temporary folder, GT/<SEQ>/gt/gt.txt for
+both cases and RESULTS/<SEQ>.txt (TUD-Stadtmitte's written with single spaces instead of commas,
+as many published results are; plus eval-notes.txt, which is not a result, and Extra.txt, a
+result without ground truth), and records what py-motmetrics' own eval_motchallenge app computes
+there, per sequence and OVERALL (`layout_folder` builds the same folders for the Rust test).
+
 Run through scripts/compare-motmetrics.sh, which creates the virtual environment. With
 --check it compares freshly computed values with the committed fixtures instead of writing.
 """
 
 import argparse
+import glob
 import json
 import math
+import os
+import shutil
 import sys
+import tempfile
+from collections import OrderedDict
 from pathlib import Path
 
 import motmetrics as mm
+import motmetrics.apps.eval_motchallenge as eval_motchallenge
 import numpy as np
 
 METRICS = [
@@ -45,6 +57,37 @@ def mot_case(shared, name):
     ts = mm.io.loadtxt(str(shared / "data/motmetrics" / name / "test.txt"), fmt="mot15-2D")
     acc = mm.utils.compare_to_groundtruth(gt, ts, "iou", distth=0.5)
     return {"source": f"data/motmetrics/{name}", "measure": {"iou": 0.5}, "metrics": summary(acc)}
+
+
+def layout_folder(shared, root):
+    """The MOTChallenge layout of the two cases under root (see the module notes)."""
+    for name in ("TUD-Campus", "TUD-Stadtmitte"):
+        (root / "gt" / name / "gt").mkdir(parents=True)
+        shutil.copy(shared / "data/motmetrics" / name / "gt.txt", root / "gt" / name / "gt" / "gt.txt")
+    (root / "results").mkdir()
+    shutil.copy(shared / "data/motmetrics/TUD-Campus/test.txt", root / "results" / "TUD-Campus.txt")
+    text = (shared / "data/motmetrics/TUD-Stadtmitte/test.txt").read_text()
+    (root / "results" / "TUD-Stadtmitte.txt").write_text(text.replace(",", " "))
+    (root / "results" / "eval-notes.txt").write_text("not a result\n")
+    (root / "results" / "Extra.txt").write_text("1,1,10,10,20,40,1,-1,-1,-1\n")
+
+
+def folder_case(shared):
+    """What eval_motchallenge's own steps (its glob, loadtxt, compare_dataframes and
+    compute_many with the OVERALL row) give on the layout."""
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        layout_folder(shared, root)
+        gtfiles = glob.glob(os.path.join(root / "gt", "*/gt/gt.txt"))
+        tsfiles = [f for f in glob.glob(os.path.join(root / "results", "*.txt")) if not os.path.basename(f).startswith("eval")]
+        gt = OrderedDict([(Path(f).parts[-3], mm.io.loadtxt(f, fmt="mot15-2D", min_confidence=1)) for f in gtfiles])
+        ts = OrderedDict([(os.path.splitext(Path(f).parts[-1])[0], mm.io.loadtxt(f, fmt="mot15-2D")) for f in tsfiles])
+        accs, names = eval_motchallenge.compare_dataframes(gt, ts)
+        table = mm.metrics.create().compute_many(accs, names=names, metrics=METRICS, generate_overall=True)
+    out = {}
+    for name, row in table.iterrows():
+        out[name] = {k: (None if math.isnan(float(row[k])) else (int(row[k]) if k.startswith("num_") or k in ("mostly_tracked", "partially_tracked", "mostly_lost") else float(row[k]))) for k in METRICS}
+    return {"source": "data/motmetrics, MOTChallenge layout", "measure": {"iou": 0.5}, "sequences": out}
 
 
 def walk(rng, people, frames, area, speed):
@@ -188,6 +231,7 @@ def main():
         "version": mm.__version__,
         "mot": {name: mot_case(args.shared, name) for name in ("TUD-Campus", "TUD-Stadtmitte")},
         "ground": {name: ground_case(args.out, name, p, write=not args.check) for name, p in CASES.items()},
+        "folder": folder_case(args.shared),
     }
     path = args.out / "expected.json"
     if args.check:
@@ -201,6 +245,11 @@ def main():
                     for k, v in en["metrics"].items():
                         if not close(v, eo["metrics"][k]):
                             bad.append(f"{kind}/{name} {en['measure']} {k}: fixture {eo['metrics'][k]} now {v}")
+        old_folder = old.get("folder", {}).get("sequences", {})
+        for name, metrics in expected["folder"]["sequences"].items():
+            for k, v in metrics.items():
+                if name not in old_folder or not close(v, old_folder[name][k]):
+                    bad.append(f"folder/{name} {k}: fixture {old_folder.get(name, {}).get(k)} now {v}")
         print("\n".join(bad) if bad else f"fixtures agree with py-motmetrics {mm.__version__}")
         sys.exit(1 if bad else 0)
     args.out.mkdir(parents=True, exist_ok=True)

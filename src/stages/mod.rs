@@ -14,12 +14,21 @@ use clap::Subcommand;
 #[derive(Debug, Subcommand)]
 pub enum StageCommand {
     /// Detector role: replays boxes of the view's annotations (or --detections) per frame.
+    #[command(after_help = "Examples (in a pipeline file):
+  command = \"{bin} stage replay-detector {common}\"                     (the view's annotations)
+  command = \"{bin} stage replay-detector {common} --detections '{pipeline_dir}/dets.txt'\"")]
     ReplayDetector(replay_detector::Args),
     /// Frame-tracker role: one particle set per replayed box, all particles at its feet.
+    #[command(after_help = "Example (in a pipeline file):
+  command = \"{bin} stage box-particles {common} --particles 50\"")]
     BoxParticles(box_particles::Args),
     /// Fuser role: every tracker's weighted feet on the ground, averaged over views.
+    #[command(after_help = "Example (in a pipeline file):
+  command = \"{bin} stage feet-average {common}\"")]
     FeetAverage(feet_average::Args),
     /// Crowd-sim role: each pedestrian's next position by constant velocity.
+    #[command(after_help = "Example (in a pipeline file):
+  command = \"{bin} stage constant-velocity {common} --samples 200\"")]
     ConstantVelocity(constant_velocity::Args),
 }
 

@@ -1,11 +1,11 @@
 //! Ground-plane tracks: `frame,id,x,y` with x and y in metres, one row per person and frame,
-//! after an optional header line `frame,id,x,y`.
+//! after an optional header line `frame,id,x,y`; fields separated by commas or by whitespace.
 
 use std::io::Write;
 use std::path::Path;
 
 use super::error::AnnotationError;
-use super::table::{OrderCheck, TrackRow, TrackTable, parse_frame, parse_id, parse_number};
+use super::table::{OrderCheck, TrackRow, TrackTable, parse_frame, parse_id, parse_number, split_fields};
 use crate::geometry::GroundPoint;
 
 /// The header line [`write_ground_csv`] writes.
@@ -27,7 +27,9 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<TrackTable, AnnotationErr
     for (index, raw) in text.lines().enumerate() {
         let line = index as u64 + 1;
         let content = raw.trim();
-        if content.is_empty() || (rows.is_empty() && content.replace(' ', "").eq_ignore_ascii_case(GROUND_CSV_HEADER)) {
+        if content.is_empty()
+            || (rows.is_empty() && split_fields(content).join(",").eq_ignore_ascii_case(GROUND_CSV_HEADER))
+        {
             continue;
         }
         let bad = |message: String| AnnotationError::Malformed {
@@ -35,7 +37,7 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<TrackTable, AnnotationErr
             line,
             message,
         };
-        let fields: Vec<&str> = content.split(',').map(str::trim).collect();
+        let fields = split_fields(content);
         if fields.len() != 4 {
             return Err(bad(format!("{} fields, expected 4 (frame,id,x,y)", fields.len())));
         }

@@ -55,7 +55,7 @@ fn detect_format(path: &Path, text: &str) -> Result<TrackFormat, AnnotationError
         return Ok(TrackFormat::PetsXml);
     }
     let first = text.lines().map(str::trim).find(|l| !l.is_empty());
-    match first.map(|l| l.split(',').count()) {
+    match first.map(|l| table::split_fields(l).len()) {
         None => Ok(TrackFormat::MotCsv), // an empty file is an empty table
         Some(4) => Ok(TrackFormat::GroundCsv),
         Some(n) if n >= 6 => Ok(TrackFormat::MotCsv),
@@ -65,9 +65,7 @@ fn detect_format(path: &Path, text: &str) -> Result<TrackFormat, AnnotationError
                 .lines()
                 .position(|l| !l.trim().is_empty())
                 .map_or(1, |i| i as u64 + 1),
-            message: format!(
-                "{n} comma-separated fields: expected 4 (frame,id,x,y ground-plane tracks) or 6 or more (MOTChallenge)"
-            ),
+            message: format!("{n} fields: expected 4 (frame,id,x,y ground-plane tracks) or 6 or more (MOTChallenge)"),
         }),
     }
 }

@@ -1,12 +1,15 @@
 //! MOTChallenge CSV: `frame,id,x,y,w,h,conf` followed by, in 10-column files (MOT15 and
 //! detections), world `x,y,z` (`-1` when absent; PETS09 `gt.txt` has metres there) or, in
-//! 9-column files (MOT16/17 ground truth), `class,visibility`.
+//! 9-column files (MOT16/17 ground truth), `class,visibility`. The 3D layout writes `-1` for the
+//! whole box and the position in world `x,y`: such rows have no box, only a ground position.
+//! Fields are separated by commas or, as in many published results, by whitespace (as
+//! py-motmetrics reads them).
 
 use std::io::Write;
 use std::path::Path;
 
 use super::error::AnnotationError;
-use super::table::{OrderCheck, TrackRow, TrackTable, parse_frame, parse_id, parse_number};
+use super::table::{OrderCheck, TrackRow, TrackTable, parse_frame, parse_id, parse_number, split_fields};
 use crate::geometry::{BBox, GroundPoint};
 
 /// Reads a MOTChallenge CSV file (`gt.txt`, `det.txt` or tracker results).
@@ -20,21 +23,12 @@ pub fn read_mot_csv(path: impl AsRef<Path>) -> Result<TrackTable, AnnotationErro
 }
 
 pub(super) fn parse(text: &str, path: &Path) -> Result<TrackTable, AnnotationError> {
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
     let mut rows = Vec::new();
     let mut order = OrderCheck::default();
-    for record in reader.records() {
-        let record = record.map_err(|e| AnnotationError::Malformed {
-            path: path.into(),
-            line: e.position().map_or(0, |p| p.line()),
-            message: e.to_string(),
-        })?;
-        let line = record.position().map_or(0, |p| p.line());
-        if record.iter().all(str::is_empty) {
+    for (index, raw) in text.lines().enumerate() {
+        let line = index as u64 + 1;
+        let record = split_fields(raw.trim());
+        if record.iter().all(|f| f.is_empty()) {
             continue;
         }
         let bad = |message: String| AnnotationError::Malformed {
@@ -49,27 +43,32 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<TrackTable, AnnotationErr
             )));
         }
         let frame =
-            parse_frame(&record[0]).ok_or_else(|| bad(format!("frame `{}` is not a positive integer", &record[0])))?;
-        let id = parse_id(&record[1]).ok_or_else(|| bad(format!("id `{}` is not an integer", &record[1])))?;
+            parse_frame(record[0]).ok_or_else(|| bad(format!("frame `{}` is not a positive integer", record[0])))?;
+        let id = parse_id(record[1]).ok_or_else(|| bad(format!("id `{}` is not an integer", record[1])))?;
         let num = |i: usize, name: &str| {
-            parse_number(&record[i]).ok_or_else(|| bad(format!("{name} `{}` is not a number", &record[i])))
+            parse_number(record[i]).ok_or_else(|| bad(format!("{name} `{}` is not a number", record[i])))
         };
-        let bbox = BBox::new(num(2, "x")?, num(3, "y")?, num(4, "width")?, num(5, "height")?);
-        if bbox.w < 0.0 || bbox.h < 0.0 {
-            return Err(bad(format!("negative box size {}x{}", bbox.w, bbox.h)));
-        }
+        let (x, y, w, h) = (num(2, "x")?, num(3, "y")?, num(4, "width")?, num(5, "height")?);
+        // The 3D layout (MOT15 3D, PETS09 ground truth in metres) writes -1 for the whole box.
+        let bbox = if (x, y, w, h) == (-1.0, -1.0, -1.0, -1.0) && record.len() >= 9 {
+            None
+        } else if w < 0.0 || h < 0.0 {
+            return Err(bad(format!("negative box size {w}x{h}")));
+        } else {
+            Some(BBox::new(x, y, w, h))
+        };
         let confidence = if record.len() > 6 { num(6, "confidence")? } else { 1.0 };
         let mut row = TrackRow {
             frame,
             id,
-            bbox: Some(bbox),
+            bbox,
             ground: None,
             confidence,
             class: None,
             visibility: None,
         };
         match record.len() {
-            9 => {
+            9 if bbox.is_some() => {
                 let class = num(7, "class")?;
                 row.class = Some(class as i32);
                 row.visibility = Some(num(8, "visibility")?);
@@ -78,6 +77,8 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<TrackTable, AnnotationErr
                 let (wx, wy) = (num(7, "world x")?, num(8, "world y")?);
                 if (wx, wy) != (-1.0, -1.0) {
                     row.ground = Some(GroundPoint::new(wx, wy));
+                } else if bbox.is_none() {
+                    return Err(bad("neither a box nor a world position (all -1)".into()));
                 }
             }
             _ => {}
@@ -133,6 +134,36 @@ mod tests {
         assert_eq!(rows[1].ground, None);
         assert_eq!(rows[2].confidence, 1.0);
         assert_eq!((rows[3].class, rows[3].visibility), (Some(1), Some(0.75)));
+    }
+
+    #[test]
+    fn whitespace_separated_files_read_as_comma_separated_ones() {
+        let commas = parse_str("1,1,18,152,20.4,64,1,-7.5,5.8,0\n2,3,1,2,3,4,0.5,-1,-1,-1\n").unwrap();
+        let spaces = parse_str("1 1 18 152 20.4 64 1 -7.5 5.8 0\n2\t3  1 2 3 4 0.5 -1 -1 -1\n").unwrap();
+        assert_eq!(spaces, commas);
+        assert_eq!(
+            parse_str("1, 1, 18, 152, 20.4, 64\n").unwrap().rows()[0].bbox,
+            Some(BBox::new(18.0, 152.0, 20.4, 64.0))
+        );
+    }
+
+    #[test]
+    fn the_3d_layout_gives_ground_positions_without_boxes() {
+        let t = parse_str("1,4,-1,-1,-1,-1,1,2.5,-3.25,0\n2 4 -1 -1 -1 -1 1 2.75 -3.5 0\n").unwrap();
+        let rows = t.rows();
+        assert_eq!(
+            (rows[0].bbox, rows[0].ground),
+            (None, Some(GroundPoint::new(2.5, -3.25)))
+        );
+        assert_eq!(rows[1].ground, Some(GroundPoint::new(2.75, -3.5)));
+        assert!(t.has_ground() && !t.has_boxes());
+        let e = parse_str("1,4,-1,-1,-1,-1,1,-1,-1,-1\n").unwrap_err().to_string();
+        assert_eq!(e, "gt.txt:1: neither a box nor a world position (all -1)");
+        // Without world columns a -1 box is just a bad box.
+        let e = parse_str("1,4,-1,-1,-1,-1,1\n").unwrap_err().to_string();
+        assert_eq!(e, "gt.txt:1: negative box size -1x-1");
+        let e = parse_str("1,4,,2,3,4\n").unwrap_err().to_string();
+        assert_eq!(e, "gt.txt:1: x `` is not a number");
     }
 
     #[test]

@@ -167,6 +167,17 @@ impl OrderCheck {
     }
 }
 
+/// The fields of one line of a MOTChallenge-style text file, as py-motmetrics reads them: split
+/// at commas when the line has any (each field trimmed, so empty fields stay visible), else at
+/// runs of spaces and tabs (many published results are written that way).
+pub(super) fn split_fields(line: &str) -> Vec<&str> {
+    if line.contains(',') {
+        line.split(',').map(str::trim).collect()
+    } else {
+        line.split_whitespace().collect()
+    }
+}
+
 /// Parses a frame-number field: a positive integer (written as `12` or `12.0`).
 pub(super) fn parse_frame(field: &str) -> Option<u32> {
     let v: f64 = field.trim().parse().ok()?;

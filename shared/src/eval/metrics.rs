@@ -39,3 +39,56 @@ pub struct MotMetrics {
     pub idr: f64,
     pub idf1: f64,
 }
+
+impl MotMetrics {
+    /// The metrics of several sequences as one, as py-motmetrics' `compute_many(...,
+    /// generate_overall=True)` gives its OVERALL row: counts summed, ratios recomputed from the
+    /// sums, MOTP the mean over all matches (each part's MOTP weighted by its detections; parts
+    /// without detections, whose MOTP is NaN, are left out, where py-motmetrics would return NaN).
+    pub fn combined(parts: &[MotMetrics]) -> MotMetrics {
+        let sum = |f: fn(&MotMetrics) -> u64| parts.iter().map(f).sum::<u64>();
+        let fsum = |f: fn(&MotMetrics) -> f64| parts.iter().map(f).sum::<f64>();
+        let ratio = |a: f64, b: f64| if b == 0.0 { f64::NAN } else { a / b };
+        let num_objects = sum(|m| m.num_objects);
+        let num_predictions = sum(|m| m.num_predictions);
+        let num_detections = sum(|m| m.num_detections);
+        let num_false_positives = sum(|m| m.num_false_positives);
+        let num_misses = sum(|m| m.num_misses);
+        let num_switches = sum(|m| m.num_switches);
+        let (idtp, idfp, idfn) = (fsum(|m| m.idtp), fsum(|m| m.idfp), fsum(|m| m.idfn));
+        let matched: Vec<&MotMetrics> = parts.iter().filter(|m| m.num_detections > 0).collect();
+        let motp_weighted: f64 = matched.iter().map(|m| m.motp * m.num_detections as f64).sum();
+        MotMetrics {
+            num_frames: sum(|m| m.num_frames),
+            num_objects,
+            num_predictions,
+            num_unique_objects: sum(|m| m.num_unique_objects),
+            num_matches: sum(|m| m.num_matches),
+            num_switches,
+            num_false_positives,
+            num_misses,
+            num_detections,
+            num_fragmentations: sum(|m| m.num_fragmentations),
+            num_transfer: sum(|m| m.num_transfer),
+            num_ascend: sum(|m| m.num_ascend),
+            num_migrate: sum(|m| m.num_migrate),
+            mostly_tracked: sum(|m| m.mostly_tracked),
+            partially_tracked: sum(|m| m.partially_tracked),
+            mostly_lost: sum(|m| m.mostly_lost),
+            mota: 1.0
+                - ratio(
+                    (num_misses + num_switches + num_false_positives) as f64,
+                    num_objects as f64,
+                ),
+            motp: ratio(motp_weighted, num_detections as f64),
+            precision: ratio(num_detections as f64, (num_false_positives + num_detections) as f64),
+            recall: ratio(num_detections as f64, num_objects as f64),
+            idtp,
+            idfp,
+            idfn,
+            idp: ratio(idtp, idtp + idfp),
+            idr: ratio(idtp, idtp + idfn),
+            idf1: ratio(2.0 * idtp, (num_objects + num_predictions) as f64),
+        }
+    }
+}

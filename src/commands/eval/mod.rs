@@ -1,4 +1,7 @@
-//! `crowdtrack eval`: CLEAR-MOT metrics of tracks against ground truth.
+//! `crowdtrack eval`: CLEAR-MOT metrics of tracks against ground truth, one pair of files or
+//! every sequence of a MOTChallenge folder layout ([`folders`]).
+
+mod folders;
 
 use anyhow::{Context, bail};
 use crowdtrack_shared::annotations::{TrackFormat, TrackTable, feet_on_ground, read_tracks};
@@ -15,6 +18,8 @@ struct EvalReport<'a> {
     hyp: String,
     measure: String,
     motp_definition: &'a str,
+    /// What the inputs left undefined or unscored (also printed to stderr).
+    warnings: Vec<String>,
     /// Rows whose feet could not be placed on the ground (above the horizon).
     dropped_rows: usize,
     /// py-motmetrics' keys at the top level (`mota`, `motp`, `idf1`, ...).
@@ -25,26 +30,35 @@ struct EvalReport<'a> {
 }
 
 pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
-    let measure = measure(&args.measure)?;
+    if let (Some(gt), Some(hyp)) = (&args.gt_folder, &args.hyp_folder) {
+        return folders::run(args, gt, hyp);
+    }
+    let (gt_path, hyp_path) = match (&args.gt, &args.hyp) {
+        (Some(g), Some(h)) => (g, h),
+        _ => bail!("give --gt and --hyp, or --gt-folder and --hyp-folder"),
+    };
+    let measure = measure(&args.measure, Measure::Euclidean { max_m: 1.0 })?;
     let camera = args
         .calibration
         .as_ref()
         .map(|p| TsaiCamera::from_xml_file(p).context("calibration (--calibration)"))
         .transpose()?;
-    let (gt, gt_format) = read_tracks(&args.gt).context("ground truth (--gt)")?;
-    let (hyp, _) = read_tracks(&args.hyp).context("hypothesis (--hyp)")?;
+    let (gt, gt_format) = read_tracks(gt_path).context("ground truth (--gt)")?;
+    let (hyp, _) = read_tracks(hyp_path).context("hypothesis (--hyp)")?;
+    let warnings = check_inputs(&gt, &hyp, gt_path, hyp_path, args.min_gt_confidence)?;
+    warn(&warnings);
     if gt_format == TrackFormat::GroundCsv && measure.uses_boxes() {
         bail!(
             "{} holds ground-plane points; --iou needs image boxes (use --dist or --paper-radius)",
-            args.gt.display()
+            gt_path.display()
         );
     }
     let mut dropped_rows = 0;
     let (gt_eval, hyp_eval) = if measure.uses_boxes() {
         (gt.clone(), hyp.clone())
     } else {
-        let (g, dg) = on_ground(&gt, camera.as_ref(), &args.gt)?;
-        let (h, dh) = on_ground(&hyp, camera.as_ref(), &args.hyp)?;
+        let (g, dg) = on_ground(&gt, camera.as_ref(), gt_path)?;
+        let (h, dh) = on_ground(&hyp, camera.as_ref(), hyp_path)?;
         dropped_rows = dg + dh;
         (g, h)
     };
@@ -52,13 +66,13 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         gt_min_confidence: args.min_gt_confidence,
     };
     let metrics = evaluate(&gt_eval, &hyp_eval, &measure, &options)
-        .with_context(|| format!("evaluating {} against {}", args.hyp.display(), args.gt.display()))?;
+        .with_context(|| format!("evaluating {} against {}", hyp_path.display(), gt_path.display()))?;
     let feet_area = match (&camera, args.feet_area) {
         (Some(cam), true) => {
             if !gt.has_boxes() {
                 bail!(
                     "--feet-area needs image boxes in the ground truth; {} has none",
-                    args.gt.display()
+                    gt_path.display()
                 );
             }
             Some(feet_accuracy(&gt, &hyp_eval, cam))
@@ -66,10 +80,11 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         _ => None,
     };
     let report = EvalReport {
-        gt: args.gt.display().to_string(),
-        hyp: args.hyp.display().to_string(),
+        gt: gt_path.display().to_string(),
+        hyp: hyp_path.display().to_string(),
         measure: measure.describe(),
         motp_definition: measure.motp_definition(),
+        warnings,
         dropped_rows,
         metrics,
         feet_area,
@@ -82,7 +97,49 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn measure(args: &MeasureArgs) -> anyhow::Result<Measure> {
+/// Why the inputs cannot be scored (an error) or what they leave undefined (warnings): a ground
+/// truth with no rows (at `min_confidence`) has nothing to score against; an empty hypothesis
+/// is scored, every object missed, but its precision and MOTP are undefined.
+fn check_inputs(
+    gt: &TrackTable,
+    hyp: &TrackTable,
+    gt_path: &std::path::Path,
+    hyp_path: &std::path::Path,
+    min_confidence: f64,
+) -> anyhow::Result<Vec<String>> {
+    let considered = gt.rows().iter().filter(|r| r.confidence >= min_confidence).count();
+    if gt.is_empty() {
+        bail!(
+            "{}: the ground truth has no rows; there is nothing to score against",
+            gt_path.display()
+        );
+    }
+    if considered == 0 {
+        bail!(
+            "{}: none of the ground truth's {} rows has a confidence of at least {min_confidence} (--min-gt-confidence); there is nothing to score against",
+            gt_path.display(),
+            gt.len()
+        );
+    }
+    let mut warnings = Vec::new();
+    if hyp.is_empty() {
+        warnings.push(format!(
+            "{}: the hypothesis has no rows: every object counts as missed; precision, MOTP and IDP are undefined (n/a)",
+            hyp_path.display()
+        ));
+    }
+    Ok(warnings)
+}
+
+/// Prints warnings to stderr.
+fn warn(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+}
+
+/// The measure the options choose, or `default` when they choose none.
+fn measure(args: &MeasureArgs, default: Measure) -> anyhow::Result<Measure> {
     let positive = |name: &str, v: f64| -> anyhow::Result<f64> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
@@ -101,7 +158,7 @@ fn measure(args: &MeasureArgs) -> anyhow::Result<Measure> {
         (_, _, Some(r)) => Measure::PaperRadius {
             radius_m: positive("paper-radius", r)?,
         },
-        _ => Measure::Euclidean { max_m: 1.0 },
+        _ => default,
     })
 }
 
