@@ -303,7 +303,8 @@ impl Hog {
     /// when `columns` is given, in block row `rows.start + i` only the block columns
     /// `columns[i]`: the grid has the full image's shape, those blocks hold exactly what the
     /// full pass gives them (gradients read the true pixels around them), the others are left
-    /// as they were. Only the pixels those blocks cover (and one either side) are read.
+    /// as they were. Each pixel row is read only over the hull of the blocks of the two block
+    /// rows it feeds, and one pixel either side ([`Self::pixels_read`] says exactly which).
     pub fn image_block_rows(
         &self,
         img: &ImageView,

@@ -115,7 +115,9 @@ pub(crate) struct GradientRow<'a> {
 /// `channels` planes of `plane` floats each; every slice is cut to the columns first so that the
 /// loops carry no bounds checks and vectorise, compiled for AVX2 and SSE4.1 and chosen at run
 /// time. Colour: the channel of largest magnitude, ties to the first looked at. OpenCV 4.14's
-/// SIMD path (columns below 4 * floor(width / 4), width the whole row's) looks at blue, green,
+/// SIMD path (columns below 4 * floor(width / 4), width `out.m0.len()`: the image's in the
+/// reference path, the columns blocks use in the streaming one, the same boundary since cells
+/// are a multiple of 4 wide) looks at blue, green,
 /// red; its scalar tail at red, green, blue. Our pixels are RGB.
 #[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
 fn gradient_row_kernel(

@@ -149,7 +149,8 @@ pub fn detect_with_confidence(
 
 /// [`detect_with_confidence`] scoring only the windows `plan` keeps (`None`: every window).
 /// Kept windows score exactly as in the full pyramid; skipped ones give no hit and leave the
-/// confidence map's cells at 0 (no evidence). The plan must be for this image's size.
+/// confidence map's cells at 0 (no evidence). The plan must be for this image's size, window
+/// stride and model geometry (it panics otherwise: its block columns hold only for them).
 pub fn detect_planned(
     hog: &Hog,
     img: &ImageView,
@@ -167,6 +168,11 @@ pub fn detect_planned(
                 (p.width, p.height),
                 (img.width, img.height),
                 "the plan is for another image size"
+            );
+            assert_eq!(
+                (p.win_stride, p.geometry),
+                (params.win_stride, crate::plan::geometry(hog)),
+                "the plan is for another window stride or model geometry"
             );
             ws.bands.extend(
                 p.levels

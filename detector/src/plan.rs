@@ -3,7 +3,7 @@
 //! the rows of windows whose size matches a person standing there (with feet inside the tracked
 //! area) can hold a detection, and within a row only the columns whose feet are on that ground.
 //! A [`DetectionPlan`] lists them once per view; the detector scores only those windows (and
-//! computes only the pixel rows they need), with exactly the scores the full pyramid gives them.
+//! computes only the pixels they need), with exactly the scores the full pyramid gives them.
 
 use std::ops::Range;
 
@@ -81,6 +81,10 @@ pub struct DetectionPlan {
     /// The detection image size the plan is for.
     pub width: usize,
     pub height: usize,
+    /// The window stride and the model's window, block and block-stride sizes it was made
+    /// for: its block columns hold only for them.
+    pub win_stride: (usize, usize),
+    pub geometry: [u32; 6],
     /// Every level of the full pyramid, in order (levels with nothing to score have an empty
     /// band).
     pub levels: Vec<LevelPlan>,
@@ -158,7 +162,13 @@ impl DetectionPlan {
                 }
             })
             .collect();
-        DetectionPlan { width, height, levels }
+        DetectionPlan {
+            width,
+            height,
+            win_stride: params.win_stride,
+            geometry: geometry(hog),
+            levels,
+        }
     }
 
     /// Windows the plan scores per frame.
@@ -170,6 +180,19 @@ impl DetectionPlan {
     pub fn full_windows(&self) -> usize {
         self.levels.iter().map(|l| l.total_rows * l.columns).sum()
     }
+}
+
+/// The model sizes a plan depends on: window, block and block stride.
+pub fn geometry(hog: &Hog) -> [u32; 6] {
+    let m = hog.model();
+    [
+        m.win_size.0,
+        m.win_size.1,
+        m.block_size.0,
+        m.block_size.1,
+        m.block_stride.0,
+        m.block_stride.1,
+    ]
 }
 
 /// Whether a person whose feet are at pixel (`u`, `foot_v`) of `camera` and who is `person_px`

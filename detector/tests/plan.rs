@@ -217,3 +217,33 @@ fn kept_windows_score_exactly_as_in_the_full_pyramid_on_a_real_frame() {
     let expected: Vec<Detection> = full.iter().copied().filter(kept).collect();
     assert_eq!(planned, expected);
 }
+
+#[test]
+#[should_panic(expected = "the plan is for another window stride or model geometry")]
+fn a_plan_made_for_another_window_stride_is_refused() {
+    // Its block columns cover the windows of its own stride only: kept windows of another
+    // stride could read blocks that were never computed.
+    let hog = hog();
+    let cam = camera(Vector3::new(0.0, 15000.0, -6000.0));
+    let plan = DetectionPlan::new(
+        &hog,
+        &cam,
+        640,
+        480,
+        &MultiScaleParams::default(),
+        &PlanParams::default(),
+    );
+    let pixels = vec![128u8; 640 * 480 * 3];
+    let img = ImageView {
+        width: 640,
+        height: 480,
+        channels: 3,
+        data: &pixels,
+    };
+    let params = MultiScaleParams {
+        win_stride: (16, 16),
+        ..MultiScaleParams::default()
+    };
+    let (mut ws, mut out) = (Workspace::default(), Vec::new());
+    detect_planned(&hog, &img, &params, Some(&plan), None, &mut ws, &mut out);
+}

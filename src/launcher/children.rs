@@ -20,7 +20,8 @@ pub struct StageProcess {
 }
 
 impl StageProcess {
-    /// Starts `argv` at niceness `nice` with stdin closed and stdout/stderr appended to `log`.
+    /// Starts `argv` `nice` steps nicer than the launcher (as `nice -n`; 0: as the launcher),
+    /// with stdin closed and stdout/stderr appended to `log`.
     pub fn spawn(name: &str, argv: &[String], log: &Path, nice: i32) -> anyhow::Result<StageProcess> {
         let out = File::create(log).with_context(|| format!("creating {}", log.display()))?;
         let err = out.try_clone()?;
@@ -28,21 +29,23 @@ impl StageProcess {
         command.args(&argv[1..]).stdin(Stdio::null()).stdout(out).stderr(err);
         if nice != 0 {
             // Before exec, so that every thread the stage starts inherits it (Linux's niceness
-            // is per thread).
-            // SAFETY: setpriority is a single async-signal-safe system call.
+            // is per thread). nice(2) adds to the current value and caps it at 19, so a positive
+            // step never needs privilege; -1 is also a valid result, told apart by errno.
+            // SAFETY: errno and nice are async-signal-safe (a thread-local and one system call).
             unsafe {
                 command.pre_exec(move || {
-                    if libc::setpriority(libc::PRIO_PROCESS, 0, nice) == 0 {
-                        Ok(())
-                    } else {
+                    *libc::__errno_location() = 0;
+                    if libc::nice(nice) == -1 && *libc::__errno_location() != 0 {
                         Err(std::io::Error::last_os_error())
+                    } else {
+                        Ok(())
                     }
                 });
             }
         }
         let child = command
             .spawn()
-            .with_context(|| format!("stage `{name}`: cannot start `{}` at nice {nice}", argv.join(" ")))?;
+            .with_context(|| format!("stage `{name}`: cannot start `{}` with nice {nice}", argv.join(" ")))?;
         Ok(StageProcess {
             name: name.into(),
             log: log.into(),
@@ -138,17 +141,24 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_stage_and_the_processes_it_starts_run_at_its_niceness() {
-        let dir = std::env::temp_dir().join(format!("crowdtrack-nice-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let log = dir.join("stage.log");
+    fn a_stage_and_the_processes_it_starts_run_nicer_than_the_launcher() {
+        let dir = tempfile::tempdir().unwrap();
+        let log = dir.path().join("stage.log");
+        // SAFETY: getpriority has no memory preconditions (errno is cleared to tell -1 apart).
+        let ours = unsafe {
+            *libc::__errno_location() = 0;
+            libc::getpriority(libc::PRIO_PROCESS, 0)
+        };
+        let expected = (ours + 4).min(19).to_string();
         // The niceness of the process and of one it starts (a subshell), inherited as by threads.
         let argv = ["sh", "-c", "nice; (nice) & wait"].map(String::from);
         let mut stage = StageProcess::spawn("probe", &argv, &log, 4).unwrap();
         stop_all(std::slice::from_mut(&mut stage), Duration::from_secs(5), false);
         assert!(stage.exit.is_some_and(|s| s.success()));
         let printed = std::fs::read_to_string(&log).unwrap();
-        std::fs::remove_dir_all(&dir).ok();
-        assert_eq!(printed.split_whitespace().collect::<Vec<_>>(), ["4", "4"]);
+        assert_eq!(
+            printed.split_whitespace().collect::<Vec<_>>(),
+            [expected.as_str(), expected.as_str()]
+        );
     }
 }

@@ -12,7 +12,7 @@
 //! per_view = true                   # one process per view
 //! command = "{bin} stage replay-detector {common}"
 //! skip_frames = false               # may this stage miss frames under load? (default false)
-//! nice = 0                          # scheduling niceness, -20 to 19 (below 0 needs privilege)
+//! nice = 0                          # run this many steps nicer than the launcher, as nice -n (-20 to 19; below 0 needs privilege)
 //! ```
 //!
 //! Placeholders in `command`: `{bin}` (this crowdtrack executable), `{bin_dir}` (its folder,
@@ -95,8 +95,9 @@ pub struct StageSpec {
     pub command: String,
     pub per_view: bool,
     pub skip_frames: bool,
-    /// Scheduling niceness the stage's processes start with (inherited by all their threads):
-    /// a throughput stage at a higher value yields its core to the short stages downstream.
+    /// How many steps nicer than the launcher the stage's processes run (as `nice -n`;
+    /// inherited by all their threads): a throughput stage at a higher value yields its core
+    /// to the short stages downstream.
     pub nice: i32,
 }
 
