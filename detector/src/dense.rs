@@ -158,12 +158,14 @@ fn add4(col: &mut [f32], o: usize, (m0, m1): (f32, f32), [f0, f1]: [f32; 2]) {
 
 /// The blocks computed in a band of block rows: every column, or per block row a range.
 struct BandColumns<'a> {
+    /// Block columns and rows of the grid.
+    cols: usize,
+    grid_rows: usize,
+    /// The block rows computed (clamped to the grid).
     band: Range<usize>,
     /// The block row `columns[0]` is for.
     first: usize,
     columns: Option<&'a [Range<usize>]>,
-    /// Block columns of the grid.
-    cols: usize,
 }
 
 impl BandColumns<'_> {
@@ -219,6 +221,28 @@ impl Hog {
             && m.nbins as usize <= 255
     }
 
+    /// The block grid of a `w` x `h` (padded) image and which of its blocks `rows` and
+    /// `columns` ask for (see [`Self::image_block_rows`]).
+    fn band_columns<'a>(
+        &self,
+        (w, h): (usize, usize),
+        rows: Range<usize>,
+        columns: Option<&'a [Range<usize>]>,
+    ) -> BandColumns<'a> {
+        let m = &self.model;
+        let (bw, bh) = (m.block_size.0 as usize, m.block_size.1 as usize);
+        let (cw, ch) = (m.cell_size.0 as usize, m.cell_size.1 as usize);
+        let cols = if w >= bw { (w - bw) / cw + 1 } else { 0 };
+        let grid_rows = if h >= bh { (h - bh) / ch + 1 } else { 0 };
+        BandColumns {
+            cols,
+            grid_rows,
+            band: rows.start.min(grid_rows)..rows.end.min(grid_rows),
+            first: rows.start,
+            columns,
+        }
+    }
+
     /// One axis of the block weights: for each pixel offset in the block, the Gaussian window
     /// factor times the bilinear weight of each of the two cells (OpenCV's `PixData` factored).
     fn axis_weights(&self, block: usize, cell: usize) -> Vec<[f32; 2]> {
@@ -248,26 +272,16 @@ impl Hog {
     ) {
         out.clear();
         out.resize(height, 0..0);
-        let m = &self.model;
-        let (bw, bh) = (m.block_size.0 as usize, m.block_size.1 as usize);
-        let (cw, ch) = (m.cell_size.0 as usize, m.cell_size.1 as usize);
-        let (w, h) = (width + 2 * pad.0, height + 2 * pad.1);
         if !self.separable() {
             out.fill(0..width);
             return;
         }
-        let cols = if w >= bw { (w - bw) / cw + 1 } else { 0 };
-        let grid_rows = if h >= bh { (h - bh) / ch + 1 } else { 0 };
-        let band = rows.start.min(grid_rows)..rows.end.min(grid_rows);
-        if cols == 0 || band.is_empty() {
+        let (cw, ch) = (self.model.cell_size.0 as usize, self.model.cell_size.1 as usize);
+        let band_columns = self.band_columns((width + 2 * pad.0, height + 2 * pad.1), rows, columns);
+        let band = band_columns.band.clone();
+        if band_columns.cols == 0 || band.is_empty() {
             return;
         }
-        let band_columns = BandColumns {
-            band: band.clone(),
-            first: rows.start,
-            columns,
-            cols,
-        };
         for y in band.start * ch..(band.end + 1) * ch {
             let Some(blocks) = band_columns.fed_by(y, ch) else {
                 continue;
@@ -323,23 +337,12 @@ impl Hog {
         let (bw, bh) = (m.block_size.0 as usize, m.block_size.1 as usize);
         let (cw, ch) = (m.cell_size.0 as usize, m.cell_size.1 as usize);
         let nbins = m.nbins as usize;
-        let (w, h) = (img.width + 2 * pad.0, img.height + 2 * pad.1);
-        let cols = if w >= bw { (w - bw) / cw + 1 } else { 0 };
-        let grid_rows = if h >= bh { (h - bh) / ch + 1 } else { 0 };
-        grid.reset(cols, grid_rows, 4 * nbins, (cw, ch));
-        if cols == 0 || grid_rows == 0 {
+        let band_columns = self.band_columns((img.width + 2 * pad.0, img.height + 2 * pad.1), rows, columns);
+        let (cols, band) = (band_columns.cols, band_columns.band.clone());
+        grid.reset(cols, band_columns.grid_rows, 4 * nbins, (cw, ch));
+        if cols == 0 || band.is_empty() {
             return;
         }
-        let band = rows.start.min(grid_rows)..rows.end.min(grid_rows);
-        if band.is_empty() {
-            return;
-        }
-        let band_columns = BandColumns {
-            band: band.clone(),
-            first: rows.start,
-            columns,
-            cols,
-        };
         let used_w = (cols + 1) * cw;
         let pixel_rows = band.start * ch..(band.end + 1) * ch;
         let (wx, wy) = (self.axis_weights(bw, cw), self.axis_weights(bh, ch));

@@ -859,7 +859,9 @@ mod tests {
             ((state >> 16) % 6) as f32
         };
         let rows: Vec<Vec<f32>> = (0..3).map(|_| (0..3 * n).map(|_| rand()).collect()).collect();
-        let run = |vector: bool| {
+        // The gradients of `columns` (the rest of the row left at 0), by the vector kernel or
+        // the scalar reference.
+        let run = |vector: bool, columns: std::ops::Range<usize>| {
             let (mut m0, mut m1, mut b0, mut b1) = (vec![0.0; w], vec![0.0; w], vec![0u8; w], vec![0u8; w]);
             let out = GradientRow {
                 m0: &mut m0,
@@ -868,7 +870,7 @@ mod tests {
                 b1: &mut b1,
             };
             if vector {
-                hog.gradient_row([&rows[0], &rows[1], &rows[2]], 3, out, 0..w);
+                hog.gradient_row([&rows[0], &rows[1], &rows[2]], 3, out, columns);
             } else {
                 let angle_scale = (9.0 / std::f64::consts::PI) as f32;
                 let planes = [0, 1, 2].map(|c| taps([&rows[0], &rows[1], &rows[2]], n, 0, w, c));
@@ -876,18 +878,11 @@ mod tests {
             }
             (m0, m1, b0, b1)
         };
-        let full = run(true);
-        assert_eq!(full, run(false));
+        let full = run(true, 0..w);
+        assert_eq!(full, run(false, 0..w));
         // Some columns alone, across the point where OpenCV's channel order changes (44).
         for columns in [3..42, 5..45, 41..45, 0..9] {
-            let (mut m0, mut m1, mut b0, mut b1) = (vec![0.0; w], vec![0.0; w], vec![0u8; w], vec![0u8; w]);
-            let out = GradientRow {
-                m0: &mut m0,
-                m1: &mut m1,
-                b0: &mut b0,
-                b1: &mut b1,
-            };
-            hog.gradient_row([&rows[0], &rows[1], &rows[2]], 3, out, columns.clone());
+            let (m0, m1, b0, b1) = run(true, columns.clone());
             let c = columns.clone();
             assert_eq!(
                 (&m0[c.clone()], &m1[c.clone()], &b0[c.clone()], &b1[c.clone()]),

@@ -81,8 +81,6 @@ fn cv_round(v: f64) -> i32 {
 struct LevelScratch {
     level: Vec<u8>,
     tables: ResizeTables,
-    /// The level's pixels a plan reads, per row.
-    read: Vec<std::ops::Range<usize>>,
     dense: DenseScratch,
     grid: BlockGrid,
     scores: Vec<f32>,
@@ -302,13 +300,9 @@ fn detect_level(
     let level = if (w, h) == (img.width, img.height) {
         *img
     } else {
-        if planned.is_some() {
-            // Only the pixels the planned blocks read.
-            hog.pixels_read((w, h), (0, 0), blocks.clone(), block_columns, &mut s.read);
-            resize_bilinear_rows(img, w, h, 0..h, Some(&s.read), &mut s.level, &mut s.tables);
-        } else {
-            resize_bilinear_rows(img, w, h, 0..h, None, &mut s.level, &mut s.tables);
-        }
+        // Only the pixels the planned blocks read.
+        let pixels = planned.map(|l| l.pixels.as_slice());
+        resize_bilinear_rows(img, w, h, 0..h, pixels, &mut s.level, &mut s.tables);
         ImageView {
             width: w,
             height: h,

@@ -60,6 +60,9 @@ pub struct LevelPlan {
     /// For each block row of [`block_rows`]`(window_rows)`, the block columns the kept windows
     /// over it cover (possibly empty): the only blocks the detector computes there.
     pub block_columns: Vec<Range<usize>>,
+    /// For each row of the level's image, the columns those blocks read
+    /// ([`Hog::pixels_read`]): the only pixels the level's resize makes.
+    pub pixels: Vec<Range<usize>>,
 }
 
 impl LevelPlan {
@@ -152,6 +155,13 @@ impl DetectionPlan {
                     _ => (0..0, Vec::new()),
                 };
                 let block_columns = block_columns(hog, params.win_stride, &window_rows, &row_columns);
+                let mut pixels = Vec::new();
+                let level = (
+                    (width as f64 / scale).round() as usize,
+                    (height as f64 / scale).round() as usize,
+                );
+                let blocks = block_rows(hog, params.win_stride, &window_rows);
+                hog.pixels_read(level, (0, 0), blocks, Some(&block_columns), &mut pixels);
                 LevelPlan {
                     scale,
                     window_rows,
@@ -159,6 +169,7 @@ impl DetectionPlan {
                     columns,
                     row_columns,
                     block_columns,
+                    pixels,
                 }
             })
             .collect();

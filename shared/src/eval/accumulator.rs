@@ -195,7 +195,6 @@ impl MotAccumulator {
         let num_detections = self.num_matches + self.num_switches;
         let ratio = |o: &ObjectHistory| o.tracked as f64 / o.occurrences as f64;
         let (idtp, idfp, idfn) = self.identity_counts(num_objects);
-        let div = |a: f64, b: f64| if b == 0.0 { f64::NAN } else { a / b };
         MotMetrics {
             num_frames: self.frames,
             num_objects,
@@ -213,24 +212,12 @@ impl MotAccumulator {
             mostly_tracked: self.objects.values().filter(|o| ratio(o) >= 0.8).count() as u64,
             partially_tracked: self.objects.values().filter(|o| (0.2..0.8).contains(&ratio(o))).count() as u64,
             mostly_lost: self.objects.values().filter(|o| ratio(o) < 0.2).count() as u64,
-            mota: 1.0
-                - div(
-                    (self.num_misses + self.num_switches + self.num_false_positives) as f64,
-                    num_objects as f64,
-                ),
-            motp: div(self.matched_distances.iter().sum(), num_detections as f64),
-            precision: div(
-                num_detections as f64,
-                (num_detections + self.num_false_positives) as f64,
-            ),
-            recall: div(num_detections as f64, num_objects as f64),
             idtp,
             idfp,
             idfn,
-            idp: div(idtp, idtp + idfp),
-            idr: div(idtp, idtp + idfn),
-            idf1: div(2.0 * idtp, (num_objects + self.num_predictions) as f64),
+            ..MotMetrics::NO_RATIOS
         }
+        .with_ratios(self.matched_distances.iter().sum())
     }
 
     /// IDTP, IDFP, IDFN from the global identity assignment: the bipartite matching of

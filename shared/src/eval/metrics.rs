@@ -41,6 +41,55 @@ pub struct MotMetrics {
 }
 
 impl MotMetrics {
+    /// No counts, ratios undefined: the base the constructors fill in.
+    pub(crate) const NO_RATIOS: MotMetrics = MotMetrics {
+        num_frames: 0,
+        num_objects: 0,
+        num_predictions: 0,
+        num_unique_objects: 0,
+        num_matches: 0,
+        num_switches: 0,
+        num_false_positives: 0,
+        num_misses: 0,
+        num_detections: 0,
+        num_fragmentations: 0,
+        num_transfer: 0,
+        num_ascend: 0,
+        num_migrate: 0,
+        mostly_tracked: 0,
+        partially_tracked: 0,
+        mostly_lost: 0,
+        mota: f64::NAN,
+        motp: f64::NAN,
+        precision: f64::NAN,
+        recall: f64::NAN,
+        idtp: 0.0,
+        idfp: 0.0,
+        idfn: 0.0,
+        idp: f64::NAN,
+        idr: f64::NAN,
+        idf1: f64::NAN,
+    };
+
+    /// The ratios computed from the counts, as py-motmetrics computes them (a zero denominator
+    /// gives NaN); MOTP from the summed distance of every match and switch.
+    pub(crate) fn with_ratios(self, matched_distance_sum: f64) -> MotMetrics {
+        let ratio = |a: f64, b: f64| if b == 0.0 { f64::NAN } else { a / b };
+        let (objects, detections) = (self.num_objects as f64, self.num_detections as f64);
+        let errors = (self.num_misses + self.num_switches + self.num_false_positives) as f64;
+        let (idtp, idfp, idfn) = (self.idtp, self.idfp, self.idfn);
+        MotMetrics {
+            mota: 1.0 - ratio(errors, objects),
+            motp: ratio(matched_distance_sum, detections),
+            precision: ratio(detections, detections + self.num_false_positives as f64),
+            recall: ratio(detections, objects),
+            idp: ratio(idtp, idtp + idfp),
+            idr: ratio(idtp, idtp + idfn),
+            idf1: ratio(2.0 * idtp, objects + self.num_predictions as f64),
+            ..self
+        }
+    }
+
     /// The metrics of several sequences as one, as py-motmetrics' `compute_many(...,
     /// generate_overall=True)` gives its OVERALL row: counts summed, ratios recomputed from the
     /// sums, MOTP the mean over all matches (each part's MOTP weighted by its detections; parts
@@ -48,26 +97,21 @@ impl MotMetrics {
     pub fn combined(parts: &[MotMetrics]) -> MotMetrics {
         let sum = |f: fn(&MotMetrics) -> u64| parts.iter().map(f).sum::<u64>();
         let fsum = |f: fn(&MotMetrics) -> f64| parts.iter().map(f).sum::<f64>();
-        let ratio = |a: f64, b: f64| if b == 0.0 { f64::NAN } else { a / b };
-        let num_objects = sum(|m| m.num_objects);
-        let num_predictions = sum(|m| m.num_predictions);
-        let num_detections = sum(|m| m.num_detections);
-        let num_false_positives = sum(|m| m.num_false_positives);
-        let num_misses = sum(|m| m.num_misses);
-        let num_switches = sum(|m| m.num_switches);
-        let (idtp, idfp, idfn) = (fsum(|m| m.idtp), fsum(|m| m.idfp), fsum(|m| m.idfn));
-        let matched: Vec<&MotMetrics> = parts.iter().filter(|m| m.num_detections > 0).collect();
-        let motp_weighted: f64 = matched.iter().map(|m| m.motp * m.num_detections as f64).sum();
+        let matched_distance_sum: f64 = parts
+            .iter()
+            .filter(|m| m.num_detections > 0)
+            .map(|m| m.motp * m.num_detections as f64)
+            .sum();
         MotMetrics {
             num_frames: sum(|m| m.num_frames),
-            num_objects,
-            num_predictions,
+            num_objects: sum(|m| m.num_objects),
+            num_predictions: sum(|m| m.num_predictions),
             num_unique_objects: sum(|m| m.num_unique_objects),
             num_matches: sum(|m| m.num_matches),
-            num_switches,
-            num_false_positives,
-            num_misses,
-            num_detections,
+            num_switches: sum(|m| m.num_switches),
+            num_false_positives: sum(|m| m.num_false_positives),
+            num_misses: sum(|m| m.num_misses),
+            num_detections: sum(|m| m.num_detections),
             num_fragmentations: sum(|m| m.num_fragmentations),
             num_transfer: sum(|m| m.num_transfer),
             num_ascend: sum(|m| m.num_ascend),
@@ -75,20 +119,11 @@ impl MotMetrics {
             mostly_tracked: sum(|m| m.mostly_tracked),
             partially_tracked: sum(|m| m.partially_tracked),
             mostly_lost: sum(|m| m.mostly_lost),
-            mota: 1.0
-                - ratio(
-                    (num_misses + num_switches + num_false_positives) as f64,
-                    num_objects as f64,
-                ),
-            motp: ratio(motp_weighted, num_detections as f64),
-            precision: ratio(num_detections as f64, (num_false_positives + num_detections) as f64),
-            recall: ratio(num_detections as f64, num_objects as f64),
-            idtp,
-            idfp,
-            idfn,
-            idp: ratio(idtp, idtp + idfp),
-            idr: ratio(idtp, idtp + idfn),
-            idf1: ratio(2.0 * idtp, (num_objects + num_predictions) as f64),
+            idtp: fsum(|m| m.idtp),
+            idfp: fsum(|m| m.idfp),
+            idfn: fsum(|m| m.idfn),
+            ..MotMetrics::NO_RATIOS
         }
+        .with_ratios(matched_distance_sum)
     }
 }
