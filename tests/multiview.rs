@@ -17,17 +17,7 @@ fn pipeline(name: &str) -> PathBuf {
 
 /// Runs `pipeline` over the twin in `dir`; returns the run's summary.
 fn run(pipeline: &Path, twin: &Path, out: &Path, prefix: &str) -> Value {
-    let o = crowdtrack(&[
-        "run",
-        pipeline.to_str().unwrap(),
-        "--sequence",
-        twin.join("sequence.toml").to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--prefix",
-        prefix,
-        "--json",
-    ]);
+    let o = crowdtrack_run(pipeline, &twin.join("sequence.toml"), out, prefix);
     assert!(
         o.status.success(),
         "{}\n{}",

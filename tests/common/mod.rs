@@ -26,6 +26,21 @@ pub fn crowdtrack(args: &[&str]) -> Output {
         .expect("crowdtrack runs")
 }
 
+/// `crowdtrack run PIPELINE --sequence SEQUENCE --out OUT --prefix PREFIX --json`.
+pub fn crowdtrack_run(pipeline: &Path, sequence: &Path, out: &Path, prefix: &str) -> Output {
+    crowdtrack(&[
+        "run",
+        pipeline.to_str().unwrap(),
+        "--sequence",
+        sequence.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--prefix",
+        prefix,
+        "--json",
+    ])
+}
+
 /// A prefix no other test or run uses.
 pub fn unique_prefix(test: &str) -> String {
     static N: AtomicUsize = AtomicUsize::new(0);

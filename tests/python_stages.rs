@@ -1,0 +1,336 @@
+//! Python stages (python/crowdtrack_stages over iceoryx2's Python bindings) in real pipelines:
+//! their record layouts equal the Rust ones, the OpenCV detector stage gives what OpenCV gives
+//! in a plain Python loop and runs the whole multi-view method, and a stage that raises is
+//! reported like a failed Rust stage. Needs the environment of `scripts/python-stages-env.sh`
+//! (the README's test command creates it).
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::mem::{align_of, offset_of, size_of};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use common::*;
+use crowdtrack_shared::data_paths::cache_dir;
+use crowdtrack_shared::messages::*;
+use serde_json::Value;
+
+const FRAMES: u32 = 8;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The stages' Python, with python/ on its path.
+fn python() -> Command {
+    let python = cache_dir().join("venv-stages/bin/python");
+    assert!(
+        python.exists(),
+        "{} is missing: run scripts/python-stages-env.sh",
+        python.display()
+    );
+    let mut c = Command::new(python);
+    c.env("PYTHONPATH", repo().join("python"));
+    c
+}
+
+macro_rules! layout {
+    ($out:ident, $t:ty, $name:literal, [$($f:ident),*]) => {
+        $out.insert(
+            $name.to_string(),
+            serde_json::json!({
+                "size": size_of::<$t>(),
+                "align": align_of::<$t>(),
+                "fields": { $(stringify!($f): offset_of!($t, $f)),* },
+            }),
+        );
+    };
+}
+
+#[test]
+fn python_records_have_the_rust_layouts() {
+    let mut rust = BTreeMap::new();
+    layout!(
+        rust,
+        Stamps,
+        "crowdtrack::Stamps",
+        [source_ns, received_ns, work_start_ns, work_end_ns, sent_ns]
+    );
+    layout!(
+        rust,
+        StreamHeader,
+        "crowdtrack::StreamHeader",
+        [run, frame, view, flags, count, sequence, stamps]
+    );
+    layout!(
+        rust,
+        FrameHeader,
+        "crowdtrack::FrameHeader",
+        [stream, width, height, pixel_format, stride]
+    );
+    layout!(
+        rust,
+        ConfidenceMapHeader,
+        "crowdtrack::ConfidenceMapHeader",
+        [stream, width, height, cell_px, _reserved]
+    );
+    layout!(
+        rust,
+        ParticlesHeader,
+        "crowdtrack::ParticlesHeader",
+        [stream, trackers, particles_per_tracker]
+    );
+    layout!(
+        rust,
+        SamplesHeader,
+        "crowdtrack::SamplesHeader",
+        [stream, pedestrians, samples_per_pedestrian]
+    );
+    layout!(rust, Detection, "crowdtrack::Detection", [x, y, w, h, score, id]);
+    layout!(
+        rust,
+        Particle,
+        "crowdtrack::Particle",
+        [track_id, box_w, box_h, x, y, u, v, weight, missed]
+    );
+    layout!(
+        rust,
+        Appearance,
+        "crowdtrack::Appearance",
+        [track_id, _reserved, signature]
+    );
+    layout!(
+        rust,
+        GroundSample,
+        "crowdtrack::GroundSample",
+        [pedestrian_id, _reserved, x, y]
+    );
+    layout!(rust, Track, "crowdtrack::Track", [id, _reserved, x, y, vx, vy]);
+    layout!(
+        rust,
+        Feedback,
+        "crowdtrack::Feedback",
+        [track_id, _reserved, u, v, x, y]
+    );
+    layout!(
+        rust,
+        TimingRecord,
+        "crowdtrack::TimingRecord",
+        [run, stage, kind, stream, frame, view, t0_ns, t1_ns, value, dropped]
+    );
+    let o = python()
+        .args([
+            "-c",
+            "import json; from crowdtrack_stages.messages import layouts; print(json.dumps(layouts()))",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let py: BTreeMap<String, Value> = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        py.keys().collect::<Vec<_>>(),
+        rust.keys().collect::<Vec<_>>(),
+        "the same record types"
+    );
+    for (name, layout) in &rust {
+        assert_eq!(
+            &py[name], layout,
+            "{name}: Python layout (left) differs from Rust (right)"
+        );
+    }
+}
+
+/// A short twin with PNG frames, so the launcher and OpenCV decode the same pixels (two JPEG
+/// decoders differ by a grey level here and there).
+fn png_twin(dir: &Path) -> PathBuf {
+    let out = dir.join("twin");
+    twin(&out, FRAMES);
+    for view in VIEWS {
+        let img = out.join(view).join("img");
+        for f in 1..=FRAMES {
+            let jpg = img.join(format!("{f:06}.jpg"));
+            image::open(&jpg)
+                .unwrap()
+                .save(img.join(format!("{f:06}.png")))
+                .unwrap();
+            std::fs::remove_file(jpg).unwrap();
+        }
+    }
+    let manifest = out.join("sequence.toml");
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    assert!(text.contains("{frame:06}.jpg"), "{text}");
+    std::fs::write(&manifest, text.replace("{frame:06}.jpg", "{frame:06}.png")).unwrap();
+    out
+}
+
+/// `frame -> [x, y, w, h, score]` sorted, from the launcher's MOTChallenge detections file.
+fn detections_file(path: &Path) -> BTreeMap<u32, Vec<[f64; 5]>> {
+    let mut out: BTreeMap<u32, Vec<[f64; 5]>> = BTreeMap::new();
+    for line in std::fs::read_to_string(path).unwrap().lines() {
+        let f: Vec<f64> = line.split(',').map(|v| v.parse().unwrap()).collect();
+        out.entry(f[0] as u32).or_default().push([f[2], f[3], f[4], f[5], f[6]]);
+    }
+    out.values_mut()
+        .for_each(|v| v.sort_by(|a, b| a.partial_cmp(b).unwrap()));
+    out
+}
+
+/// What OpenCV gives in a plain Python loop over the same frames (scripts/opencv/hog_detect.py).
+fn plain_opencv(frames: &Path, out: &Path) -> BTreeMap<u32, Vec<[f64; 5]>> {
+    let o = python()
+        .arg(repo().join("scripts/opencv/hog_detect.py"))
+        .args([
+            "--frames",
+            frames.to_str().unwrap(),
+            "--upscale",
+            "2",
+            "--threads",
+            "2",
+            "--rgb",
+        ])
+        .arg("--model")
+        .arg(shared_data("opencv/hog_default_people.yml"))
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut found = BTreeMap::new();
+    for line in std::fs::read_to_string(out).unwrap().lines() {
+        let v: Value = serde_json::from_str(line).unwrap();
+        let mut boxes: Vec<[f64; 5]> = v["boxes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|b| std::array::from_fn(|i| b[i].as_f64().unwrap()))
+            .collect();
+        boxes.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        found.insert(v["frame"].as_u64().unwrap() as u32, boxes);
+    }
+    found
+}
+
+#[test]
+fn the_opencv_stage_detects_as_opencv_does_and_runs_the_whole_method() {
+    let dir = tempfile::tempdir().unwrap();
+    let twin = png_twin(dir.path());
+    let out = dir.path().join("run");
+    let prefix = unique_prefix("pyocv");
+    let pipeline = repo().join("pipelines/multiview-opencv-detector.toml");
+    let o = crowdtrack_run(&pipeline, &twin.join("sequence.toml"), &out, &prefix);
+    let logs = std::fs::read_dir(out.join("logs"))
+        .map(|d| {
+            d.flatten()
+                .map(|e| {
+                    format!(
+                        "{:?}: {}",
+                        e.path(),
+                        std::fs::read_to_string(e.path()).unwrap_or_default()
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join("\n")
+        })
+        .unwrap_or_default();
+    assert!(o.status.success(), "{}\n{logs}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(leftovers(&prefix), Vec::<PathBuf>::new(), "shared memory left behind");
+    assert_eq!(
+        processes_of(&prefix),
+        Vec::<String>::new(),
+        "stage processes left running"
+    );
+    let summary: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(summary["latency"]["frames_dropped"], 0, "{summary}");
+    assert!(summary["track_rows"].as_u64().unwrap() > 0, "{summary}");
+    // The Python stages' work is in the same latency table as the Rust stages'.
+    let latency = read_latency(&out);
+    for view in VIEWS {
+        let stage = latency_entry(&latency, "stages", "stage", &format!("detector-{view}"));
+        assert_eq!(stage["frames"], FRAMES, "{stage}");
+        assert_eq!(stage["dropped"], 0, "{stage}");
+        assert!(stage["work"]["p50_us"].as_f64().unwrap() > 0.0, "{stage}");
+    }
+    let mut boxes = 0;
+    for view in VIEWS {
+        let plain = plain_opencv(&twin.join(view).join("img"), &dir.path().join(format!("{view}.jsonl")));
+        let staged = detections_file(&out.join("views").join(view).join("detections.txt"));
+        assert_eq!(plain.len(), FRAMES as usize);
+        for (frame, expected) in &plain {
+            let got = staged.get(frame).cloned().unwrap_or_default();
+            assert_eq!(
+                got.len(),
+                expected.len(),
+                "{view} frame {frame}: {got:?} vs {expected:?}"
+            );
+            for (g, e) in got.iter().zip(expected) {
+                // Boxes are whole or half pixels either way; scores travel as f32.
+                assert!(
+                    g.iter().zip(e).all(|(a, b)| (a - b).abs() <= 1e-5 * b.abs().max(1.0)),
+                    "{view} frame {frame}: {g:?} vs {e:?}"
+                );
+            }
+            boxes += expected.len();
+        }
+    }
+    assert!(
+        boxes > 10 * FRAMES as usize,
+        "OpenCV found people on the twin: {boxes} boxes"
+    );
+}
+
+#[test]
+fn a_python_stage_that_raises_is_reported_like_a_failed_rust_stage() {
+    let dir = tempfile::tempdir().unwrap();
+    let twin = png_twin(dir.path());
+    let text = std::fs::read_to_string(repo().join("pipelines/multiview-opencv-detector.toml"))
+        .unwrap()
+        .replace("{pipeline_dir}", repo().join("pipelines").to_str().unwrap());
+    let pipeline = dir.path().join("raising.toml");
+    std::fs::write(&pipeline, text).unwrap();
+    edit_pipeline(
+        &pipeline,
+        &[(
+            "opencv_detector {common} --upscale 2\"",
+            "opencv_detector {common} --raise-after 2\"",
+        )],
+    );
+    let out = dir.path().join("run");
+    let prefix = unique_prefix("pyraise");
+    let o = crowdtrack_run(&pipeline, &twin.join("sequence.toml"), &out, &prefix);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains("stage `detector-View_00") && err.contains("failed (exit code 1)"),
+        "{err}"
+    );
+    assert!(
+        err.contains("RuntimeError: --raise-after 2"),
+        "the log's last lines name the error: {err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(leftovers(&prefix), Vec::<PathBuf>::new(), "shared memory left behind");
+    assert_eq!(
+        processes_of(&prefix),
+        Vec::<String>::new(),
+        "stage processes left running"
+    );
+}
+
+#[test]
+fn the_python_stage_help_shows_examples_and_bad_options_are_named() {
+    let stage = |args: &[&str]| {
+        Command::new(repo().join("scripts/python-stage.sh"))
+            .arg("opencv_detector")
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let help = stage(&["--help"]);
+    let text = String::from_utf8_lossy(&help.stdout);
+    assert!(help.status.success() && text.contains("examples:"), "{text}");
+    let bad = stage(&["--prefix", "p", "--upscale", "0"]);
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert_eq!(bad.status.code(), Some(2), "{err}");
+    assert!(err.contains("--upscale must be 1-8"), "{err}");
+}
