@@ -60,6 +60,9 @@ const RUN_EXAMPLES: &str = "\
 Examples:
   crowdtrack run pipelines/replay.toml --sequence ~/.cache/crowdtrack/pets2009-s2l1/sequence.toml --out runs/s2l1
   crowdtrack run pipelines/replay.toml --out runs/paced --fps 7 --json
+  # Record the detectors' outputs once, then rerun trackers and fuser on them without detecting
+  crowdtrack run pipelines/multiview.toml --sequence twin/sequence.toml --out runs/a --record detections,confidence
+  crowdtrack run pipelines/multiview.toml --sequence twin/sequence.toml --out runs/b --replay runs/a/recording
 
 Writes DIR/tracks.csv (frame,id,x,y in metres), DIR/views/<view>/detections.txt (MOTChallenge
 CSV of each view's detections), DIR/latency.json, DIR/trace.json (open it in
@@ -86,6 +89,14 @@ pub struct RunArgs {
     /// sleeping, which cuts each stage's wake-up latency on machines with deep idle states.
     #[arg(long)]
     pub low_latency: bool,
+    /// Record these streams (comma-separated: detections, confidence, particles, appearance,
+    /// feedback, samples, tracks, or frames) to DIR/recording/ for a later --replay.
+    #[arg(long, value_name = "STREAM,...")]
+    pub record: Option<String>,
+    /// Replace every stage whose declared `outputs` are all in this recording (DIR/recording of
+    /// an earlier run) by a replayer that publishes them with their original frame numbers.
+    #[arg(long, value_name = "DIR")]
+    pub replay: Option<PathBuf>,
     /// Print the run summary as JSON.
     #[arg(long)]
     pub json: bool,

@@ -162,6 +162,8 @@ pub fn run_pipeline(
         prefix,
         json: quiet,
         hold_cpu_awake: false,
+        record: Vec::new(),
+        replay: None,
     })
 }
 

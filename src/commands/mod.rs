@@ -35,6 +35,11 @@ fn run_pipeline(args: &crate::cli::RunArgs) -> anyhow::Result<()> {
         prefix: args.prefix.clone(),
         json: args.json,
         hold_cpu_awake: args.low_latency,
+        record: match &args.record {
+            Some(list) => crate::launcher::recording::parse_streams(list)?,
+            None => Vec::new(),
+        },
+        replay: args.replay.clone(),
     })?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);

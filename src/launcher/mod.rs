@@ -3,6 +3,7 @@
 mod children;
 pub mod latency;
 mod pipeline;
+pub mod recording;
 mod run;
 
 pub use run::{RunOptions, RunSummary, run};

@@ -13,6 +13,7 @@
 //! command = "{bin} stage replay-detector {common}"
 //! skip_frames = false               # may this stage miss frames under load? (default false)
 //! nice = 0                          # run this many steps nicer than the launcher, as nice -n (-20 to 19; below 0 needs privilege)
+//! outputs = ["detections", "confidence"]  # the streams it publishes: `--replay` can stand in for it
 //! ```
 //!
 //! Placeholders in `command`: `{bin}` (this crowdtrack executable), `{bin_dir}` (its folder,
@@ -25,6 +26,7 @@
 use std::path::{Path, PathBuf};
 
 use crowdtrack_shared::sequence::line_column;
+use crowdtrack_shared::transport::StreamKind;
 use serde::Deserialize;
 use thiserror::Error;
 
@@ -76,6 +78,8 @@ struct StageToml {
     skip_frames: bool,
     #[serde(default)]
     nice: i32,
+    #[serde(default)]
+    outputs: Vec<String>,
 }
 
 fn default_in_flight() -> usize {
@@ -99,6 +103,9 @@ pub struct StageSpec {
     /// inherited by all their threads): a throughput stage at a higher value yields its core
     /// to the short stages downstream.
     pub nice: i32,
+    /// The streams the stage publishes, if declared: a recording holding all of them can
+    /// replace the stage (`crowdtrack run --replay`).
+    pub outputs: Vec<StreamKind>,
 }
 
 /// A checked pipeline file.
@@ -182,6 +189,19 @@ impl Pipeline {
                     format!("{} is not within -20 to 19", s.nice),
                 ));
             }
+            for o in &s.outputs {
+                if !StreamKind::ALL
+                    .iter()
+                    .any(|k| k.name() == o && !matches!(k, StreamKind::Frames | StreamKind::Timing))
+                {
+                    return Err(invalid(
+                        format!("stage[{i}].outputs"),
+                        format!(
+                            "`{o}` is not a stage's output stream (detections, confidence, particles, appearance, feedback, samples, tracks)"
+                        ),
+                    ));
+                }
+            }
             if shlex::split(&s.command).is_none_or(|w| w.is_empty()) {
                 return Err(invalid(
                     format!("stage[{i}].command"),
@@ -206,6 +226,11 @@ impl Pipeline {
                     per_view: s.per_view,
                     skip_frames: s.skip_frames,
                     nice: s.nice,
+                    outputs: s
+                        .outputs
+                        .iter()
+                        .filter_map(|o| StreamKind::ALL.into_iter().find(|k| k.name() == o))
+                        .collect(),
                 })
                 .collect(),
         })
@@ -337,6 +362,32 @@ command = "{bin} stage replay-detector {common} --detections '{pipeline_dir}/d e
         .unwrap_err()
         .to_string();
         assert!(e.contains("stage[0].nice") && e.contains("25"), "{e}");
+    }
+
+    #[test]
+    fn stage_outputs_are_read_and_checked() {
+        let p = Pipeline::parse(
+            &GOOD.replacen(
+                "[[stage]]\n",
+                "[[stage]]\noutputs = [\"detections\", \"confidence\"]\n",
+                1,
+            ),
+            Path::new("/p/pipe.toml"),
+        )
+        .unwrap();
+        assert_eq!(
+            p.stages[0].outputs,
+            vec![StreamKind::Detections, StreamKind::Confidence]
+        );
+        for bad in ["boxes", "frames", "timing"] {
+            let e = Pipeline::parse(
+                &GOOD.replacen("[[stage]]\n", &format!("[[stage]]\noutputs = [\"{bad}\"]\n"), 1),
+                Path::new("/p/pipe.toml"),
+            )
+            .unwrap_err()
+            .to_string();
+            assert!(e.contains("stage[0].outputs") && e.contains(&format!("`{bad}`")), "{e}");
+        }
     }
 
     #[test]

@@ -22,6 +22,7 @@ use serde::Serialize;
 use super::children::{StageProcess, describe_exit, stop_all};
 use super::latency::{InstanceInfo, LatencyCollector, LatencyReport, table};
 use super::pipeline::{Pipeline, Placeholders, expand_command};
+use super::recording::{Recorder, RecordingIndex, replace_replayed};
 
 /// What `crowdtrack run` was asked to do.
 pub struct RunOptions {
@@ -34,6 +35,10 @@ pub struct RunOptions {
     pub json: bool,
     /// Hold idle CPUs out of deep sleep for the run (`--low-latency`).
     pub hold_cpu_awake: bool,
+    /// Streams to record to `DIR/recording/` (`--record`).
+    pub record: Vec<StreamKind>,
+    /// A recording whose streams stand in for the stages that produce them (`--replay`).
+    pub replay: Option<PathBuf>,
 }
 
 /// What the run did, printed at the end and written as `DIR/run.json`.
@@ -49,6 +54,10 @@ pub struct RunSummary {
     pub latency: LatencyReport,
     /// Files of the run left in /dev/shm or iceoryx2's folders and removed at the end.
     pub leftover_files_removed: usize,
+    /// The recording folder, with `--record`.
+    pub recording: Option<PathBuf>,
+    /// Stages replaced by a recording's replayer, with `--replay`.
+    pub replayed: Vec<String>,
 }
 
 struct Instance {
@@ -63,7 +72,7 @@ struct Instance {
 pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
     iceoryx2::prelude::set_log_level(LogLevel::Error);
     let _cpu_awake = crate::cpu_latency::hold_if(opts.hold_cpu_awake);
-    let pipeline = Pipeline::load(&opts.pipeline)?;
+    let mut pipeline = Pipeline::load(&opts.pipeline)?;
     let sequence = opts.sequence.clone().or(pipeline.sequence.clone()).with_context(|| {
         format!(
             "{}: no `sequence` given; name one in the file or pass --sequence",
@@ -85,6 +94,29 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
             );
         }
     }
+    let replayed = match &opts.replay {
+        Some(dir) => {
+            let index = RecordingIndex::load(dir)?;
+            let dir = dir.canonicalize().unwrap_or(dir.clone());
+            let replaced = replace_replayed(&mut pipeline, &index, &dir, &views);
+            if replaced.is_empty() {
+                bail!(
+                    "--replay {}: no stage of {} has all its declared `outputs` in the recording (it holds {})",
+                    dir.display(),
+                    opts.pipeline.display(),
+                    index
+                        .files
+                        .iter()
+                        .map(|f| f.file.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
+            }
+            eprintln!("replaying {} from {}", replaced.join("; "), dir.display());
+            replaced
+        }
+        None => Vec::new(),
+    };
     let prefix = match &opts.prefix {
         Some(p) => RunPrefix::new(p)?,
         None => RunPrefix::unique(),
@@ -125,6 +157,20 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
         let detections = (0..views.len())
             .map(|v| Inbox::<DetectionsStream>::open(&node, &prefix, Some(v as u16)))
             .collect::<Result<Vec<_>, _>>()?;
+        let recorder = if opts.record.is_empty() {
+            None
+        } else {
+            let index = RecordingIndex {
+                version: crowdtrack_shared::recording::VERSION,
+                sequence: sequence.canonicalize().unwrap_or(sequence.clone()),
+                views: views.clone(),
+                first_frame: manifest.first_frame,
+                last_frame: manifest.last_frame,
+                files: Vec::new(),
+            };
+            let dir = opts.out.join("recording");
+            Some(Recorder::new(&node, &prefix, &opts.record, &views, &dir, index)?)
+        };
         let mut r = Run::start(
             opts,
             &pipeline,
@@ -138,6 +184,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
             &timing,
             &tracks,
             &detections,
+            recorder,
         )?;
         let outcome = r.play(opts.fps);
         let summary = r.shutdown(outcome);
@@ -147,6 +194,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
     let removed = remove_run_files(&prefix);
     let mut summary = result?;
     summary.leftover_files_removed = removed;
+    summary.replayed = replayed;
     std::fs::write(opts.out.join("run.json"), serde_json::to_string_pretty(&summary)?)?;
     Ok(summary)
 }
@@ -167,6 +215,7 @@ struct Run<'a> {
     /// Per-view detections, written as MOTChallenge files when a detector produced any.
     detections: &'a [Inbox<DetectionsStream>],
     detection_rows: Vec<Vec<TrackRow>>,
+    recorder: Option<Recorder>,
     processes: Vec<StageProcess>,
     latency: LatencyCollector,
     track_rows: Vec<TrackRow>,
@@ -271,6 +320,7 @@ impl<'a> Run<'a> {
         timing: &'a Inbox<TimingStream>,
         tracks: &'a Inbox<TracksStream>,
         detections: &'a [Inbox<DetectionsStream>],
+        recorder: Option<Recorder>,
     ) -> anyhow::Result<Run<'a>> {
         let stall_timeout = Duration::from_secs_f64(pipeline.stall_timeout_s);
         let frames = sizes
@@ -312,6 +362,7 @@ impl<'a> Run<'a> {
             track_rows: Vec::new(),
             detections,
             detection_rows: vec![Vec::new(); views.len()],
+            recorder,
             done: vec![vec![false; instances.len()]; manifest.num_frames() as usize],
             ready: vec![false; instances.len()],
             finished: vec![false; instances.len()],
@@ -420,6 +471,9 @@ impl<'a> Run<'a> {
                     self.detection_rows[v].push(row);
                 }
             }
+        }
+        if let Some(r) = &mut self.recorder {
+            r.drain()?;
         }
         while let Some(msg) = self.tracks.receive()? {
             if msg.is_end() {
@@ -685,6 +739,10 @@ impl<'a> Run<'a> {
                 .with_context(|| format!("writing {}", path.display()))?;
             per_view_detections.push(path);
         }
+        let recording = match self.recorder.take() {
+            Some(r) => Some(r.finish()?),
+            None => None,
+        };
         let wall = self.started.elapsed().as_secs_f64();
         let latency = self.latency.report(self.manifest.num_frames() as u64, wall);
         std::fs::write(
@@ -716,6 +774,8 @@ impl<'a> Run<'a> {
             per_view_detections,
             latency,
             leftover_files_removed: 0,
+            recording,
+            replayed: Vec::new(),
         })
     }
 }

@@ -8,6 +8,7 @@ mod box_particles;
 mod constant_velocity;
 mod feet_average;
 mod replay_detector;
+mod replay_recording;
 
 use clap::Subcommand;
 
@@ -30,6 +31,13 @@ pub enum StageCommand {
     #[command(after_help = "Example (in a pipeline file):
   command = \"{bin} stage constant-velocity {common} --samples 200\"")]
     ConstantVelocity(constant_velocity::Args),
+    /// Any role: publishes a stage's recorded outputs (`crowdtrack run --record`) in step with
+    /// the frames; `crowdtrack run --replay` puts it in place of every stage it can stand in for.
+    #[command(
+        after_help = "Example (what `crowdtrack run --replay runs/a/recording` writes for the detector):
+  command = \"{bin} stage replay-recording {common} --recording runs/a/recording --streams detections,confidence\""
+    )]
+    ReplayRecording(replay_recording::Args),
 }
 
 pub fn run(cmd: StageCommand) -> anyhow::Result<()> {
@@ -38,6 +46,7 @@ pub fn run(cmd: StageCommand) -> anyhow::Result<()> {
         StageCommand::BoxParticles(a) => box_particles::run(a),
         StageCommand::FeetAverage(a) => feet_average::run(a),
         StageCommand::ConstantVelocity(a) => constant_velocity::run(a),
+        StageCommand::ReplayRecording(a) => replay_recording::run(a),
     }
 }
 

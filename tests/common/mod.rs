@@ -28,7 +28,12 @@ pub fn crowdtrack(args: &[&str]) -> Output {
 
 /// `crowdtrack run PIPELINE --sequence SEQUENCE --out OUT --prefix PREFIX --json`.
 pub fn crowdtrack_run(pipeline: &Path, sequence: &Path, out: &Path, prefix: &str) -> Output {
-    crowdtrack(&[
+    crowdtrack_run_with(pipeline, sequence, out, prefix, &[])
+}
+
+/// [`crowdtrack_run`] with `extra` arguments after the others.
+pub fn crowdtrack_run_with(pipeline: &Path, sequence: &Path, out: &Path, prefix: &str, extra: &[&str]) -> Output {
+    let mut args = vec![
         "run",
         pipeline.to_str().unwrap(),
         "--sequence",
@@ -38,7 +43,9 @@ pub fn crowdtrack_run(pipeline: &Path, sequence: &Path, out: &Path, prefix: &str
         "--prefix",
         prefix,
         "--json",
-    ])
+    ];
+    args.extend_from_slice(extra);
+    crowdtrack(&args)
 }
 
 /// A prefix no other test or run uses.

@@ -27,3 +27,51 @@ pub fn monotonic_ns() -> u64 {
     unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
+
+/// Types whose every bit pattern is a valid value and whose size has no padding: the message
+/// headers and records (integers and floats only, explicit `_reserved` fields), so their bytes
+/// can be written to a recording and copied back ([`crate::recording`]).
+///
+/// # Safety
+/// Implement only for `#[repr(C)]` types made of integers and floats with no padding bytes.
+pub unsafe trait Plain: Copy + 'static {}
+
+macro_rules! plain {
+    ($($t:ty = $size:expr),* $(,)?) => {$(
+        // SAFETY: integers and floats only; the size assertion below rules out padding.
+        unsafe impl Plain for $t {}
+        const _: () = assert!(std::mem::size_of::<$t>() == $size, "padding in a message type");
+    )*};
+}
+plain!(
+    u8 = 1,
+    f32 = 4,
+    Stamps = 40,
+    StreamHeader = 64,
+    FrameHeader = 80,
+    ConfidenceMapHeader = 80,
+    ParticlesHeader = 72,
+    SamplesHeader = 72,
+    Detection = 24,
+    Particle = 36,
+    Appearance = 8 + 4 * crate::appearance::SIGNATURE_BINS,
+    GroundSample = 24,
+    Track = 40,
+    Feedback = 40,
+    TimingRecord = 56,
+);
+
+/// The bytes of `values`, as they lie in memory (little-endian on every target we build for).
+pub fn bytes_of<T: Plain>(values: &[T]) -> &[u8] {
+    // SAFETY: `Plain` types have no padding, so every byte is initialised.
+    unsafe { std::slice::from_raw_parts(values.as_ptr().cast::<u8>(), std::mem::size_of_val(values)) }
+}
+
+/// Overwrites `values` with `bytes` (which must be exactly as long).
+pub fn copy_from_bytes<T: Plain>(values: &mut [T], bytes: &[u8]) {
+    assert_eq!(std::mem::size_of_val(values), bytes.len(), "byte length of the records");
+    // SAFETY: the lengths agree and every bit pattern is a valid `Plain` value.
+    unsafe {
+        std::ptr::copy_nonoverlapping(bytes.as_ptr(), values.as_mut_ptr().cast::<u8>(), bytes.len());
+    }
+}
