@@ -63,6 +63,9 @@ Examples:
   # Record the detectors' outputs once, then rerun trackers and fuser on them without detecting
   crowdtrack run pipelines/multiview.toml --sequence twin/sequence.toml --out runs/a --record detections,confidence
   crowdtrack run pipelines/multiview.toml --sequence twin/sequence.toml --out runs/b --replay runs/a/recording
+  # Measure OpenCV's detector (a Python stage) beside ours on the same frames, both scored
+  crowdtrack run pipelines/multiview.toml --sequence twin/sequence.toml --out runs/s \\
+      --shadow 'detector={pipeline_dir}/../scripts/python-stage.sh opencv_detector {common} --upscale 2'
 
 Writes DIR/tracks.csv (frame,id,x,y in metres), DIR/views/<view>/detections.txt (MOTChallenge
 CSV of each view's detections), DIR/latency.json, DIR/trace.json (open it in
@@ -97,6 +100,11 @@ pub struct RunArgs {
     /// an earlier run) by a replayer that publishes them with their original frame numbers.
     #[arg(long, value_name = "DIR")]
     pub replay: Option<PathBuf>,
+    /// Run a second implementation of stage ROLE beside it on the same inputs: COMMAND is a
+    /// stage command line (placeholders as in pipeline files); its outputs go to DIR/shadow/,
+    /// never downstream, and the report sets both stages' latency and scores side by side.
+    #[arg(long, value_name = "ROLE=COMMAND")]
+    pub shadow: Option<String>,
     /// Print the run summary as JSON.
     #[arg(long)]
     pub json: bool,

@@ -50,19 +50,6 @@ fn start_paced_run(dir: &std::path::Path, prefix: &str, stderr: std::process::St
     child
 }
 
-fn assert_clean(prefix: &str) {
-    assert_eq!(
-        leftovers(prefix),
-        Vec::<std::path::PathBuf>::new(),
-        "shared memory left behind"
-    );
-    assert_eq!(
-        processes_of(prefix),
-        Vec::<String>::new(),
-        "stage processes left running"
-    );
-}
-
 #[test]
 fn multi_view_run_delivers_every_frame_through_every_stage() {
     let dir = tempfile::tempdir().unwrap();

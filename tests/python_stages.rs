@@ -211,6 +211,22 @@ fn plain_opencv(frames: &Path, out: &Path) -> BTreeMap<u32, Vec<[f64; 5]>> {
     found
 }
 
+/// Every frame of `expected` has the same boxes and scores in `got` (boxes are whole or half
+/// pixels either way; scores travel as f32).
+fn assert_same_boxes(view: &str, got: &BTreeMap<u32, Vec<[f64; 5]>>, expected: &BTreeMap<u32, Vec<[f64; 5]>>) {
+    assert_eq!(expected.len(), FRAMES as usize);
+    for (frame, e) in expected {
+        let g = got.get(frame).cloned().unwrap_or_default();
+        assert_eq!(g.len(), e.len(), "{view} frame {frame}: {g:?} vs {e:?}");
+        for (a, b) in g.iter().zip(e) {
+            assert!(
+                a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-5 * y.abs().max(1.0)),
+                "{view} frame {frame}: {a:?} vs {b:?}"
+            );
+        }
+    }
+}
+
 #[test]
 fn the_opencv_stage_detects_as_opencv_does_and_runs_the_whole_method() {
     let dir = tempfile::tempdir().unwrap();
@@ -234,12 +250,7 @@ fn the_opencv_stage_detects_as_opencv_does_and_runs_the_whole_method() {
         })
         .unwrap_or_default();
     assert!(o.status.success(), "{}\n{logs}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(leftovers(&prefix), Vec::<PathBuf>::new(), "shared memory left behind");
-    assert_eq!(
-        processes_of(&prefix),
-        Vec::<String>::new(),
-        "stage processes left running"
-    );
+    assert_clean(&prefix);
     let summary: Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(summary["latency"]["frames_dropped"], 0, "{summary}");
     assert!(summary["track_rows"].as_u64().unwrap() > 0, "{summary}");
@@ -255,23 +266,8 @@ fn the_opencv_stage_detects_as_opencv_does_and_runs_the_whole_method() {
     for view in VIEWS {
         let plain = plain_opencv(&twin.join(view).join("img"), &dir.path().join(format!("{view}.jsonl")));
         let staged = detections_file(&out.join("views").join(view).join("detections.txt"));
-        assert_eq!(plain.len(), FRAMES as usize);
-        for (frame, expected) in &plain {
-            let got = staged.get(frame).cloned().unwrap_or_default();
-            assert_eq!(
-                got.len(),
-                expected.len(),
-                "{view} frame {frame}: {got:?} vs {expected:?}"
-            );
-            for (g, e) in got.iter().zip(expected) {
-                // Boxes are whole or half pixels either way; scores travel as f32.
-                assert!(
-                    g.iter().zip(e).all(|(a, b)| (a - b).abs() <= 1e-5 * b.abs().max(1.0)),
-                    "{view} frame {frame}: {g:?} vs {e:?}"
-                );
-            }
-            boxes += expected.len();
-        }
+        assert_same_boxes(view, &staged, &plain);
+        boxes += plain.values().map(Vec::len).sum::<usize>();
     }
     assert!(
         boxes > 10 * FRAMES as usize,
@@ -309,12 +305,7 @@ fn a_python_stage_that_raises_is_reported_like_a_failed_rust_stage() {
         "the log's last lines name the error: {err}"
     );
     assert!(!err.contains("panicked"), "{err}");
-    assert_eq!(leftovers(&prefix), Vec::<PathBuf>::new(), "shared memory left behind");
-    assert_eq!(
-        processes_of(&prefix),
-        Vec::<String>::new(),
-        "stage processes left running"
-    );
+    assert_clean(&prefix);
 }
 
 #[test]
@@ -333,4 +324,62 @@ fn the_python_stage_help_shows_examples_and_bad_options_are_named() {
     let err = String::from_utf8_lossy(&bad.stderr);
     assert_eq!(bad.status.code(), Some(2), "{err}");
     assert!(err.contains("--upscale must be 1-8"), "{err}");
+}
+
+#[test]
+fn the_hog_detector_shadowed_by_the_opencv_stage_is_scored_beside_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let twin = png_twin(dir.path());
+    let sequence = twin.join("sequence.toml");
+    let pipeline = repo().join("pipelines/multiview.toml");
+    let alone = dir.path().join("alone");
+    let o = crowdtrack_run(&pipeline, &sequence, &alone, &unique_prefix("pyalone"));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = dir.path().join("shadowed");
+    let prefix = unique_prefix("pyshadow");
+    let o = crowdtrack_run_with(
+        &pipeline,
+        &sequence,
+        &out,
+        &prefix,
+        &[
+            "--shadow",
+            "detector={pipeline_dir}/../scripts/python-stage.sh opencv_detector {common} --upscale 2",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_clean(&prefix);
+    let summary: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let report = &summary["shadow"];
+    assert_eq!(report["role"], "detector", "{summary}");
+    assert_eq!(report["shadow"]["stage"], "shadow-detector", "{report}");
+    for side in ["main", "shadow"] {
+        for score in ["precision", "recall"] {
+            let v = report[side][score].as_f64().unwrap_or(f64::NAN);
+            assert!(v > 0.2 && v <= 1.0, "{side} {score}: {report}");
+        }
+        assert!(report[side]["work_p50_us"].as_f64().unwrap() > 0.0, "{report}");
+        assert_eq!(report[side]["dropped"], 0, "{report}");
+    }
+    assert_ne!(
+        report["main"]["recall"], report["shadow"]["recall"],
+        "two detectors, two scores: {report}"
+    );
+    // Both stages' instances are in the latency table.
+    let latency = read_latency(&out);
+    for view in VIEWS {
+        latency_entry(&latency, "stages", "stage", &format!("detector-{view}"));
+        latency_entry(&latency, "stages", "stage", &format!("shadow-detector-{view}"));
+    }
+    // The shadow had the pipeline's frames (its boxes are OpenCV's on them) and fed nothing:
+    // the pipeline's own detections and tracks are those of the run without it.
+    let read = |p: PathBuf| std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    assert_eq!(read(out.join("tracks.csv")), read(alone.join("tracks.csv")));
+    for view in VIEWS {
+        let detections = |run: &Path| read(run.join("views").join(view).join("detections.txt"));
+        assert_eq!(detections(&out), detections(&alone), "{view}");
+        let plain = plain_opencv(&twin.join(view).join("img"), &dir.path().join(format!("{view}.jsonl")));
+        let shadowed = detections_file(&out.join("shadow/views").join(view).join("detections.txt"));
+        assert_same_boxes(view, &shadowed, &plain);
+    }
 }

@@ -16,12 +16,7 @@ fn multiview() -> PathBuf {
 
 fn run_with(twin: &Path, out: &Path, prefix: &str, extra: &[&str]) -> std::process::Output {
     let o = crowdtrack_run_with(&multiview(), &twin.join("sequence.toml"), out, prefix, extra);
-    assert_eq!(leftovers(prefix), Vec::<PathBuf>::new(), "shared memory left behind");
-    assert_eq!(
-        processes_of(prefix),
-        Vec::<String>::new(),
-        "stage processes left running"
-    );
+    assert_clean(prefix);
     o
 }
 

@@ -45,6 +45,9 @@ def stage_parser(description: str, epilog: str = "") -> argparse.ArgumentParser:
     g.add_argument("--view", type=int, help="the view index of a per-view stage ({view_index})")
     g.add_argument("--manifest", help="the sequence manifest ({manifest})")
     g.add_argument("--views", type=lambda s: s.split(","), default=[], help="the views, comma-separated ({views})")
+    g.add_argument(
+        "--shadow", action="store_true", help="publish outputs on the run's shadow services (crowdtrack run --shadow)"
+    )
     return ap
 
 
@@ -83,7 +86,7 @@ class StageRuntime:
 
     def outbox(self, stream: StreamKind, view=None, initial_len: int = 64) -> Outbox:
         """Opens an output sized for ``initial_len`` records per message (it grows if needed)."""
-        return Outbox(self.node, self.prefix, stream, view, initial_len)
+        return Outbox(self.node, self.prefix, stream, view, initial_len, shadow=self.args.shadow)
 
     def _record(self, kind: TimingKind, frame=0, t0=0, t1=0, stream=0, view=0xFFFFFFFF, value=0, dropped=0):
         rec = (self._run, self.args.stage_index, int(kind), int(stream), frame, view, t0, t1, value, dropped)

@@ -40,9 +40,10 @@ def run_id(prefix: str) -> int:
     return h
 
 
-def service_name(prefix: str, stream: StreamKind, view) -> str:
-    """``crowdtrack/<prefix>/<stream>[/<view>]``."""
-    base = f"crowdtrack/{prefix}/{stream.service}"
+def service_name(prefix: str, stream: StreamKind, view, shadow: bool = False) -> str:
+    """``crowdtrack/<prefix>/<stream>[/<view>]``; with ``shadow``, ``crowdtrack/<prefix>/shadow/...``
+    (a shadow stage's outputs, which only the launcher reads)."""
+    base = f"crowdtrack/{prefix}/{'shadow/' if shadow else ''}{stream.service}"
     return base if view is None else f"{base}/{view}"
 
 
@@ -176,8 +177,10 @@ class Outbox:
     """Publishes one stream of the run. Lossless: a full receiver queue makes ``send`` wait
     (iceoryx2's RetryUntilDelivered); the launcher's stall timeout ends a run that waits too long."""
 
-    def __init__(self, node, prefix: str, stream: StreamKind, view=None, initial_len: int = 64, growable=True):
-        self.name = service_name(prefix, stream, view)
+    def __init__(
+        self, node, prefix: str, stream: StreamKind, view=None, initial_len: int = 64, growable=True, shadow=False
+    ):
+        self.name = service_name(prefix, stream, view, shadow)
         self.kind = stream
         self._record, self._header = STREAMS[stream]
         self._pubsub, self._events = _open_services(node, self.name, stream)

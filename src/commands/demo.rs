@@ -164,6 +164,7 @@ pub fn run_pipeline(
         hold_cpu_awake: false,
         record: Vec::new(),
         replay: None,
+        shadow: None,
     })
 }
 

@@ -40,6 +40,11 @@ fn run_pipeline(args: &crate::cli::RunArgs) -> anyhow::Result<()> {
             None => Vec::new(),
         },
         replay: args.replay.clone(),
+        shadow: args
+            .shadow
+            .as_deref()
+            .map(crate::launcher::shadow::ShadowRequest::parse)
+            .transpose()?,
     })?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);

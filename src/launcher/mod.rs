@@ -5,5 +5,6 @@ pub mod latency;
 mod pipeline;
 pub mod recording;
 mod run;
+pub mod shadow;
 
 pub use run::{RunOptions, RunSummary, run};

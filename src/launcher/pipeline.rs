@@ -21,7 +21,7 @@
 //! `{stage_index}`, `{view}` (name), `{view_index}`, `{views}` (comma list), `{manifest}`,
 //! `{out}`, `{pipeline_dir}`, and `{common}` = `--prefix {prefix} --stage-index {stage_index}
 //! --stage-name {stage} --views {views} --manifest {manifest}` plus `--view {view_index}` for
-//! per-view stages.
+//! per-view stages, and `--shadow` for a shadow stage (`crowdtrack run --shadow`).
 
 use std::path::{Path, PathBuf};
 
@@ -106,6 +106,8 @@ pub struct StageSpec {
     /// The streams the stage publishes, if declared: a recording holding all of them can
     /// replace the stage (`crowdtrack run --replay`).
     pub outputs: Vec<StreamKind>,
+    /// A shadow stage (`crowdtrack run --shadow`): it publishes on the shadow services.
+    pub shadow: bool,
 }
 
 /// A checked pipeline file.
@@ -231,6 +233,7 @@ impl Pipeline {
                         .iter()
                         .filter_map(|o| StreamKind::ALL.into_iter().find(|k| k.name() == o))
                         .collect(),
+                    shadow: false,
                 })
                 .collect(),
         })
@@ -250,6 +253,8 @@ pub struct Placeholders<'a> {
     pub manifest: &'a str,
     pub out: &'a str,
     pub pipeline_dir: &'a str,
+    /// Adds `--shadow` to `{common}`.
+    pub shadow: bool,
 }
 
 /// Expands the placeholders of `command` and splits it into words (shell quoting rules).
@@ -269,6 +274,9 @@ pub fn expand_command(command: &str, p: &Placeholders) -> Result<Vec<String>, St
     );
     if let Some((_, index)) = p.view {
         common.push_str(&format!(" --view {index}"));
+    }
+    if p.shadow {
+        common.push_str(" --shadow");
     }
     let mut s = command.replace("{common}", &common);
     for (key, value) in [
@@ -336,6 +344,7 @@ command = "{bin} stage replay-detector {common} --detections '{pipeline_dir}/d e
                 manifest: "/p/seq/sequence.toml",
                 out: "/o",
                 pipeline_dir: "/p",
+                shadow: false,
             },
         )
         .unwrap();
@@ -422,6 +431,7 @@ command = "{bin} stage replay-detector {common} --detections '{pipeline_dir}/d e
             manifest: "m",
             out: "o",
             pipeline_dir: "d",
+            shadow: false,
         };
         assert!(expand_command(&p.stages[0].command, &ph).is_ok());
         assert!(expand_command("x {view}", &ph).unwrap_err().contains("not per_view"));

@@ -12,8 +12,8 @@ use crowdtrack_shared::messages::{FrameHeader, PixelFormat, Stamps, TimingKind, 
 use crowdtrack_shared::sequence::{SequenceManifest, decode_frame_into, frame_dimensions};
 use crowdtrack_shared::transport::{
     AppearanceStream, ConfidenceStream, DetectionsStream, FeedbackStream, FramesStream, Header, Inbox, Outbox,
-    ParticlesStream, RunPrefix, SamplesStream, ServiceSettings, StreamKind, StreamServices, TimingStream, TracksStream,
-    TransportPlan, open_node, remove_run_files,
+    ParticlesStream, Received, RunPrefix, SamplesStream, ServiceSettings, Side, StreamKind, StreamServices,
+    TimingStream, TracksStream, TransportPlan, open_node, remove_run_files,
 };
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
@@ -23,6 +23,7 @@ use super::children::{StageProcess, describe_exit, stop_all};
 use super::latency::{InstanceInfo, LatencyCollector, LatencyReport, table};
 use super::pipeline::{Pipeline, Placeholders, expand_command};
 use super::recording::{Recorder, RecordingIndex, replace_replayed};
+use super::shadow::{Outputs, ShadowReport, ShadowRequest, add_shadow, compare, table as shadow_table};
 
 /// What `crowdtrack run` was asked to do.
 pub struct RunOptions {
@@ -39,6 +40,8 @@ pub struct RunOptions {
     pub record: Vec<StreamKind>,
     /// A recording whose streams stand in for the stages that produce them (`--replay`).
     pub replay: Option<PathBuf>,
+    /// A second implementation of one stage, run beside it on the same inputs (`--shadow`).
+    pub shadow: Option<ShadowRequest>,
 }
 
 /// What the run did, printed at the end and written as `DIR/run.json`.
@@ -58,6 +61,8 @@ pub struct RunSummary {
     pub recording: Option<PathBuf>,
     /// Stages replaced by a recording's replayer, with `--replay`.
     pub replayed: Vec<String>,
+    /// The stage and its shadow side by side, with `--shadow`.
+    pub shadow: Option<ShadowReport>,
 }
 
 struct Instance {
@@ -117,6 +122,9 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
         }
         None => Vec::new(),
     };
+    if let Some(req) = &opts.shadow {
+        add_shadow(&mut pipeline, req)?;
+    }
     let prefix = match &opts.prefix {
         Some(p) => RunPrefix::new(p)?,
         None => RunPrefix::unique(),
@@ -157,6 +165,32 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
         let detections = (0..views.len())
             .map(|v| Inbox::<DetectionsStream>::open(&node, &prefix, Some(v as u16)))
             .collect::<Result<Vec<_>, _>>()?;
+        let shadow = match (pipeline.stages.iter().find(|s| s.shadow), &opts.shadow) {
+            (Some(spec), Some(req)) => Some(ShadowTaps {
+                role: pipeline
+                    .stages
+                    .iter()
+                    .find(|s| s.name == req.role)
+                    .cloned()
+                    .context("the shadowed stage")?,
+                spec: spec.clone(),
+                detections: if spec.outputs.contains(&StreamKind::Detections) {
+                    (0..views.len())
+                        .map(|v| Inbox::<DetectionsStream>::open_side(&node, &prefix, Some(v as u16), Side::Shadow))
+                        .collect::<Result<Vec<_>, _>>()?
+                } else {
+                    Vec::new()
+                },
+                tracks: if spec.outputs.contains(&StreamKind::Tracks) {
+                    Some(Inbox::<TracksStream>::open_side(&node, &prefix, None, Side::Shadow)?)
+                } else {
+                    None
+                },
+                detection_rows: vec![Vec::new(); views.len()],
+                track_rows: Vec::new(),
+            }),
+            _ => None,
+        };
         let recorder = if opts.record.is_empty() {
             None
         } else {
@@ -185,6 +219,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
             &tracks,
             &detections,
             recorder,
+            shadow,
         )?;
         let outcome = r.play(opts.fps);
         let summary = r.shutdown(outcome);
@@ -216,6 +251,7 @@ struct Run<'a> {
     detections: &'a [Inbox<DetectionsStream>],
     detection_rows: Vec<Vec<TrackRow>>,
     recorder: Option<Recorder>,
+    shadow: Option<ShadowTaps>,
     processes: Vec<StageProcess>,
     latency: LatencyCollector,
     track_rows: Vec<TrackRow>,
@@ -302,6 +338,31 @@ fn create_services(
         None,
         &ServiceSettings::of(StreamKind::Timing, &plan),
     )?);
+    // A shadow stage's outputs, on their own services that only the launcher reads.
+    for spec in pipeline.stages.iter().filter(|s| s.shadow) {
+        for &kind in &spec.outputs {
+            let each: Vec<Option<u16>> = if kind.per_view() {
+                (0..sizes.len() as u16).map(Some).collect()
+            } else {
+                vec![None]
+            };
+            for view in each {
+                let bytes = view.map_or(0, |v| sizes[v as usize].0 as usize * sizes[v as usize].1 as usize * 3);
+                let settings = ServiceSettings::of(kind, &plan_for(bytes));
+                let create = match kind {
+                    StreamKind::Detections => StreamServices::create_side::<DetectionsStream>,
+                    StreamKind::Confidence => StreamServices::create_side::<ConfidenceStream>,
+                    StreamKind::Particles => StreamServices::create_side::<ParticlesStream>,
+                    StreamKind::Feedback => StreamServices::create_side::<FeedbackStream>,
+                    StreamKind::Appearance => StreamServices::create_side::<AppearanceStream>,
+                    StreamKind::Samples => StreamServices::create_side::<SamplesStream>,
+                    StreamKind::Tracks => StreamServices::create_side::<TracksStream>,
+                    StreamKind::Frames | StreamKind::Timing => continue,
+                };
+                services.push(create(node, prefix, view, Side::Shadow, &settings)?);
+            }
+        }
+    }
     Ok(services)
 }
 
@@ -321,6 +382,7 @@ impl<'a> Run<'a> {
         tracks: &'a Inbox<TracksStream>,
         detections: &'a [Inbox<DetectionsStream>],
         recorder: Option<Recorder>,
+        shadow: Option<ShadowTaps>,
     ) -> anyhow::Result<Run<'a>> {
         let stall_timeout = Duration::from_secs_f64(pipeline.stall_timeout_s);
         let frames = sizes
@@ -363,6 +425,7 @@ impl<'a> Run<'a> {
             detections,
             detection_rows: vec![Vec::new(); views.len()],
             recorder,
+            shadow,
             done: vec![vec![false; instances.len()]; manifest.num_frames() as usize],
             ready: vec![false; instances.len()],
             finished: vec![false; instances.len()],
@@ -409,6 +472,7 @@ impl<'a> Run<'a> {
                         manifest: &manifest.to_string_lossy(),
                         out: &self.opts.out.to_string_lossy(),
                         pipeline_dir: &pipeline_dir.to_string_lossy(),
+                        shadow: spec.shadow,
                     },
                 )
                 .map_err(|e| anyhow!("{}: stage `{}`: command: {e}", pipeline.path.display(), spec.name))?;
@@ -459,16 +523,17 @@ impl<'a> Run<'a> {
             }
         }
         for (v, inbox) in self.detections.iter().enumerate() {
-            while let Some(msg) = inbox.receive()? {
-                if msg.is_end() {
-                    continue;
-                }
-                let frame = msg.header().frame;
-                for d in msg.records() {
-                    let bbox = crowdtrack_shared::geometry::BBox::new(d.x as f64, d.y as f64, d.w as f64, d.h as f64);
-                    let mut row = TrackRow::with_box(frame, d.id as i64, bbox);
-                    row.confidence = d.score as f64;
-                    self.detection_rows[v].push(row);
+            collect_detections(inbox, &mut self.detection_rows[v])?;
+        }
+        if let Some(sh) = &mut self.shadow {
+            for (v, inbox) in sh.detections.iter().enumerate() {
+                collect_detections(inbox, &mut sh.detection_rows[v])?;
+            }
+            if let Some(inbox) = &sh.tracks {
+                while let Some(msg) = inbox.receive()? {
+                    if !msg.is_end() {
+                        push_tracks(&msg, &mut sh.track_rows);
+                    }
                 }
             }
         }
@@ -481,10 +546,7 @@ impl<'a> Run<'a> {
             }
             let h = msg.header().stream();
             self.latency.end_to_end(h.stamps.source_ns, msg.received_ns);
-            for t in msg.records() {
-                self.track_rows
-                    .push(TrackRow::with_ground(h.frame, t.id as i64, GroundPoint::new(t.x, t.y)));
-            }
+            push_tracks(&msg, &mut self.track_rows);
         }
         Ok(())
     }
@@ -726,23 +788,22 @@ impl<'a> Run<'a> {
         let file = std::fs::File::create(&tracks).with_context(|| format!("creating {}", tracks.display()))?;
         write_ground_csv(std::io::BufWriter::new(file), &self.track_rows)
             .with_context(|| format!("writing {}", tracks.display()))?;
-        let mut per_view_detections = Vec::new();
-        for (v, rows) in self.detection_rows.iter().enumerate() {
-            if rows.is_empty() {
-                continue;
-            }
-            let dir = self.opts.out.join("views").join(&self.views[v]);
-            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-            let path = dir.join("detections.txt");
-            let file = std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
-            write_mot_csv(std::io::BufWriter::new(file), rows)
-                .with_context(|| format!("writing {}", path.display()))?;
-            per_view_detections.push(path);
-        }
+        let per_view_detections = write_detections(&self.opts.out, self.views, &self.detection_rows)?;
         let recording = match self.recorder.take() {
             Some(r) => Some(r.finish()?),
             None => None,
         };
+        if let Some(sh) = &self.shadow {
+            let dir = self.opts.out.join("shadow");
+            write_detections(&dir, self.views, &sh.detection_rows)?;
+            if sh.tracks.is_some() {
+                std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+                let path = dir.join("tracks.csv");
+                let file = std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+                write_ground_csv(std::io::BufWriter::new(file), &sh.track_rows)
+                    .with_context(|| format!("writing {}", path.display()))?;
+            }
+        }
         let wall = self.started.elapsed().as_secs_f64();
         let latency = self.latency.report(self.manifest.num_frames() as u64, wall);
         std::fs::write(
@@ -753,6 +814,23 @@ impl<'a> Run<'a> {
             self.opts.out.join("trace.json"),
             serde_json::to_string(&self.latency.trace())?,
         )?;
+        let shadow = self.shadow.as_ref().map(|sh| {
+            compare(
+                &sh.role,
+                &sh.spec,
+                &latency,
+                self.manifest,
+                self.views,
+                Outputs {
+                    detections: &self.detection_rows,
+                    tracks: &self.track_rows,
+                },
+                Outputs {
+                    detections: &sh.detection_rows,
+                    tracks: &sh.track_rows,
+                },
+            )
+        });
         if !self.opts.json {
             eprintln!("{}", table(&latency));
             let o = &latency.overhead;
@@ -764,6 +842,9 @@ impl<'a> Run<'a> {
                 o.transit_ms_per_frame,
                 100.0 * o.transit_share_of_work
             );
+            if let Some(r) = &shadow {
+                eprintln!("{}", shadow_table(r));
+            }
         }
         Ok(RunSummary {
             prefix: self.prefix.to_string(),
@@ -776,6 +857,7 @@ impl<'a> Run<'a> {
             leftover_files_removed: 0,
             recording,
             replayed: Vec::new(),
+            shadow,
         })
     }
 }
@@ -784,3 +866,54 @@ impl<'a> Run<'a> {
 #[derive(Debug, thiserror::Error)]
 #[error("interrupted")]
 struct Interrupted;
+
+/// A shadow stage's outputs as the launcher collects them, and the stage it shadows.
+struct ShadowTaps {
+    role: super::pipeline::StageSpec,
+    spec: super::pipeline::StageSpec,
+    detections: Vec<Inbox<DetectionsStream>>,
+    tracks: Option<Inbox<TracksStream>>,
+    detection_rows: Vec<Vec<TrackRow>>,
+    track_rows: Vec<TrackRow>,
+}
+
+/// Appends every detection that arrived on `inbox` to `rows` (boxes and scores).
+fn collect_detections(inbox: &Inbox<DetectionsStream>, rows: &mut Vec<TrackRow>) -> anyhow::Result<()> {
+    while let Some(msg) = inbox.receive()? {
+        if msg.is_end() {
+            continue;
+        }
+        let frame = msg.header().frame;
+        for d in msg.records() {
+            let bbox = crowdtrack_shared::geometry::BBox::new(d.x as f64, d.y as f64, d.w as f64, d.h as f64);
+            let mut row = TrackRow::with_box(frame, d.id as i64, bbox);
+            row.confidence = d.score as f64;
+            rows.push(row);
+        }
+    }
+    Ok(())
+}
+
+fn push_tracks(msg: &Received<TracksStream>, rows: &mut Vec<TrackRow>) {
+    let frame = msg.header().frame;
+    for t in msg.records() {
+        rows.push(TrackRow::with_ground(frame, t.id as i64, GroundPoint::new(t.x, t.y)));
+    }
+}
+
+/// Writes `DIR/views/<view>/detections.txt` for every view with detections; the files.
+fn write_detections(out: &Path, views: &[String], rows: &[Vec<TrackRow>]) -> anyhow::Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    for (v, rows) in rows.iter().enumerate() {
+        if rows.is_empty() {
+            continue;
+        }
+        let dir = out.join("views").join(&views[v]);
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        let path = dir.join("detections.txt");
+        let file = std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+        write_mot_csv(std::io::BufWriter::new(file), rows).with_context(|| format!("writing {}", path.display()))?;
+        written.push(path);
+    }
+    Ok(written)
+}

@@ -93,6 +93,20 @@ pub fn processes_of(prefix: &str) -> Vec<String> {
     found
 }
 
+/// Nothing of the run `prefix` is left: no shared-memory files, no stage processes.
+pub fn assert_clean(prefix: &str) {
+    assert_eq!(
+        leftovers(prefix),
+        Vec::<std::path::PathBuf>::new(),
+        "shared memory left behind"
+    );
+    assert_eq!(
+        processes_of(prefix),
+        Vec::<String>::new(),
+        "stage processes left running"
+    );
+}
+
 /// The person boxes (MOT rows) and ground truth of a generated sequence.
 pub struct Generated {
     pub manifest: PathBuf,

@@ -16,7 +16,7 @@ mod streams;
 
 pub use cleanup::{ICEORYX_ROOT, remove_run_files, run_files};
 pub use fusion_inputs::{FusionFrame, FusionInputs};
-pub use names::{RunPrefix, RunPrefixError, iceoryx_config, service_name};
+pub use names::{RunPrefix, RunPrefixError, Side, iceoryx_config, service_name, side_service_name};
 pub use ports::{Inbox, Outbox, Received, StreamServices, TransportError, open_node};
 pub use runtime::{Flow, StageArgs, StageError, StageRuntime, StopReason, Wake};
 pub use settings::{ServiceSettings, TransportPlan};

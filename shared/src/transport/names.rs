@@ -66,9 +66,27 @@ impl std::fmt::Display for RunPrefix {
 
 /// `crowdtrack/<prefix>/<stream>[/<view>]`.
 pub fn service_name(prefix: &RunPrefix, stream: StreamKind, view: Option<u16>) -> String {
+    side_service_name(prefix, stream, view, Side::Main)
+}
+
+/// Which copy of a stream a service carries: the pipeline's own, or a shadow stage's outputs
+/// (`crowdtrack run --shadow`), which nothing downstream reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Side {
+    #[default]
+    Main,
+    Shadow,
+}
+
+/// `crowdtrack/<prefix>/<stream>[/<view>]`, or `crowdtrack/<prefix>/shadow/<stream>[/<view>]`.
+pub fn side_service_name(prefix: &RunPrefix, stream: StreamKind, view: Option<u16>, side: Side) -> String {
+    let side = match side {
+        Side::Main => "",
+        Side::Shadow => "shadow/",
+    };
     match view {
-        Some(v) => format!("crowdtrack/{}/{}/{}", prefix, stream.name(), v),
-        None => format!("crowdtrack/{}/{}", prefix, stream.name()),
+        Some(v) => format!("crowdtrack/{}/{}{}/{}", prefix, side, stream.name(), v),
+        None => format!("crowdtrack/{}/{}{}", prefix, side, stream.name()),
     }
 }
 
@@ -100,6 +118,10 @@ mod tests {
         assert_eq!(
             service_name(&a, StreamKind::Tracks, None),
             format!("crowdtrack/{a}/tracks")
+        );
+        assert_eq!(
+            side_service_name(&a, StreamKind::Detections, Some(1), Side::Shadow),
+            format!("crowdtrack/{a}/shadow/detections/1")
         );
     }
 }

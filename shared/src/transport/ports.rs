@@ -17,7 +17,7 @@ use iceoryx2::sample::Sample;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 use thiserror::Error;
 
-use super::names::{RunPrefix, iceoryx_config, service_name};
+use super::names::{RunPrefix, Side, iceoryx_config, side_service_name};
 use super::settings::ServiceSettings;
 use super::streams::{Header, Stream, StreamKind};
 use crate::messages::{FLAG_END_OF_STREAM, Stamps, monotonic_ns};
@@ -116,7 +116,18 @@ impl StreamServices {
         view: Option<u16>,
         settings: &ServiceSettings,
     ) -> Result<StreamServices, TransportError> {
-        let name = service_name(prefix, S::KIND, view);
+        Self::create_side::<S>(node, prefix, view, Side::Main, settings)
+    }
+
+    /// Creates the services of stream `S` (view `view`) on `side` with `settings`.
+    pub fn create_side<S: Stream>(
+        node: &Node<ipc::Service>,
+        prefix: &RunPrefix,
+        view: Option<u16>,
+        side: Side,
+        settings: &ServiceSettings,
+    ) -> Result<StreamServices, TransportError> {
+        let name = side_service_name(prefix, S::KIND, view, side);
         let (pubsub, events) = services::<S>(node, &name, Some(settings))?;
         Ok(StreamServices {
             _pubsub: Box::new(pubsub),
@@ -155,7 +166,28 @@ impl<S: Stream> Outbox<S> {
         growable: bool,
         send_timeout: Duration,
     ) -> Result<Outbox<S>, TransportError> {
-        let name = service_name(prefix, S::KIND, view);
+        Self::open_side(
+            node,
+            prefix,
+            view,
+            Side::Main,
+            initial_slice_len,
+            growable,
+            send_timeout,
+        )
+    }
+
+    /// [`Self::open`] on `side` (a shadow stage publishes on the shadow services).
+    pub fn open_side(
+        node: &Node<ipc::Service>,
+        prefix: &RunPrefix,
+        view: Option<u16>,
+        side: Side,
+        initial_slice_len: usize,
+        growable: bool,
+        send_timeout: Duration,
+    ) -> Result<Outbox<S>, TransportError> {
+        let name = side_service_name(prefix, S::KIND, view, side);
         let (service, events) = services::<S>(node, &name, None)?;
         let undeliverable = Arc::new(AtomicU64::new(0));
         let counter = undeliverable.clone();
@@ -358,7 +390,17 @@ pub struct Inbox<S: Stream> {
 impl<S: Stream> Inbox<S> {
     /// Opens a subscriber of stream `S` (of `view`, if per view) in an existing service.
     pub fn open(node: &Node<ipc::Service>, prefix: &RunPrefix, view: Option<u16>) -> Result<Inbox<S>, TransportError> {
-        let name = service_name(prefix, S::KIND, view);
+        Self::open_side(node, prefix, view, Side::Main)
+    }
+
+    /// [`Self::open`] on `side` (the launcher reads a shadow stage's outputs there).
+    pub fn open_side(
+        node: &Node<ipc::Service>,
+        prefix: &RunPrefix,
+        view: Option<u16>,
+        side: Side,
+    ) -> Result<Inbox<S>, TransportError> {
+        let name = side_service_name(prefix, S::KIND, view, side);
         let (service, events) = services::<S>(node, &name, None)?;
         let subscriber = service
             .subscriber_builder()

@@ -12,7 +12,7 @@ use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
 use thiserror::Error;
 
-use super::names::{RunPrefix, RunPrefixError};
+use super::names::{RunPrefix, RunPrefixError, Side};
 use super::ports::{Inbox, Outbox, Received, TransportError, open_node};
 use super::streams::{Header, Stream, StreamKind, TimingStream};
 use crate::messages::{Stamps, TimingKind, TimingRecord, monotonic_ns};
@@ -43,6 +43,11 @@ pub struct StageArgs {
     /// The pipeline's views, by name, in index order (`{views}`).
     #[arg(long, value_delimiter = ',')]
     pub views: Vec<String>,
+    /// Publish every output on the run's shadow services (`crowdtrack run --shadow` adds it to
+    /// a shadow stage's `{common}`): the stage gets the pipeline's inputs, nothing reads its
+    /// outputs but the launcher.
+    #[arg(long)]
+    pub shadow: bool,
 }
 
 /// Why a stage stopped with an error.
@@ -146,12 +151,15 @@ impl StageRuntime {
         Ok(Inbox::open(&self.node, &self.prefix, view)?)
     }
 
-    /// Opens an output sized for `initial_len` records per message (it grows if needed).
+    /// Opens an output sized for `initial_len` records per message (it grows if needed); on the
+    /// shadow services when the stage runs as a shadow.
     pub fn outbox<S: Stream>(&self, view: Option<u16>, initial_len: usize) -> Result<Outbox<S>, StageError> {
-        Ok(Outbox::open(
+        let side = if self.args.shadow { Side::Shadow } else { Side::Main };
+        Ok(Outbox::open_side(
             &self.node,
             &self.prefix,
             view,
+            side,
             initial_len,
             true,
             SEND_TIMEOUT,
