@@ -4,7 +4,8 @@
 #
 # The pixels come from Debian's opencv-doc package, whose vtest.avi is S2.L1 View_001; the
 # calibration and annotations are read from ../shared/data/pets2009 (never copied).
-# The last line of output is the manifest's path, so callers can do
+# The video itself is kept as $CROWDTRACK_CACHE/vtest.avi (a manifest view may name it with
+# `video = ...`). The last line of output is the manifest's path, so callers can do
 #   manifest=$(scripts/get-pets2009-s2l1.sh | tail -n 1)
 #
 # Environment: CROWDTRACK_CACHE (default ${XDG_CACHE_HOME:-$HOME/.cache}/crowdtrack),
@@ -53,7 +54,8 @@ TOML
 
 count_frames() { find "$out/View_001/img" -name '*.jpg' 2>/dev/null | wc -l; }
 
-if [ -f "$out/.complete" ] && [ "$(count_frames)" -eq "$frames" ]; then
+# The video stays in the cache too: manifests may name it directly (`video = ...`).
+if [ -f "$out/.complete" ] && [ "$(count_frames)" -eq "$frames" ] && [ -f "$cache/vtest.avi" ]; then
   write_manifest   # paths may have moved (another checkout); the frames are reused
   log "cached frames in $out/View_001/img"
   echo "$manifest"

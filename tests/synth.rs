@@ -31,7 +31,7 @@ fn the_s2l2_twin_has_frames_and_ground_truth_that_agree() {
         assert!(g.distance(&same.ground.unwrap()) < 0.5, "{r:?}");
     }
     for (k, v) in m.views.iter().enumerate() {
-        assert_eq!(frame_dimensions(&v.frames.join("000008.jpg")).unwrap(), (768, 576));
+        assert_eq!(frame_dimensions(&v.frame_path(8).unwrap()).unwrap(), (768, 576));
         let cam = TsaiCamera::from_xml_file(&v.calibration).unwrap();
         let boxes = read_mot_csv(v.annotations.as_ref().unwrap()).unwrap();
         assert_eq!(boxes.len() as u64, report["views"][k]["boxes"].as_u64().unwrap());

@@ -77,7 +77,10 @@ fn main() -> anyhow::Result<()> {
             let mut frames = Vec::new();
             let mut size = (0, 0);
             for &n in numbers.iter().step_by(step).take(count) {
-                let (px, s) = upscaled(&v.frame_path(n))?;
+                let path = v
+                    .frame_path(n)
+                    .ok_or_else(|| anyhow::anyhow!("this example reads frame folders, not videos"))?;
+                let (px, s) = upscaled(&path)?;
                 frames.push(px);
                 size = s;
             }

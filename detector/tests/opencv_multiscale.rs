@@ -38,7 +38,7 @@ fn detections_match_opencv_detect_multi_scale() {
     for case in fixture["cases"].as_array().unwrap() {
         let frame = case["frame"].as_u64().unwrap() as u32;
         let upscale = case["upscale"].as_u64().unwrap() as usize;
-        decode_frame_into(&view.frame_path(frame), 768, 576, &mut rgb).unwrap();
+        decode_frame_into(&view.frame_path(frame).unwrap(), 768, 576, &mut rgb).unwrap();
         // OpenCV's frames are BGR; the detector is told RGB. Same pixels either way.
         let native = ImageView {
             width: 768,
@@ -115,7 +115,7 @@ fn the_confidence_map_is_high_at_detected_feet_and_low_elsewhere() {
     let manifest = SequenceManifest::load(pets2009_s2l1_manifest()).unwrap();
     let hog = Hog::new(HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap());
     let mut rgb = vec![0u8; 768 * 576 * 3];
-    decode_frame_into(&manifest.views[0].frame_path(201), 768, 576, &mut rgb).unwrap();
+    decode_frame_into(&manifest.views[0].frame_path(201).unwrap(), 768, 576, &mut rgb).unwrap();
     let img = ImageView {
         width: 768,
         height: 576,

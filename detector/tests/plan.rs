@@ -173,7 +173,7 @@ fn kept_windows_score_exactly_as_in_the_full_pyramid_on_a_real_frame() {
     let manifest = SequenceManifest::load(pets2009_s2l1_manifest()).unwrap();
     let cam = TsaiCamera::from_xml_file(shared_data("pets2009/calibration/View_001.xml")).unwrap();
     let mut rgb = vec![0u8; 768 * 576 * 3];
-    decode_frame_into(&manifest.views[0].frame_path(201), 768, 576, &mut rgb).unwrap();
+    decode_frame_into(&manifest.views[0].frame_path(201).unwrap(), 768, 576, &mut rgb).unwrap();
     let img = ImageView {
         width: 768,
         height: 576,

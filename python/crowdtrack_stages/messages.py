@@ -12,6 +12,8 @@ from enum import IntEnum
 
 #: Set in ``StreamHeader.flags`` on a stream's last message (no records, no more frames).
 FLAG_END_OF_STREAM = 1
+#: ``FrameHeader.pixel_format`` of a frame the launcher could not decode: no bytes, 0x0.
+NO_PIXELS = 0
 #: ``StreamHeader.view`` of a stream that is not tied to a view.
 NO_VIEW = 0xFFFF
 #: Values in an appearance signature (torso and legs colour histograms of 4^3 bins each).

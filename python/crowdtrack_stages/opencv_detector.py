@@ -18,7 +18,7 @@ import os
 import numpy as np
 
 from . import runtime
-from .messages import PixelFormat, Stamps, StreamKind, monotonic_ns
+from .messages import NO_PIXELS, PixelFormat, Stamps, StreamKind, monotonic_ns
 
 EXAMPLES = """examples:
   # in a pipeline file (pipelines/multiview-opencv-detector.toml):
@@ -66,6 +66,8 @@ def parse_args(argv=None):
 
 def frame_problem(width: int, height: int, pixel_format: int, stride: int, length: int):
     """Why a frame cannot be used, or None (the Rust detector's rules)."""
+    if pixel_format == NO_PIXELS:
+        return "no pixels (the launcher could not decode this frame)"
     if pixel_format != PixelFormat.RGB8:
         return f"pixel format {pixel_format} is not packed RGB8"
     if width == 0 or height == 0:

@@ -30,17 +30,20 @@ fn s2l1_frames_decode_and_the_annotations_fit_them() {
     let m = manifest();
     let view = m.view("View_001").unwrap();
     assert_eq!(m.num_frames(), 795);
-    assert_eq!(frame_dimensions(&view.frame_path(1)).unwrap(), (W as u32, H as u32));
+    assert_eq!(
+        frame_dimensions(&view.frame_path(1).unwrap()).unwrap(),
+        (W as u32, H as u32)
+    );
 
     // Decode every frame into the same buffer; keep a grey copy of each for the test below.
     let mut rgb = vec![0u8; W * H * 3];
     let mut frames = vec![vec![0u8; W * H]; m.num_frames() as usize];
     for (n, grey_frame) in m.frame_numbers().zip(frames.iter_mut()) {
-        let info = decode_frame_into(&view.frame_path(n), W as u32, H as u32, &mut rgb).unwrap();
+        let info = decode_frame_into(&view.frame_path(n).unwrap(), W as u32, H as u32, &mut rgb).unwrap();
         assert_eq!(info.bytes, W * H * 3);
         grey(&rgb, grey_frame);
     }
-    assert!(decode_frame_into(&view.frame_path(796), W as u32, H as u32, &mut rgb).is_err());
+    assert!(decode_frame_into(&view.frame_path(796).unwrap(), W as u32, H as u32, &mut rgb).is_err());
 
     // Background: the per-pixel median over every 15th frame (people keep moving).
     let samples: Vec<&Vec<u8>> = frames.iter().step_by(15).collect();

@@ -60,6 +60,12 @@ fn run_pipeline(args: &crate::cli::RunArgs) -> anyhow::Result<()> {
             summary.tracks.display(),
             l.frames_dropped
         );
+        if !summary.unusable_frames.is_empty() {
+            println!(
+                "{} frame(s) could not be decoded and were published without pixels (listed above and in run.json)",
+                summary.unusable_frames.len()
+            );
+        }
     }
     Ok(())
 }

@@ -8,8 +8,10 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, anyhow, bail};
 use crowdtrack_shared::annotations::{TrackRow, write_ground_csv, write_mot_csv};
 use crowdtrack_shared::geometry::GroundPoint;
-use crowdtrack_shared::messages::{FrameHeader, PixelFormat, Stamps, TimingKind, monotonic_ns};
-use crowdtrack_shared::sequence::{SequenceManifest, decode_frame_into, frame_dimensions};
+use crowdtrack_shared::messages::{FrameHeader, NO_PIXELS, PixelFormat, Stamps, TimingKind, monotonic_ns};
+use crowdtrack_shared::sequence::{
+    FrameSource, SequenceManifest, VideoDecoder, VideoFrame, decode_frame_into, frame_dimensions, probe_video,
+};
 use crowdtrack_shared::transport::{
     AppearanceStream, ConfidenceStream, DetectionsStream, FeedbackStream, FramesStream, Header, Inbox, Outbox,
     ParticlesStream, Received, RunPrefix, SamplesStream, ServiceSettings, Side, StreamKind, StreamServices,
@@ -63,6 +65,17 @@ pub struct RunSummary {
     pub replayed: Vec<String>,
     /// The stage and its shadow side by side, with `--shadow`.
     pub shadow: Option<ShadowReport>,
+    /// Frames the launcher could not decode (a damaged or missing video frame): published
+    /// without pixels, so each stage answers them empty and counts them dropped.
+    pub unusable_frames: Vec<UnusableFrame>,
+}
+
+/// A frame of one view published without pixels, and why.
+#[derive(Clone, Debug, Serialize)]
+pub struct UnusableFrame {
+    pub view: String,
+    pub frame: u32,
+    pub reason: String,
 }
 
 struct Instance {
@@ -152,9 +165,14 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
     }
     let sizes = views
         .iter()
-        .map(|v| {
-            let path = manifest.view(v).unwrap().frame_path(manifest.first_frame);
-            frame_dimensions(&path).with_context(|| format!("first frame of view {v}"))
+        .map(|v| match manifest.view(v).unwrap().source() {
+            FrameSource::Folder { .. } => {
+                let path = manifest.view(v).unwrap().frame_path(manifest.first_frame).unwrap();
+                frame_dimensions(&path).with_context(|| format!("first frame of view {v}"))
+            }
+            FrameSource::Video(path) => probe_video(path)
+                .map(|(w, h, _)| (w, h))
+                .with_context(|| format!("video of view {v}")),
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let result = (|| {
@@ -245,6 +263,10 @@ struct Run<'a> {
     stall_timeout: Duration,
     node: &'a Node<ipc::Service>,
     frames: Vec<Outbox<FramesStream>>,
+    /// Per view, its video decoder when the view is a video file.
+    videos: Vec<Option<VideoDecoder>>,
+    /// Frames the launcher could not decode and published without pixels: (view, frame, why).
+    unusable: Vec<UnusableFrame>,
     timing: &'a Inbox<TimingStream>,
     tracks: &'a Inbox<TracksStream>,
     /// Per-view detections, written as MOTChallenge files when a detector produced any.
@@ -399,6 +421,15 @@ impl<'a> Run<'a> {
                 )
             })
             .collect::<Result<Vec<_>, _>>()?;
+        let videos = views
+            .iter()
+            .map(|v| match manifest.view(v).unwrap().source() {
+                FrameSource::Video(path) => VideoDecoder::open(path)
+                    .map(Some)
+                    .with_context(|| format!("video of view {v}")),
+                FrameSource::Folder { .. } => Ok(None),
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
         let info = instances
             .iter()
             .map(|i| InstanceInfo {
@@ -417,6 +448,8 @@ impl<'a> Run<'a> {
             stall_timeout,
             node,
             frames,
+            videos,
+            unusable: Vec::new(),
             timing,
             tracks,
             processes: Vec::new(),
@@ -740,26 +773,64 @@ impl<'a> Run<'a> {
         let start = monotonic_ns();
         for (v, name) in self.views.iter().enumerate() {
             let (w, h) = self.sizes[v];
-            let path = self.manifest.view(name).unwrap().frame_path(frame);
             let decode_start = monotonic_ns();
-            let outcome = self.frames[v].send_filled(
-                frame,
-                w as usize * h as usize * 3,
-                Stamps {
-                    source_ns: start,
-                    work_start_ns: decode_start,
-                    ..Stamps::default()
-                },
-                |hdr: &mut FrameHeader, bytes| {
-                    decode_frame_into(&path, w, h, bytes).map(|_| {
-                        hdr.width = w;
-                        hdr.height = h;
-                        hdr.pixel_format = PixelFormat::Rgb8 as u32;
-                        hdr.stride = w * 3;
-                    })
-                },
-            )?;
-            outcome.with_context(|| format!("view {name}, frame {frame}"))?;
+            let stamps = Stamps {
+                source_ns: start,
+                work_start_ns: decode_start,
+                ..Stamps::default()
+            };
+            let set = |hdr: &mut FrameHeader| {
+                hdr.width = w;
+                hdr.height = h;
+                hdr.pixel_format = PixelFormat::Rgb8 as u32;
+                hdr.stride = w * 3;
+            };
+            let unusable = match &mut self.videos[v] {
+                None => {
+                    let path = self.manifest.view(name).unwrap().frame_path(frame).unwrap();
+                    self.frames[v]
+                        .send_filled(frame, w as usize * h as usize * 3, stamps, |hdr, bytes| {
+                            decode_frame_into(&path, w, h, bytes).map(|_| set(hdr))
+                        })?
+                        .with_context(|| format!("view {name}, frame {frame}"))?;
+                    None
+                }
+                Some(video) => {
+                    // Sequence frame f is the video's frame f - 1.
+                    let index = frame as u64 - 1;
+                    let mut status = Ok(VideoFrame::Decoded);
+                    let outcome =
+                        self.frames[v].send_filled(frame, w as usize * h as usize * 3, stamps, |hdr, bytes| {
+                            status = video.frame_into(index, bytes);
+                            match &status {
+                                Ok(VideoFrame::Decoded) => {
+                                    set(hdr);
+                                    Ok(())
+                                }
+                                _ => Err(()),
+                            }
+                        })?;
+                    match (outcome, status) {
+                        (Ok(()), _) => None,
+                        (Err(()), Ok(VideoFrame::Damaged(why))) => Some(format!("damaged ({why})")),
+                        (Err(()), Ok(VideoFrame::Missing(why))) => Some(format!("missing: {why}")),
+                        (Err(()), Err(e)) => return Err(anyhow!(e).context(format!("view {name}, frame {frame}"))),
+                        (Err(()), Ok(VideoFrame::Decoded)) => unreachable!("a decoded frame is sent"),
+                    }
+                }
+            };
+            if let Some(why) = unusable {
+                // No pixels for this frame: every stage answers it empty and counts it dropped.
+                eprintln!("view {name}, frame {frame}: {why}; published without pixels");
+                self.frames[v].send(frame, 0, stamps, |hdr, _| {
+                    hdr.pixel_format = NO_PIXELS;
+                })?;
+                self.unusable.push(UnusableFrame {
+                    view: name.clone(),
+                    frame,
+                    reason: why,
+                });
+            }
         }
         self.latency.published(frame, start, monotonic_ns());
         Ok(())
@@ -858,6 +929,7 @@ impl<'a> Run<'a> {
             recording,
             replayed: Vec::new(),
             shadow,
+            unusable_frames: std::mem::take(&mut self.unusable),
         })
     }
 }

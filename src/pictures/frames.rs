@@ -48,7 +48,12 @@ pub fn draw_view_frames(overlay: &FrameOverlay, out_dir: &Path) -> anyhow::Resul
     let written = frames
         .par_iter()
         .map(|&frame| {
-            let src = overlay.view.frame_path(frame);
+            let src = overlay.view.frame_path(frame).with_context(|| {
+                format!(
+                    "view {} is a video file: pictures are drawn on frame folders only",
+                    overlay.view.name
+                )
+            })?;
             let mut img = image::open(&src)
                 .with_context(|| format!("reading {}", src.display()))?
                 .to_rgb8();

@@ -11,7 +11,7 @@
 //! default, so the views share the machine instead of oversubscribing it.
 
 use anyhow::Context;
-use crowdtrack_shared::messages::{Detection as DetectionRecord, PixelFormat, Stamps, monotonic_ns};
+use crowdtrack_shared::messages::{Detection as DetectionRecord, NO_PIXELS, PixelFormat, Stamps, monotonic_ns};
 use crowdtrack_shared::transport::{
     ConfidenceStream, DetectionsStream, Flow, FramesStream, StageArgs, StageError, StageRuntime,
 };
@@ -58,6 +58,9 @@ pub struct StageCli {
 
 /// Why a frame could not be used.
 fn check_frame(width: u32, height: u32, format: u32, stride: u32, len: usize) -> Result<usize, String> {
+    if format == NO_PIXELS {
+        return Err("no pixels (the launcher could not decode this frame)".into());
+    }
     let Some(format) = PixelFormat::from_u32(format) else {
         return Err(format!("unknown pixel format {format}"));
     };
@@ -320,5 +323,6 @@ mod tests {
                 .contains("padded rows")
         );
         assert!(check_frame(0, 576, 1, 0, 0).unwrap_err().contains("empty"));
+        assert!(check_frame(0, 0, 0, 0, 0).unwrap_err().contains("could not decode"));
     }
 }

@@ -15,8 +15,8 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use crowdtrack_shared::geometry::{BBox, ImagePoint, TsaiCamera};
-use crowdtrack_shared::messages::PixelFormat;
 use crowdtrack_shared::messages::{Appearance, Particle as ParticleRecord, Stamps, Track, monotonic_ns};
+use crowdtrack_shared::messages::{NO_PIXELS, PixelFormat};
 use crowdtrack_shared::sequence::SequenceManifest;
 use crowdtrack_shared::transport::{
     AppearanceStream, ConfidenceStream, DetectionsStream, FeedbackStream, Flow, FramesStream, Inbox, ParticlesStream,
@@ -259,7 +259,13 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
                 let ok = PixelFormat::from_u32(fh.pixel_format) == Some(PixelFormat::Rgb8)
                     && fh.stride == 3 * fh.width
                     && f.records().len() == (fh.stride * fh.height) as usize;
-                if !ok {
+                if !ok && fh.pixel_format == NO_PIXELS {
+                    bad_frames += 1;
+                    eprintln!(
+                        "frame {}: no pixels (the launcher could not decode it): tracked without pixels",
+                        h.frame
+                    );
+                } else if !ok {
                     bad_frames += 1;
                     eprintln!(
                         "frame {}: not packed RGB8 ({}x{}, stride {}, {} bytes): tracked without pixels",

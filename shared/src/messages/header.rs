@@ -67,6 +67,11 @@ impl StreamHeader {
     }
 }
 
+/// `FrameHeader::pixel_format` of a frame the launcher could not decode (a damaged or missing
+/// video frame): no bytes, width and height 0. Stages answer it with empty outputs and count it
+/// as a dropped input.
+pub const NO_PIXELS: u32 = 0;
+
 /// How a frame's bytes are laid out.
 #[repr(u32)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

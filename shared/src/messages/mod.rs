@@ -13,8 +13,8 @@ mod records;
 mod timing;
 
 pub use header::{
-    ConfidenceMapHeader, FLAG_END_OF_STREAM, FrameHeader, ParticlesHeader, PixelFormat, SamplesHeader, Stamps,
-    StreamHeader,
+    ConfidenceMapHeader, FLAG_END_OF_STREAM, FrameHeader, NO_PIXELS, ParticlesHeader, PixelFormat, SamplesHeader,
+    Stamps, StreamHeader,
 };
 pub use records::{Appearance, ConfidenceCell, Detection, Feedback, GroundSample, Particle, Track};
 pub use timing::{TimingKind, TimingRecord};

@@ -16,6 +16,11 @@
 //! pattern = "{frame:06}.jpg"          # file of frame N; {frame} or {frame:0W}
 //! calibration = "View_001.xml"        # PETS 2009 Tsai XML
 //! annotations = "View_001/gt.txt"     # optional: PETS XML or MOTChallenge CSV, image boxes
+//!
+//! [[views]]
+//! name = "View_002"
+//! video = "View_002.avi"              # instead of frames + pattern: a video file (MP4, AVI, ...)
+//! calibration = "View_002.xml"        # decoded by ffmpeg; its first frame is frame 1
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -79,15 +84,29 @@ pub struct SequenceManifest {
 #[serde(deny_unknown_fields)]
 pub struct ViewSpec {
     pub name: String,
-    /// Folder holding the view's frames.
-    pub frames: PathBuf,
-    /// File name of each frame, with `{frame}` or `{frame:0W}` for its number.
-    pub pattern: FramePattern,
+    /// Folder holding the view's frames (with `pattern`), or ...
+    #[serde(default)]
+    pub frames: Option<PathBuf>,
+    /// ... the file name of each frame, with `{frame}` or `{frame:0W}` for its number.
+    #[serde(default)]
+    pub pattern: Option<FramePattern>,
+    /// ... a video file instead: decoded by ffmpeg, its first frame is frame 1.
+    #[serde(default)]
+    pub video: Option<PathBuf>,
     /// PETS 2009 Tsai calibration XML.
     pub calibration: PathBuf,
     /// Image-plane annotations: PETS XML or MOTChallenge CSV.
     #[serde(default)]
     pub annotations: Option<PathBuf>,
+}
+
+/// Where a view's pixels come from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FrameSource<'a> {
+    /// One image file per frame.
+    Folder { dir: &'a Path, pattern: &'a FramePattern },
+    /// A video file; its frame `k` (from 0, in presentation order) is frame `k + 1`.
+    Video(&'a Path),
 }
 
 fn default_radius() -> f64 {
@@ -119,7 +138,8 @@ impl SequenceManifest {
         let base = path.parent().unwrap_or(Path::new("."));
         manifest.ground_truth = manifest.ground_truth.map(|p| base.join(p));
         for v in &mut manifest.views {
-            v.frames = base.join(&v.frames);
+            v.frames = v.frames.as_ref().map(|p| base.join(p));
+            v.video = v.video.as_ref().map(|p| base.join(p));
             v.calibration = base.join(&v.calibration);
             v.annotations = v.annotations.as_ref().map(|p| base.join(p));
         }
@@ -169,6 +189,21 @@ impl SequenceManifest {
                     format!("`{}` is empty or not unique", v.name),
                 ));
             }
+            match (&v.frames, &v.pattern, &v.video) {
+                (Some(_), Some(_), None) | (None, None, Some(_)) => {}
+                (_, _, Some(_)) => {
+                    return Err(invalid(
+                        &format!("views[{i}].video"),
+                        "a view has either `video` or `frames` and `pattern`, not both".into(),
+                    ));
+                }
+                _ => {
+                    return Err(invalid(
+                        &format!("views[{i}]"),
+                        format!("view `{}` needs `frames` and `pattern`, or `video`", v.name),
+                    ));
+                }
+            }
         }
         Ok(())
     }
@@ -190,9 +225,21 @@ impl SequenceManifest {
 }
 
 impl ViewSpec {
-    /// Path of the file holding frame `frame`.
-    pub fn frame_path(&self, frame: u32) -> PathBuf {
-        self.frames.join(self.pattern.file_name(frame))
+    /// Where the view's pixels come from (a checked manifest has one or the other).
+    pub fn source(&self) -> FrameSource<'_> {
+        match (&self.frames, &self.pattern, &self.video) {
+            (Some(dir), Some(pattern), _) => FrameSource::Folder { dir, pattern },
+            (_, _, Some(video)) => FrameSource::Video(video),
+            _ => unreachable!("manifests are validated when read"),
+        }
+    }
+
+    /// Path of the file holding frame `frame`; `None` for a video view.
+    pub fn frame_path(&self, frame: u32) -> Option<PathBuf> {
+        match self.source() {
+            FrameSource::Folder { dir, pattern } => Some(dir.join(pattern.file_name(frame))),
+            FrameSource::Video(_) => None,
+        }
     }
 }
 
@@ -288,8 +335,16 @@ annotations = "View_001/gt.txt"
         assert_eq!(m.num_frames(), 10);
         assert_eq!(m.ground_truth.as_deref(), Some(Path::new("/seq/ground_truth.csv")));
         let v = m.view("View_001").unwrap();
-        assert_eq!(v.frame_path(7), Path::new("/seq/View_001/img/000007.jpg"));
+        assert_eq!(v.frame_path(7).unwrap(), Path::new("/seq/View_001/img/000007.jpg"));
         assert_eq!(v.calibration, Path::new("/data/View_001.xml"));
+        let video = parse(&MANIFEST.replace(
+            "frames = \"View_001/img\"\npattern = \"{frame:06}.jpg\"",
+            "video = \"cam1.avi\"",
+        ))
+        .unwrap();
+        let v = video.view("View_001").unwrap();
+        assert_eq!(v.source(), FrameSource::Video(Path::new("/seq/cam1.avi")));
+        assert_eq!(v.frame_path(7), None);
         assert_eq!(FramePattern::parse("f_{frame}.png").unwrap().file_name(12), "f_12.png");
     }
 
