@@ -373,3 +373,36 @@ fn a_rendered_person_is_found_with_the_plan_where_the_full_pyramid_finds_them() 
     }
     assert!(found >= 5, "the full pyramid found the person in {found} of 6 frames");
 }
+
+#[test]
+fn absurd_counts_and_sizes_are_refused_before_rendering() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s");
+    for (flag, value, named) in [
+        ("--width", "100000", "--width 100000: must be 16 to 8192"),
+        ("--cameras", "1000000", "--cameras 1000000: must be 1 to 64"),
+        ("--occluders", "100000000", "--occluders 100000000: must be 0 to 1000"),
+        ("--crowd", "1000000000", "--crowd 1000000000: must be 1 to 1000"),
+    ] {
+        let mut args = vec![
+            "synth",
+            "--frames",
+            "2",
+            "--seed",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+            flag,
+            value,
+        ];
+        if flag != "--crowd" {
+            args.extend(["--crowd", "3"]);
+        }
+        if flag != "--cameras" {
+            args.extend(["--cameras", "2"]);
+        }
+        let o = crowdtrack(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(named), "{flag}: {err}");
+    }
+}

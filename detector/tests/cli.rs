@@ -378,3 +378,24 @@ fn train_wants_one_annotation_file_per_frame_folder() {
         "{err}"
     );
 }
+
+#[test]
+fn an_absurd_upscale_is_refused_before_anything_is_allocated() {
+    let dir = tempfile::tempdir().unwrap();
+    let frames = copy_frames(dir.path(), "f", [1]);
+    let out = dir.path().join("d.jsonl");
+    let o = detector(&[
+        "detect",
+        "--frames",
+        frames.to_str().unwrap(),
+        "--upscale",
+        "1000",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("--upscale 1000: must be 1 to 8"),
+        "{err}"
+    );
+}

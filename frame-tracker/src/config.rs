@@ -146,11 +146,162 @@ impl Default for TrackerConfig {
 }
 
 impl TrackerConfig {
-    /// Reads a TOML file of overrides; errors name the file and line.
+    /// Reads a TOML file of overrides; errors name the file and line, or the field whose value
+    /// cannot be used.
     pub fn from_toml(text: &str, name: &str) -> Result<TrackerConfig, String> {
-        toml::from_str(text).map_err(|e| {
+        let config: TrackerConfig = toml::from_str(text).map_err(|e| {
             let line = e.span().map(|s| text[..s.start].lines().count().max(1)).unwrap_or(0);
             format!("{name}:{line}: {}", e.message())
-        })
+        })?;
+        config.validate().map_err(|e| format!("{name}: {e}"))?;
+        Ok(config)
+    }
+
+    /// Checks every value against the range it can be used in: `field = value: rule`.
+    pub fn validate(&self) -> Result<(), String> {
+        fn check(ok: bool, field: &str, value: impl std::fmt::Display, rule: &str) -> Result<(), String> {
+            if ok {
+                Ok(())
+            } else {
+                Err(format!("{field} = {value}: {rule}"))
+            }
+        }
+        let share = |v: f32| v.is_finite() && (0.0..=1.0).contains(&v);
+        let positive = |v: f32| v.is_finite() && v > 0.0 && v <= 100.0;
+        let non_negative = |v: f32| v.is_finite() && (0.0..=1e6).contains(&v);
+        check(
+            (1..=10_000).contains(&self.particles),
+            "particles",
+            self.particles,
+            "must be 1 to 10000",
+        )?;
+        for (field, v) in [
+            ("sigma_position", self.sigma_position),
+            ("sigma_velocity", self.sigma_velocity),
+        ] {
+            check(
+                v.is_finite() && (0.0..=10.0).contains(&v),
+                field,
+                v,
+                "must be in [0, 10] box heights",
+            )?;
+        }
+        check(
+            self.sigma_decay.is_finite() && self.sigma_decay > 0.0 && self.sigma_decay <= 1.0,
+            "sigma_decay",
+            self.sigma_decay,
+            "must be in (0, 1]",
+        )?;
+        check(
+            share(self.sigma_floor),
+            "sigma_floor",
+            self.sigma_floor,
+            "must be in [0, 1]",
+        )?;
+        for (field, v) in [
+            ("beta", self.beta),
+            ("gamma", self.gamma),
+            ("eta", self.eta),
+            ("alpha", self.alpha),
+        ] {
+            check(non_negative(v), field, v, "must be in [0, 1e6]")?;
+        }
+        check(
+            self.beta + self.gamma + self.eta > 0.0,
+            "beta + gamma + eta",
+            self.beta + self.gamma + self.eta,
+            "must be above 0 (published weights are shares of it)",
+        )?;
+        for (field, v) in [
+            ("sigma_detection", self.sigma_detection),
+            ("sigma_size", self.sigma_size),
+            ("sigma_gate", self.sigma_gate),
+            ("sigma_cone", self.sigma_cone),
+            ("sigma_particle", self.sigma_particle),
+            ("sigma_feedback", self.sigma_feedback),
+        ] {
+            check(positive(v), field, v, "must be in (0, 100]")?;
+        }
+        for (field, v) in [
+            ("tau", self.tau),
+            ("tau_v", self.tau_v),
+            ("cone_slope", self.cone_slope),
+        ] {
+            check(non_negative(v), field, v, "must be in [0, 1e6]")?;
+        }
+        check(
+            !self.min_detection_score.is_nan(),
+            "min_detection_score",
+            self.min_detection_score,
+            "must be a number",
+        )?;
+        for (field, v) in [
+            ("init_iou", self.init_iou),
+            ("duplicate_iou", self.duplicate_iou),
+            ("signature_cover", self.signature_cover),
+        ] {
+            check(share(v), field, v, "must be in [0, 1]")?;
+        }
+        for (field, v, lo) in [
+            ("init_frames", self.init_frames, 1),
+            ("duplicate_frames", self.duplicate_frames, 1),
+            ("max_missed", self.max_missed, 0),
+            ("max_missed_fed_back", self.max_missed_fed_back, 0),
+            ("report_missed", self.report_missed, 0),
+        ] {
+            check(
+                (lo..=100_000).contains(&v),
+                field,
+                v,
+                "must be at most 100000 frames (and a positive count)",
+            )?;
+        }
+        check(
+            (1..=10_000).contains(&self.boosting_pool),
+            "boosting_pool",
+            self.boosting_pool,
+            "must be 1 to 10000",
+        )?;
+        check(
+            (1..=self.boosting_pool).contains(&self.boosting_selectors),
+            "boosting_selectors",
+            self.boosting_selectors,
+            "must be 1 to boosting_pool",
+        )?;
+        check(
+            self.classifier_negatives <= 100,
+            "classifier_negatives",
+            self.classifier_negatives,
+            "must be at most 100",
+        )?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_defaults_are_valid_and_unusable_values_are_named() {
+        TrackerConfig::default().validate().unwrap();
+        for (toml, named) in [
+            ("particles = 0", "particles = 0: must be 1 to 10000"),
+            ("particles = 100000000", "particles = 100000000"),
+            ("boosting_pool = 0", "boosting_pool = 0"),
+            (
+                "boosting_selectors = 200",
+                "boosting_selectors = 200: must be 1 to boosting_pool",
+            ),
+            ("sigma_gate = 0.0", "sigma_gate = 0"),
+            ("sigma_decay = 1.5", "sigma_decay = 1.5"),
+            ("init_iou = nan", "init_iou = NaN"),
+            ("beta = 0.0\ngamma = 0.0\neta = 0.0", "beta + gamma + eta = 0"),
+            ("init_frames = 0", "init_frames = 0"),
+        ] {
+            let e = TrackerConfig::from_toml(toml, "t.toml").unwrap_err();
+            assert!(e.starts_with("t.toml: ") && e.contains(named), "{toml}: {e}");
+        }
+        assert!(TrackerConfig::from_toml("particles = 50", "t.toml").is_ok());
     }
 }

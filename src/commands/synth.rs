@@ -163,8 +163,22 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
 /// Renders the sequence `args` describe; shows a progress bar if `progress`.
 pub fn render(args: &SynthArgs, progress: bool) -> anyhow::Result<Report> {
     let started = Instant::now();
-    if !(args.fps.is_finite() && args.fps > 0.0) {
-        bail!("--fps must be a positive number, got {}", args.fps);
+    if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1000.0) {
+        bail!("--fps must be a frame rate in (0, 1000], got {}", args.fps);
+    }
+    // Every count and size has a bound, checked before anything is allocated.
+    let bounds: [(&str, u64, u64, u64); 6] = [
+        ("--width", args.width as u64, 16, 8192),
+        ("--height", args.height as u64, 16, 8192),
+        ("--frames", args.frames.unwrap_or(1) as u64, 1, 100_000),
+        ("--crowd", args.crowd.unwrap_or(1) as u64, 1, 1000),
+        ("--cameras", args.cameras.unwrap_or(1) as u64, 1, 64),
+        ("--occluders", args.occluders as u64, 0, 1000),
+    ];
+    for (name, value, lo, hi) in bounds {
+        if !(lo..=hi).contains(&value) {
+            bail!("{name} {value}: must be {lo} to {hi}");
+        }
     }
     let mut cameras = Vec::new();
     for p in &args.calibrations {

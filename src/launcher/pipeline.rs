@@ -82,6 +82,13 @@ struct StageToml {
     outputs: Vec<String>,
 }
 
+/// The most frames a pipeline may have in flight.
+pub const MAX_IN_FLIGHT: usize = 64;
+/// The longest ready or stall timeout, seconds (an hour).
+pub const MAX_TIMEOUT_S: f64 = 3600.0;
+/// The most `[[stage]]` entries of a pipeline.
+pub const MAX_STAGES: usize = 64;
+
 fn default_in_flight() -> usize {
     2
 }
@@ -147,19 +154,31 @@ impl Pipeline {
             field,
             message,
         };
-        if raw.max_in_flight == 0 {
-            return Err(invalid("max_in_flight".into(), "must be at least 1".into()));
+        if !(1..=MAX_IN_FLIGHT).contains(&raw.max_in_flight) {
+            return Err(invalid(
+                "max_in_flight".into(),
+                format!(
+                    "{} is not 1 to {MAX_IN_FLIGHT} (each frame in flight holds a frame per view per consumer in shared memory)",
+                    raw.max_in_flight
+                ),
+            ));
         }
         for (field, v) in [
             ("ready_timeout_s", raw.ready_timeout_s),
             ("stall_timeout_s", raw.stall_timeout_s),
         ] {
-            if !(v.is_finite() && v > 0.0) {
+            if !(v.is_finite() && v > 0.0 && v <= MAX_TIMEOUT_S) {
                 return Err(invalid(
                     field.into(),
-                    format!("{v} is not a positive number of seconds"),
+                    format!("{v} is not a number of seconds in (0, {MAX_TIMEOUT_S}]"),
                 ));
             }
+        }
+        if raw.stage.len() > MAX_STAGES {
+            return Err(invalid(
+                "stage".into(),
+                format!("{} stages: at most {MAX_STAGES}", raw.stage.len()),
+            ));
         }
         if raw.stage.is_empty() {
             return Err(invalid(
@@ -371,6 +390,34 @@ command = "{bin} stage replay-detector {common} --detections '{pipeline_dir}/d e
         .unwrap_err()
         .to_string();
         assert!(e.contains("stage[0].nice") && e.contains("25"), "{e}");
+    }
+
+    #[test]
+    fn counts_and_times_have_bounds() {
+        for (from, to, named) in [
+            (
+                "max_in_flight = 3",
+                "max_in_flight = 10000000",
+                "max_in_flight: 10000000 is not 1 to 64",
+            ),
+            (
+                "max_in_flight = 3",
+                "max_in_flight = 0",
+                "max_in_flight: 0 is not 1 to 64",
+            ),
+        ] {
+            let e = Pipeline::parse(&GOOD.replace(from, to), Path::new("p.toml"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(named), "{e}");
+        }
+        let e = Pipeline::parse(&format!("stall_timeout_s = 1e9\n{GOOD}"), Path::new("p.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("stall_timeout_s: 1000000000 is not a number of seconds in (0, 3600]"),
+            "{e}"
+        );
     }
 
     #[test]

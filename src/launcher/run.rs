@@ -175,6 +175,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
                 .with_context(|| format!("video of view {v}")),
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
+    check_shared_memory(&pipeline, &sizes, instances.len(), Path::new("/dev/shm"))?;
     let result = (|| {
         let node = open_node(&prefix, "launcher")?;
         let services = create_services(&node, &prefix, &pipeline, &sizes, instances.len())?;
@@ -988,4 +989,64 @@ fn write_detections(out: &Path, views: &[String], rows: &[Vec<TrackRow>]) -> any
         written.push(path);
     }
     Ok(written)
+}
+
+/// Bytes of shared memory the frame services of a run take: iceoryx2 sizes each publisher's
+/// data segment for every subscriber's queue and borrowed samples plus its own loans (measured:
+/// 56 frames of 1.3 MB per view for 8 stages and 2 frames in flight).
+pub fn frame_memory(sizes: &[(u32, u32)], stages: usize, max_in_flight: usize) -> u64 {
+    let samples = (stages as u64 + 1) * (max_in_flight as u64 + 2 + 2) + 2;
+    sizes.iter().map(|&(w, h)| w as u64 * h as u64 * 3 * samples).sum()
+}
+
+/// Fails before anything is allocated when the frames of the run cannot fit in `shm`.
+fn check_shared_memory(pipeline: &Pipeline, sizes: &[(u32, u32)], stages: usize, shm: &Path) -> anyhow::Result<()> {
+    let need = frame_memory(sizes, stages, pipeline.max_in_flight);
+    let Ok(path) = std::ffi::CString::new(shm.as_os_str().as_encoded_bytes()) else {
+        return Ok(());
+    };
+    // SAFETY: statvfs writes into the struct we own; the path is a valid C string.
+    let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
+    if unsafe { libc::statvfs(path.as_ptr(), &mut st) } != 0 {
+        return Ok(()); // no /dev/shm to ask: iceoryx2 reports what it cannot map
+    }
+    let free = st.f_bavail as u64 * st.f_frsize as u64;
+    if need > free {
+        bail!(
+            "{}: the run's frames need about {} MB of shared memory ({} view(s), {} stage process(es), max_in_flight {}), and {} has {} MB free: lower max_in_flight, or run fewer stages or views",
+            pipeline.path.display(),
+            need >> 20,
+            sizes.len(),
+            stages,
+            pipeline.max_in_flight,
+            shm.display(),
+            free >> 20
+        );
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frame_memory_is_estimated_and_checked_before_allocating() {
+        // The measured case: 3 views of 768x576, 8 stages, 2 frames in flight: 74 MB a view.
+        assert_eq!(frame_memory(&[(768, 576)], 8, 2), 56 * 768 * 576 * 3);
+        let pipeline = Pipeline::parse(
+            "max_in_flight = 64\n[[stage]]\nname = \"a\"\ncommand = \"x\"\n",
+            Path::new("p.toml"),
+        )
+        .unwrap();
+        check_shared_memory(&pipeline, &[(768, 576); 3], 8, Path::new("/dev/shm")).unwrap();
+        // 16 views of 16384 x 16384: 400 TB, more than any /dev/shm holds.
+        let e = check_shared_memory(&pipeline, &[(16384, 16384); 16], 40, Path::new("/dev/shm"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("p.toml: the run's frames need about") && e.contains("lower max_in_flight"),
+            "{e}"
+        );
+    }
 }

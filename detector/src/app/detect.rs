@@ -55,7 +55,11 @@ pub fn person_box([x, y, w, h, score]: [f64; 5]) -> [f64; 5] {
 }
 
 pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
-    anyhow::ensure!(args.upscale >= 1, "--upscale must be at least 1");
+    anyhow::ensure!(
+        (1..=8).contains(&args.upscale),
+        "--upscale {}: must be 1 to 8",
+        args.upscale
+    );
     let hog = args.detector.hog()?;
     let params = args.detector.params();
     let mut files: Vec<_> = frames::list(&args.frames)?

@@ -83,7 +83,11 @@ fn check_frame(width: u32, height: u32, format: u32, stride: u32, len: usize) ->
 }
 
 pub fn run(cli: StageCli) -> anyhow::Result<()> {
-    anyhow::ensure!(cli.upscale >= 1, "--upscale must be at least 1");
+    anyhow::ensure!(
+        (1..=8).contains(&cli.upscale),
+        "--upscale {}: must be 1 to 8",
+        cli.upscale
+    );
     let hog = cli.detector.hog()?;
     let params = cli.detector.params();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());

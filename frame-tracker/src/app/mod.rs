@@ -50,6 +50,7 @@ impl ConfigArgs {
         if let Some(s) = self.seed {
             c.seed = s;
         }
+        c.validate().map_err(|e| anyhow::anyhow!("tracker settings: {e}"))?;
         Ok(c)
     }
 }

@@ -32,6 +32,11 @@ use thiserror::Error;
 /// match is allowed while the distance is under 2 r, which makes 0.5 m the usual 1 m gate.
 pub const DEFAULT_PEDESTRIAN_RADIUS_M: f64 = 0.5;
 
+/// The most frames a sequence may have.
+pub const MAX_FRAMES: u32 = 10_000_000;
+/// The most views a sequence may have (stream views are 16-bit; reports list every one).
+pub const MAX_VIEWS: usize = 256;
+
 /// Why a manifest could not be used; names the file and, for syntax and type errors, the
 /// line and field.
 #[derive(Debug, Error)]
@@ -153,8 +158,8 @@ impl SequenceManifest {
             field: field.into(),
             message,
         };
-        if !(self.fps.is_finite() && self.fps > 0.0) {
-            return Err(invalid("fps", format!("{} is not a positive frame rate", self.fps)));
+        if !(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0) {
+            return Err(invalid("fps", format!("{} is not a frame rate in (0, 1000]", self.fps)));
         }
         if self.first_frame < 1 {
             return Err(invalid("first_frame", "frames are numbered from 1".into()));
@@ -163,6 +168,22 @@ impl SequenceManifest {
             return Err(invalid(
                 "last_frame",
                 format!("{} is before first_frame {}", self.last_frame, self.first_frame),
+            ));
+        }
+        if self.last_frame - self.first_frame >= MAX_FRAMES {
+            return Err(invalid(
+                "last_frame",
+                format!(
+                    "{} frames from first_frame {}: a sequence has at most {MAX_FRAMES} (28 hours at 100 frames/s)",
+                    self.last_frame as u64 - self.first_frame as u64 + 1,
+                    self.first_frame
+                ),
+            ));
+        }
+        if self.views.len() > MAX_VIEWS {
+            return Err(invalid(
+                "views",
+                format!("{} views: at most {MAX_VIEWS}", self.views.len()),
             ));
         }
         if !(self.pedestrian_radius_m.is_finite() && self.pedestrian_radius_m > 0.0) {
@@ -371,6 +392,12 @@ annotations = "View_001/gt.txt"
         );
         let range = MANIFEST.replace("last_frame = 10", "last_frame = 0");
         assert_eq!(e(&range), "/seq/sequence.toml: last_frame: 0 is before first_frame 1");
+        let huge = MANIFEST.replace("last_frame = 10", "last_frame = 4294967295");
+        assert!(
+            e(&huge).contains("last_frame: 4294967295 frames from first_frame 1: a sequence has at most 10000000"),
+            "{}",
+            e(&huge)
+        );
         let dup = format!(
             "{MANIFEST}\n[[views]]\nname = \"View_001\"\nframes = \"a\"\npattern = \"{{frame}}.png\"\ncalibration = \"c.xml\"\n"
         );
