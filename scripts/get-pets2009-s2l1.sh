@@ -26,6 +26,11 @@ annotations="$shared/data/pets2009/annotations/PETS2009-S2L1.xml"
 log() { echo "get-pets2009-s2l1: $*" >&2; }
 die() { log "error: $*"; exit 1; }
 
+# One run at a time: a second one would rewrite the frames the first is writing or reading.
+mkdir -p "$cache"
+exec 9>"$cache/.pets2009-s2l1.lock"
+flock 9
+
 [ -f "$calibration" ] || die "missing $calibration (is ../shared beside the repository?)"
 [ -f "$annotations" ] || die "missing $annotations"
 

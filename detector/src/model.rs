@@ -158,10 +158,15 @@ impl HogModel {
         let mut m = HogModel::default();
         let (mut seen_win, mut seen_block) = (false, false);
         for (key, value, line) in fields {
-            let bad = |what: &str| ModelError::Syntax {
-                path: path.into(),
-                line,
-                message: format!("`{key}`: {what}, found `{}`", value.trim()),
+            let bad = |what: &str| {
+                // A long value (the SVM's thousands of weights) is cut to its start.
+                let found: String = value.trim().chars().take(60).collect();
+                let more = if value.trim().chars().count() > 60 { "..." } else { "" };
+                ModelError::Syntax {
+                    path: path.into(),
+                    line,
+                    message: format!("`{key}`: {what}, found `{found}{more}`"),
+                }
             };
             let nums = || -> Vec<&str> { value.split_whitespace().collect() };
             let pair = || -> Result<(u32, u32), ModelError> {
@@ -201,7 +206,13 @@ impl HogModel {
                         .iter()
                         .map(|s| s.parse::<f32>())
                         .collect::<Result<_, _>>()
-                        .map_err(|_| bad("expected numbers"))?;
+                        .map_err(|_| {
+                            let first = nums()
+                                .into_iter()
+                                .find(|v| v.parse::<f32>().is_err())
+                                .unwrap_or_default();
+                            bad(&format!("expected numbers (`{first}` is not one)"))
+                        })?;
                 }
                 k if k.starts_with("opencv_") || k == "opencv_storage" => {}
                 // The model's own name line (`any_name: !!opencv-object-detector-hog`).
@@ -262,6 +273,12 @@ impl HogModel {
             return Err(invalid(format!(
                 "blocks with stride {:?} do not tile winSize {:?}",
                 self.block_stride, self.win_size
+            )));
+        }
+        if let Some(i) = self.svm_detector.iter().position(|w| !w.is_finite()) {
+            return Err(invalid(format!(
+                "SVMDetector value {i} is {} (every weight and the bias must be numbers)",
+                self.svm_detector[i]
             )));
         }
         if !self.svm_detector.is_empty() && self.svm_detector.len() != self.descriptor_len() + 1 {

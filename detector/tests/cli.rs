@@ -380,7 +380,7 @@ fn train_wants_one_annotation_file_per_frame_folder() {
 }
 
 #[test]
-fn an_absurd_upscale_is_refused_before_anything_is_allocated() {
+fn absurd_options_and_a_model_with_nan_are_refused_before_detecting() {
     let dir = tempfile::tempdir().unwrap();
     let frames = copy_frames(dir.path(), "f", [1]);
     let out = dir.path().join("d.jsonl");
@@ -396,6 +396,45 @@ fn an_absurd_upscale_is_refused_before_anything_is_allocated() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         !o.status.success() && err.contains("--upscale 1000: must be 1 to 8"),
+        "{err}"
+    );
+    for (flag, value, named) in [
+        ("--scale", "NaN", "--scale NaN: the pyramid step must be in (1, 2]"),
+        ("--every", "0", "--every 0: must be at least 1"),
+        ("--nms", "7", "--nms 7: the overlap must be in [0, 1]"),
+    ] {
+        let o = detector(&[
+            "detect",
+            "--frames",
+            frames.to_str().unwrap(),
+            flag,
+            value,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(named), "{flag}: {err}");
+    }
+    // A model with a weight that is not a number is refused, naming the file and the value.
+    let text = std::fs::read_to_string(crowdtrack_shared::data_paths::shared_data(
+        "opencv/hog_default_people.yml",
+    ))
+    .unwrap()
+    .replacen("SVMDetector: [ 0.0535938591,", "SVMDetector: [ NaN,", 1);
+    let model = dir.path().join("nan.yml");
+    std::fs::write(&model, text).unwrap();
+    let o = detector(&[
+        "detect",
+        "--frames",
+        frames.to_str().unwrap(),
+        "--model",
+        model.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("nan.yml") && err.contains("SVMDetector value 0 is NaN"),
         "{err}"
     );
 }

@@ -60,6 +60,7 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
         "--upscale {}: must be 1 to 8",
         args.upscale
     );
+    anyhow::ensure!(args.every >= 1, "--every 0: must be at least 1 (every Nth frame)");
     let hog = args.detector.hog()?;
     let params = args.detector.params();
     let mut files: Vec<_> = frames::list(&args.frames)?

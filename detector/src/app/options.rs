@@ -152,6 +152,21 @@ impl DetectorOptions {
             model.svm_detector.len(),
             model.descriptor_len()
         );
+        anyhow::ensure!(
+            self.scale.is_finite() && self.scale > 1.0 && self.scale <= 2.0,
+            "--scale {}: the pyramid step must be in (1, 2]",
+            self.scale
+        );
+        anyhow::ensure!(
+            self.hit_threshold.is_finite(),
+            "--hit-threshold {}: must be a number",
+            self.hit_threshold
+        );
+        anyhow::ensure!(
+            self.nms.is_none_or(|t| t.is_finite() && (0.0..=1.0).contains(&t)),
+            "--nms {}: the overlap must be in [0, 1]",
+            self.nms.unwrap_or_default()
+        );
         let stride = model.block_stride.0 as usize;
         anyhow::ensure!(
             self.win_stride > 0 && self.win_stride.is_multiple_of(stride),
