@@ -89,6 +89,11 @@ def _ctype_to_numpy(ctype) -> np.dtype:
     return np.dtype(ctype)
 
 
+def stream_of(header):
+    """The common ``StreamHeader`` of a header: the header itself or its ``stream`` field."""
+    return getattr(header, "stream", header)
+
+
 class Received:
     """One received message, read in place in shared memory. It holds the sample: views made
     by :meth:`array` keep it alive, and it returns to the publisher when the last goes."""
@@ -102,7 +107,7 @@ class Received:
     @property
     def stream(self):
         """The common ``StreamHeader`` (the header itself or its ``stream`` field)."""
-        return self.header if not hasattr(self.header, "stream") else self.header.stream
+        return stream_of(self.header)
 
     def is_end(self) -> bool:
         return bool(self.stream.flags & FLAG_END_OF_STREAM)
@@ -159,7 +164,7 @@ class Inbox:
             return None
         received_ns = monotonic_ns()
         header = sample.user_header().contents
-        stream = header if not hasattr(header, "stream") else header.stream
+        stream = stream_of(header)
         if stream.run != self._run:
             raise TransportError(
                 f"service `{self.name}`: message from another run (run id {stream.run:x}, expected {self._run:x})"
@@ -225,7 +230,7 @@ class Outbox:
             records = (self._record * length).from_address(payload.as_ptr())
             view = np.frombuffer(records, dtype=_ctype_to_numpy(self._record)) if length else None
             fill(header, view)
-        stream = header if not hasattr(header, "stream") else header.stream
+        stream = stream_of(header)
         stream.run = self._run
         stream.frame = frame
         stream.view = self._view

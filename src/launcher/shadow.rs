@@ -172,11 +172,8 @@ fn score_detections(
                 .iter()
                 .enumerate()
                 .filter_map(|(i, r)| {
-                    let b = r.bbox?.person_in_hog_window();
-                    Some(TrackRow {
-                        id: i as i64,
-                        ..TrackRow::with_box(r.frame, i as i64, b)
-                    })
+                    // Unique ids: CLEAR-MOT per frame is then plain detection matching.
+                    Some(TrackRow::with_box(r.frame, i as i64, r.bbox?.person_in_hog_window()))
                 })
                 .collect(),
         );

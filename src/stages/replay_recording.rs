@@ -42,6 +42,8 @@ trait Player {
 struct StreamPlayer<S: Stream> {
     recording: Recording,
     next: usize,
+    /// The last frame the recording has a message for (end marker aside).
+    last_frame: Option<u32>,
     outbox: Outbox<S>,
 }
 
@@ -89,11 +91,7 @@ where
     }
 
     fn last_frame(&self) -> Option<u32> {
-        (0..self.recording.messages.len())
-            .rev()
-            .map(|i| *self.header(i).stream())
-            .find(|h| h.flags & FLAG_END_OF_STREAM == 0)
-            .map(|h| h.frame)
+        self.last_frame
     }
 
     fn path(&self) -> &Path {
@@ -108,11 +106,18 @@ where
 {
     let recording = Recording::open(path, layout_of::<S>(), S::KIND.name())?;
     let most = recording.messages.iter().map(|m| m.count as usize).max().unwrap_or(1);
-    Ok(Box::new(StreamPlayer::<S> {
+    let mut player = StreamPlayer::<S> {
         recording,
         next: 0,
+        last_frame: None,
         outbox: rt.outbox::<S>(view, most.max(1))?,
-    }))
+    };
+    player.last_frame = (0..player.recording.messages.len())
+        .rev()
+        .map(|i| *player.header(i).stream())
+        .find(|h| h.flags & FLAG_END_OF_STREAM == 0)
+        .map(|h| h.frame);
+    Ok(Box::new(player))
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {

@@ -61,6 +61,8 @@ pub struct VideoDecoder {
     pending: Option<(u64, Vec<String>)>,
     /// The last frame number the video produced.
     last: Option<u64>,
+    /// Where frames before the requested one are read to and dropped (allocated once).
+    skipped: Vec<u8>,
     tail: std::sync::Arc<std::sync::Mutex<Vec<String>>>,
 }
 
@@ -213,6 +215,7 @@ impl VideoDecoder {
             events,
             pending: None,
             last: None,
+            skipped: Vec::new(),
             tail,
         })
     }
@@ -231,15 +234,14 @@ impl VideoDecoder {
     }
 
     fn read_into(&mut self, index: u64, out: Option<&mut [u8]>) -> Result<(), VideoError> {
-        let mut scratch;
-        let buf = match out {
-            Some(b) => b,
+        let read = match out {
+            Some(buf) => self.stdout.read_exact(buf),
             None => {
-                scratch = vec![0u8; self.frame_bytes()];
-                &mut scratch[..]
+                self.skipped.resize(self.frame_bytes(), 0);
+                self.stdout.read_exact(&mut self.skipped)
             }
         };
-        self.stdout.read_exact(buf).map_err(|e| VideoError::Read {
+        read.map_err(|e| VideoError::Read {
             path: self.path.clone(),
             frame: index,
             message: format!("{e}; its last lines: {}", self.log_tail()),
