@@ -258,3 +258,76 @@ fn the_ablation_runs_every_variant_and_the_papers_protocol_on_one_detection() {
     assert!(first.contains("0 of 10 frames' detections from the cache"), "{first}");
     assert!(out.join("ablation.png").exists() && out.join("results.json").exists());
 }
+
+#[test]
+fn a_tracker_shadowed_by_itself_scores_the_same_and_another_is_scored_beside_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let twin_dir = dir.path().join("twin");
+    twin(&twin_dir, FRAMES);
+    let sequence = twin_dir.join("sequence.toml");
+    let tracker = "tracker={bin_dir}/frame-tracker stage {common} --hog-windows";
+    let mut reports = Vec::new();
+    for (name, shadow) in [
+        ("itself", tracker.to_string()),
+        ("hungarian", format!("{tracker} --assignment hungarian --particles 40")),
+    ] {
+        let out = dir.path().join(name);
+        let prefix = unique_prefix(&format!("trackshadow_{name}"));
+        let o = crowdtrack_run_with(
+            &pipeline("multiview.toml"),
+            &sequence,
+            &out,
+            &prefix,
+            &["--shadow", &shadow],
+        );
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert_clean(&prefix);
+        let summary: Value = serde_json::from_slice(&o.stdout).unwrap();
+        let report = summary["shadow"].clone();
+        assert!(
+            report["scoring"].as_str().unwrap().starts_with("view tracks:"),
+            "{report}"
+        );
+        for side in ["main", "shadow"] {
+            for key in ["mota", "idf1", "precision", "recall"] {
+                assert!(report[side][key].is_f64(), "{side} {key}: {report}");
+            }
+            assert_eq!(report[side]["dropped"], 0, "{report}");
+        }
+        // The fuser saw only the pipeline's tracker: the fused tracks have all its work.
+        let latency = read_latency(&out);
+        for view in VIEWS {
+            assert_eq!(
+                latency_entry(&latency, "stages", "stage", &format!("shadow-tracker-{view}"))["frames"],
+                FRAMES
+            );
+        }
+        let main: Vec<String> = VIEWS
+            .iter()
+            .map(|v| std::fs::read_to_string(out.join("views").join(v).join("view-tracks.txt")).unwrap())
+            .collect();
+        let shadowed: Vec<String> = VIEWS
+            .iter()
+            .map(|v| std::fs::read_to_string(out.join("shadow/views").join(v).join("view-tracks.txt")).unwrap())
+            .collect();
+        assert!(main.iter().all(|t| t.lines().count() > 20), "view tracks: {main:?}");
+        reports.push((
+            report,
+            main,
+            shadowed,
+            std::fs::read_to_string(out.join("tracks.csv")).unwrap(),
+        ));
+    }
+    // The same tracker, fed back the same fused positions at the same frames, tracks the same.
+    let (same, main, shadowed, _) = &reports[0];
+    assert_eq!(main, shadowed);
+    for key in ["mota", "idf1", "precision", "recall"] {
+        assert_eq!(same["main"][key], same["shadow"][key], "{key}: {same}");
+    }
+    // Another tracker tracks differently, and leaves the pipeline's tracks alone.
+    let (other, main2, shadowed2, fused2) = &reports[1];
+    assert_eq!(main, main2, "the shadow changed the pipeline's trackers");
+    assert_ne!(main2, shadowed2);
+    assert_eq!(&reports[0].3, fused2, "the shadow changed the fused tracks");
+    assert_eq!(same["main"]["mota"], other["main"]["mota"]);
+}

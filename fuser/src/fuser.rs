@@ -4,7 +4,7 @@
 
 use crowdtrack_shared::appearance::SignatureModel;
 use crowdtrack_shared::geometry::{BBox, GroundPoint, TsaiCamera};
-use crowdtrack_shared::messages::{Appearance, Feedback, GroundSample, Particle, Track};
+use crowdtrack_shared::messages::{Appearance, Feedback, GroundSample, Particle, Track, weighted_foot};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use serde::Serialize;
@@ -413,26 +413,7 @@ impl Fuser {
         for (v, input) in views.iter().enumerate() {
             let per = input.per_tracker.max(1);
             for (c, chunk) in input.particles.chunks(per).enumerate() {
-                let (mut sw, mut sx, mut sy) = (0.0, 0.0, 0.0);
-                for p in chunk {
-                    let w = if p.weight.is_finite() {
-                        p.weight.max(0.0) as f64
-                    } else {
-                        0.0
-                    };
-                    sw += w;
-                    sx += w * p.x as f64;
-                    sy += w * p.y as f64;
-                }
-                let (fx, fy) = if sw > 0.0 {
-                    (sx / sw, sy / sw)
-                } else {
-                    let n = chunk.len() as f64;
-                    (
-                        chunk.iter().map(|p| p.x as f64).sum::<f64>() / n,
-                        chunk.iter().map(|p| p.y as f64).sum::<f64>() / n,
-                    )
-                };
+                let (fx, fy) = weighted_foot(chunk);
                 let index = self.observations.len();
                 let view = &self.views[v];
                 let foot = view.foot(fx, fy).filter(|g| g.x.is_finite() && g.y.is_finite());

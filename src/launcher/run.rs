@@ -205,8 +205,19 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
                 } else {
                     None
                 },
+                particles: if spec.outputs.contains(&StreamKind::Particles) {
+                    let open = |side| {
+                        (0..views.len())
+                            .map(|v| Inbox::<ParticlesStream>::open_side(&node, &prefix, Some(v as u16), side))
+                            .collect::<Result<Vec<_>, _>>()
+                    };
+                    [open(Side::Main)?, open(Side::Shadow)?]
+                } else {
+                    [Vec::new(), Vec::new()]
+                },
                 detection_rows: vec![Vec::new(); views.len()],
                 track_rows: Vec::new(),
+                view_tracks: [vec![Vec::new(); views.len()], vec![Vec::new(); views.len()]],
             }),
             _ => None,
         };
@@ -563,6 +574,11 @@ impl<'a> Run<'a> {
             for (v, inbox) in sh.detections.iter().enumerate() {
                 collect_detections(inbox, &mut sh.detection_rows[v])?;
             }
+            for (inboxes, rows) in sh.particles.iter().zip(&mut sh.view_tracks) {
+                for (inbox, rows) in inboxes.iter().zip(rows.iter_mut()) {
+                    collect_view_tracks(inbox, rows)?;
+                }
+            }
             if let Some(inbox) = &sh.tracks {
                 while let Some(msg) = inbox.receive()? {
                     if !msg.is_end() {
@@ -860,14 +876,17 @@ impl<'a> Run<'a> {
         let file = std::fs::File::create(&tracks).with_context(|| format!("creating {}", tracks.display()))?;
         write_ground_csv(std::io::BufWriter::new(file), &self.track_rows)
             .with_context(|| format!("writing {}", tracks.display()))?;
-        let per_view_detections = write_detections(&self.opts.out, self.views, &self.detection_rows)?;
+        let per_view_detections = write_per_view(&self.opts.out, "detections.txt", self.views, &self.detection_rows)?;
         let recording = match self.recorder.take() {
             Some(r) => Some(r.finish()?),
             None => None,
         };
         if let Some(sh) = &self.shadow {
             let dir = self.opts.out.join("shadow");
-            write_detections(&dir, self.views, &sh.detection_rows)?;
+            write_per_view(&dir, "detections.txt", self.views, &sh.detection_rows)?;
+            // A tracker role's view tracks, both sides, as the shadow report scored them.
+            write_per_view(&self.opts.out, "view-tracks.txt", self.views, &sh.view_tracks[0])?;
+            write_per_view(&dir, "view-tracks.txt", self.views, &sh.view_tracks[1])?;
             if sh.tracks.is_some() {
                 std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
                 let path = dir.join("tracks.csv");
@@ -896,10 +915,12 @@ impl<'a> Run<'a> {
                 Outputs {
                     detections: &self.detection_rows,
                     tracks: &self.track_rows,
+                    view_tracks: &sh.view_tracks[0],
                 },
                 Outputs {
                     detections: &sh.detection_rows,
                     tracks: &sh.track_rows,
+                    view_tracks: &sh.view_tracks[1],
                 },
             )
         });
@@ -946,8 +967,12 @@ struct ShadowTaps {
     spec: super::pipeline::StageSpec,
     detections: Vec<Inbox<DetectionsStream>>,
     tracks: Option<Inbox<TracksStream>>,
+    /// A tracker role's particle sets, per view: the stage in the pipeline's, then the shadow's.
+    particles: [Vec<Inbox<ParticlesStream>>; 2],
     detection_rows: Vec<Vec<TrackRow>>,
     track_rows: Vec<TrackRow>,
+    /// The view tracks made of `particles` (boxes, view-local ids), per side and view.
+    view_tracks: [Vec<Vec<TrackRow>>; 2],
 }
 
 /// Appends every detection that arrived on `inbox` to `rows` (boxes and scores).
@@ -967,6 +992,36 @@ fn collect_detections(inbox: &Inbox<DetectionsStream>, rows: &mut Vec<TrackRow>)
     Ok(())
 }
 
+/// Appends the view tracks of every particle set that arrived on `inbox` to `rows`: each
+/// tracker's weighted mean foot point and box size, for trackers within
+/// [`REPORT_MISSED`] frames of a detection (the frame tracker's own report rule, by default).
+fn collect_view_tracks(inbox: &Inbox<ParticlesStream>, rows: &mut Vec<TrackRow>) -> anyhow::Result<()> {
+    while let Some(msg) = inbox.receive()? {
+        if msg.is_end() {
+            continue;
+        }
+        let h = msg.header();
+        let per = h.particles_per_tracker as usize;
+        if per == 0 {
+            continue;
+        }
+        for chunk in msg.records().chunks_exact(per) {
+            if chunk[0].missed > REPORT_MISSED {
+                continue;
+            }
+            let (x, y) = crowdtrack_shared::messages::weighted_foot(chunk);
+            let (w, hgt) = (chunk[0].box_w as f64, chunk[0].box_h as f64);
+            let bbox = crowdtrack_shared::geometry::BBox::new(x - w / 2.0, y - hgt, w, hgt);
+            rows.push(TrackRow::with_box(h.stream.frame, chunk[0].track_id as i64, bbox));
+        }
+    }
+    Ok(())
+}
+
+/// A view track is scored while it has missed at most this many frames (the frame tracker's
+/// default `report_missed`).
+pub const REPORT_MISSED: u32 = 1;
+
 fn push_tracks(msg: &Received<TracksStream>, rows: &mut Vec<TrackRow>) {
     let frame = msg.header().frame;
     for t in msg.records() {
@@ -974,8 +1029,8 @@ fn push_tracks(msg: &Received<TracksStream>, rows: &mut Vec<TrackRow>) {
     }
 }
 
-/// Writes `DIR/views/<view>/detections.txt` for every view with detections; the files.
-fn write_detections(out: &Path, views: &[String], rows: &[Vec<TrackRow>]) -> anyhow::Result<Vec<PathBuf>> {
+/// Writes `DIR/views/<view>/<file>` (MOTChallenge) for every view with rows; the files.
+fn write_per_view(out: &Path, file: &str, views: &[String], rows: &[Vec<TrackRow>]) -> anyhow::Result<Vec<PathBuf>> {
     let mut written = Vec::new();
     for (v, rows) in rows.iter().enumerate() {
         if rows.is_empty() {
@@ -983,7 +1038,7 @@ fn write_detections(out: &Path, views: &[String], rows: &[Vec<TrackRow>]) -> any
         }
         let dir = out.join("views").join(&views[v]);
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        let path = dir.join("detections.txt");
+        let path = dir.join(file);
         let file = std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
         write_mot_csv(std::io::BufWriter::new(file), rows).with_context(|| format!("writing {}", path.display()))?;
         written.push(path);

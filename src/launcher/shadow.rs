@@ -90,7 +90,8 @@ pub struct ShadowSide {
     /// Detector role: every view's detections on the ground against the views' annotations.
     pub precision: Option<f64>,
     pub recall: Option<f64>,
-    /// Roles that publish tracks: the tracks against the sequence's ground truth.
+    /// Roles that publish tracks: the tracks against the sequence's ground truth; roles that
+    /// publish particles: their view tracks against each view's annotations.
     pub mota: Option<f64>,
     pub idf1: Option<f64>,
 }
@@ -109,6 +110,8 @@ pub struct ShadowReport {
 pub struct Outputs<'a> {
     pub detections: &'a [Vec<TrackRow>],
     pub tracks: &'a [TrackRow],
+    /// A tracker role's view tracks, per view (boxes made of its particle sets).
+    pub view_tracks: &'a [Vec<TrackRow>],
 }
 
 fn side(stage: &str, command: &str, latency: &LatencyReport) -> ShadowSide {
@@ -143,12 +146,12 @@ fn in_range(table: &TrackTable, manifest: &SequenceManifest) -> TrackTable {
     )
 }
 
-/// Detections (HOG people windows, as every detector role publishes) scored per view on the
-/// ground against the view's annotations, combined over views.
-fn score_detections(
-    rows: &[Vec<TrackRow>],
+/// Per-view boxes scored on the ground against each view's annotations, combined over views:
+/// `hypothesis` makes view `v`'s rows into the table to score.
+fn score_per_view(
     manifest: &SequenceManifest,
     views: &[String],
+    hypothesis: impl Fn(usize) -> TrackTable,
 ) -> anyhow::Result<MotMetrics> {
     let mut parts = Vec::new();
     for (v, name) in views.iter().enumerate() {
@@ -165,19 +168,7 @@ fn score_detections(
         } else {
             feet_on_ground(&gt, &camera).0
         };
-        let people = TrackTable::from_rows(
-            rows.get(v)
-                .map(|r| r.as_slice())
-                .unwrap_or(&[])
-                .iter()
-                .enumerate()
-                .filter_map(|(i, r)| {
-                    // Unique ids: CLEAR-MOT per frame is then plain detection matching.
-                    Some(TrackRow::with_box(r.frame, i as i64, r.bbox?.person_in_hog_window()))
-                })
-                .collect(),
-        );
-        let hyp = feet_on_ground(&people, &camera).0;
+        let hyp = feet_on_ground(&hypothesis(v), &camera).0;
         parts.push(evaluate(
             &in_range(&gt, manifest),
             &hyp,
@@ -186,6 +177,41 @@ fn score_detections(
         )?);
     }
     Ok(MotMetrics::combined(&parts))
+}
+
+fn rows_of(rows: &[Vec<TrackRow>], v: usize) -> &[TrackRow] {
+    rows.get(v).map(|r| r.as_slice()).unwrap_or(&[])
+}
+
+/// Detections (HOG people windows, as every detector role publishes) scored per view on the
+/// ground against the view's annotations, combined over views.
+fn score_detections(
+    rows: &[Vec<TrackRow>],
+    manifest: &SequenceManifest,
+    views: &[String],
+) -> anyhow::Result<MotMetrics> {
+    score_per_view(manifest, views, |v| {
+        TrackTable::from_rows(
+            rows_of(rows, v)
+                .iter()
+                .enumerate()
+                .filter_map(|(i, r)| {
+                    // Unique ids: CLEAR-MOT per frame is then plain detection matching.
+                    Some(TrackRow::with_box(r.frame, i as i64, r.bbox?.person_in_hog_window()))
+                })
+                .collect(),
+        )
+    })
+}
+
+/// A tracker role's view tracks (boxes made of its particle sets, view-local ids) scored per
+/// view on the ground against the view's annotations, combined over views.
+fn score_view_tracks(
+    rows: &[Vec<TrackRow>],
+    manifest: &SequenceManifest,
+    views: &[String],
+) -> anyhow::Result<MotMetrics> {
+    score_per_view(manifest, views, |v| TrackTable::from_rows(rows_of(rows, v).to_vec()))
 }
 
 fn score_tracks(rows: &[TrackRow], manifest: &SequenceManifest) -> anyhow::Result<MotMetrics> {
@@ -231,6 +257,24 @@ pub fn compare(
             (Err(e), _) | (_, Err(e)) => notes.push(format!("detections not scored: {e:#}")),
         }
     }
+    if role.outputs.contains(&StreamKind::Particles) {
+        match (
+            score_view_tracks(main_out.view_tracks, manifest, views),
+            score_view_tracks(shadow_out.view_tracks, manifest, views),
+        ) {
+            (Ok(a), Ok(b)) => {
+                (main.mota, main.idf1) = (Some(a.mota), Some(a.idf1));
+                (other.mota, other.idf1) = (Some(b.mota), Some(b.idf1));
+                (main.precision, main.recall) = (Some(a.precision), Some(a.recall));
+                (other.precision, other.recall) = (Some(b.precision), Some(b.recall));
+                notes.push(format!(
+                    "view tracks: each tracker's weighted mean foot point and box from its particles, while within {} frame(s) of a detection, feet on the ground, matched within {MATCH_M} m to each view's annotations",
+                    super::run::REPORT_MISSED
+                ));
+            }
+            (Err(e), _) | (_, Err(e)) => notes.push(format!("view tracks not scored: {e:#}")),
+        }
+    }
     if role.outputs.contains(&StreamKind::Tracks) {
         match (
             score_tracks(main_out.tracks, manifest),
@@ -248,7 +292,7 @@ pub fn compare(
     }
     if notes.is_empty() {
         notes.push(format!(
-            "outputs {} are not scored (detections and tracks are)",
+            "outputs {} are not scored (detections, particles and tracks are)",
             role.outputs.iter().map(|k| k.name()).collect::<Vec<_>>().join(", ")
         ));
     }

@@ -183,18 +183,32 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
     let mut fed_back: Option<u32> = None;
     // Eq. 5's largest possible weight: published weights are shares of it, in [0, 1].
     let max_weight = tracker.config().beta + tracker.config().gamma + tracker.config().eta;
+    // Feedback for a frame not yet tracked here waits until it is (a shadow tracker runs behind
+    // the fuser that feeds back): frame t's feedback always lands between steps t and t + 1.
+    let mut held_fb: Option<Received<FeedbackStream>> = None;
     let outcome = rt.run(&listeners, |_| {
-        while let Some(fb) = feedback.receive()? {
-            if fb.is_end() {
-                continue;
-            }
-            rt.arrived(Some(view), &fb)?;
-            fed_back = Some(fb.header().frame);
-            for f in fb.records() {
-                tracker.feedback(f.track_id as i64, [f.u as f32, f.v as f32]);
-            }
-        }
         loop {
+            loop {
+                let fb = match held_fb.take() {
+                    Some(m) => m,
+                    None => match feedback.receive()? {
+                        Some(m) if m.is_end() => continue,
+                        Some(m) => {
+                            rt.arrived(Some(view), &m)?;
+                            m
+                        }
+                        None => break,
+                    },
+                };
+                if last_stepped.is_none_or(|t| fb.header().frame > t) {
+                    held_fb = Some(fb);
+                    break;
+                }
+                fed_back = Some(fb.header().frame);
+                for f in fb.records() {
+                    tracker.feedback(f.track_id as i64, [f.u as f32, f.v as f32]);
+                }
+            }
             let msg = match held_dets.take() {
                 Some(m) => m,
                 None => match detections.receive()? {

@@ -16,7 +16,7 @@ pub use header::{
     ConfidenceMapHeader, FLAG_END_OF_STREAM, FrameHeader, NO_PIXELS, ParticlesHeader, PixelFormat, SamplesHeader,
     Stamps, StreamHeader,
 };
-pub use records::{Appearance, ConfidenceCell, Detection, Feedback, GroundSample, Particle, Track};
+pub use records::{Appearance, ConfidenceCell, Detection, Feedback, GroundSample, Particle, Track, weighted_foot};
 pub use timing::{TimingKind, TimingRecord};
 
 /// CLOCK_MONOTONIC now, in nanoseconds: system-wide on Linux, so stamps taken in different

@@ -45,6 +45,32 @@ pub struct Particle {
     pub missed: u32,
 }
 
+/// The weighted mean foot point `(x, y)` of one tracker's particles, pixels: its estimate,
+/// as the tracker reports it. Non-finite and negative weights count as 0; with no positive
+/// weight, the plain mean.
+pub fn weighted_foot(particles: &[Particle]) -> (f64, f64) {
+    let (mut sw, mut sx, mut sy) = (0.0, 0.0, 0.0);
+    for p in particles {
+        let w = if p.weight.is_finite() {
+            p.weight.max(0.0) as f64
+        } else {
+            0.0
+        };
+        sw += w;
+        sx += w * p.x as f64;
+        sy += w * p.y as f64;
+    }
+    if sw > 0.0 {
+        (sx / sw, sy / sw)
+    } else {
+        let n = particles.len().max(1) as f64;
+        (
+            particles.iter().map(|p| p.x as f64).sum::<f64>() / n,
+            particles.iter().map(|p| p.y as f64).sum::<f64>() / n,
+        )
+    }
+}
+
 /// One view track's colour signature this frame ([`crate::appearance`]), sent only when the
 /// tracker had a detection for it and no nearer person covered it: what the fuser re-identifies
 /// people by.
@@ -109,4 +135,26 @@ pub struct Feedback {
     pub v: f64,
     pub x: f64,
     pub y: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(x: f32, y: f32, weight: f32) -> Particle {
+        Particle {
+            x,
+            y,
+            weight,
+            ..Particle::default()
+        }
+    }
+
+    #[test]
+    fn the_foot_is_the_weighted_mean_and_bad_weights_count_as_zero() {
+        let (x, y) = weighted_foot(&[at(0.0, 0.0, 1.0), at(4.0, 8.0, 3.0), at(100.0, 100.0, f32::NAN)]);
+        assert_eq!((x, y), (3.0, 6.0));
+        let (x, y) = weighted_foot(&[at(2.0, 2.0, 0.0), at(4.0, 6.0, -1.0)]);
+        assert_eq!((x, y), (3.0, 4.0));
+    }
 }
