@@ -187,7 +187,10 @@ fn bad_input_names_the_file() {
     let o = detector(&["detect", "--frames", dir.path().to_str().unwrap()]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("000001.jpg") && err.contains("cannot decode"), "{err}");
+    assert!(
+        err.contains("000001.jpg") && err.contains("corrupt or unsupported image"),
+        "{err}"
+    );
     let lines = dir.path().join("d.jsonl");
     std::fs::write(
         &lines,

@@ -193,3 +193,35 @@ fn a_frame_filled_in_place_arrives_whole_and_a_failed_fill_sends_nothing() {
     drop((inbox, outbox, _svc, node));
     clean(&p);
 }
+
+#[test]
+fn a_header_that_disagrees_with_its_payload_is_reported_and_delivered_empty() {
+    use crowdtrack_shared::messages::Particle;
+    use crowdtrack_shared::transport::ParticlesStream;
+    let p = prefix("malformed");
+    let node = open_node(&p, "test").unwrap();
+    let settings = ServiceSettings::of(StreamKind::Particles, &plan(false));
+    let _svc = StreamServices::create::<ParticlesStream>(&node, &p, Some(0), &settings).unwrap();
+    let inbox = Inbox::<ParticlesStream>::open(&node, &p, Some(0)).unwrap();
+    let outbox = Outbox::<ParticlesStream>::open(&node, &p, Some(0), 64, true, Duration::from_secs(1)).unwrap();
+    let send = |frame, trackers, per, len: usize| {
+        outbox
+            .send(frame, len, Stamps::default(), |h, r| {
+                (h.trackers, h.particles_per_tracker) = (trackers, per);
+                r.fill(Particle::default());
+            })
+            .unwrap();
+    };
+    // A well-formed set, one claiming more particles than it carries (a consumer indexing by
+    // the header would read past the payload), one claiming fewer, and a well-formed one.
+    let mut got = Vec::new();
+    for (frame, trackers, per, len) in [(1, 2, 5, 10), (2, 3, 10, 5), (3, 1, 1, 4), (4, 1, 4, 4)] {
+        send(frame, trackers, per, len);
+        let m = inbox.receive().unwrap().unwrap();
+        got.push((m.header().stream.frame, m.header().trackers, m.records().len()));
+    }
+    assert_eq!(got, vec![(1, 2, 10), (2, 0, 0), (3, 0, 0), (4, 1, 4)]);
+    assert_eq!((inbox.malformed(), inbox.lost()), (2, 2));
+    drop((inbox, outbox, _svc, node));
+    clean(&p);
+}

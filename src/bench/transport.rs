@@ -220,6 +220,7 @@ fn bench(
                 h.width = if small { SMALL_BYTES as u32 / 3 } else { args.width };
                 h.height = if small { 1 } else { args.height };
                 h.pixel_format = PixelFormat::Rgb8 as u32;
+                h.stride = 3 * h.width;
             };
             if small {
                 out.send(i + 1, len, Stamps::default(), |h: &mut FrameHeader, bytes| {
@@ -253,10 +254,23 @@ fn bench(
         out.send_end(args.frames)?;
     }
     // The copying baseline: the receiver connects once it has seen every end marker.
-    socket.set_nonblocking(false)?;
-    let (mut stream, _) = socket
-        .accept()
-        .context("waiting for the receiver's socket connection")?;
+    let waiting = Instant::now();
+    let mut stream = loop {
+        match socket.accept() {
+            Ok((stream, _)) => break stream,
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                if let Some(status) = child.try_wait()? {
+                    bail!("the receiver exited before connecting to the socket ({status})");
+                }
+                if waiting.elapsed() > Duration::from_secs(30) {
+                    bail!("the receiver did not connect to the socket within 30 s");
+                }
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            Err(e) => return Err(anyhow!(e).context("waiting for the receiver's socket connection")),
+        }
+    };
+    stream.set_nonblocking(false)?;
     let frame = vec![7u8; frame_bytes];
     let t1 = Instant::now();
     for i in 0..args.socket_frames {
@@ -337,7 +351,7 @@ pub fn receive(args: &ReceiverArgs) -> anyhow::Result<()> {
                     continue;
                 }
                 let latency = m.received_ns.saturating_sub(m.header().stream.stamps.sent_ns);
-                std::hint::black_box(m.records()[0]);
+                std::hint::black_box(m.records().first());
                 if v == args.frame_views as usize {
                     small.record(latency);
                     nsmall += 1;

@@ -65,8 +65,9 @@ pub struct RunSummary {
     pub replayed: Vec<String>,
     /// The stage and its shadow side by side, with `--shadow`.
     pub shadow: Option<ShadowReport>,
-    /// Frames the launcher could not decode (a damaged or missing video frame): published
-    /// without pixels, so each stage answers them empty and counts them dropped.
+    /// Frames the launcher could not decode (a damaged, truncated or missing JPEG, PNG or video
+    /// frame): published without pixels, so each stage answers them empty and counts them
+    /// dropped.
     pub unusable_frames: Vec<UnusableFrame>,
 }
 
@@ -809,8 +810,8 @@ impl<'a> Run<'a> {
                         .send_filled(frame, w as usize * h as usize * 3, stamps, |hdr, bytes| {
                             decode_frame_into(&path, w, h, bytes).map(|_| set(hdr))
                         })?
-                        .with_context(|| format!("view {name}, frame {frame}"))?;
-                    None
+                        .err()
+                        .map(|e| e.to_string())
                 }
                 Some(video) => {
                     // Sequence frame f is the video's frame f - 1.

@@ -80,8 +80,15 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
     let (mut boxes, mut detect_s) = (0usize, 0.0f64);
     let k = args.upscale;
     let mut plans = PlanCache::default();
+    let (mut frame, mut unreadable) = (Rgb::default(), Vec::new());
     for f in &files {
-        let frame = frames::load(&f.path)?;
+        if let Err(e) = frames::load_into(&f.path, &mut frame) {
+            // Reported and counted; the other frames are still detected.
+            progress.suspend(|| eprintln!("frame {}: skipped: {e:#}", f.frame));
+            unreadable.push(f.frame);
+            progress.inc(1);
+            continue;
+        }
         frames::upscale_into(&frame.data, frame.width, frame.height, k, &mut big);
         let img = ImageView {
             width: big.width,
@@ -130,12 +137,20 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
         ),
         None => String::new(),
     };
+    let detected = files.len() - unreadable.len();
     eprintln!(
-        "{} frames, {boxes} boxes, {:.1} ms per frame detecting ({} threads, upscale {k}){windows}",
-        files.len(),
-        detect_s * 1e3 / files.len() as f64,
+        "{detected} frames, {boxes} boxes, {:.1} ms per frame detecting ({} threads, upscale {k}){windows}",
+        detect_s * 1e3 / detected.max(1) as f64,
         pool.current_num_threads()
     );
+    if !unreadable.is_empty() {
+        anyhow::bail!(
+            "{} of {} frames could not be decoded and have no detections (frames {}); the others' are written",
+            unreadable.len(),
+            files.len(),
+            unreadable.iter().map(|f| f.to_string()).collect::<Vec<_>>().join(", ")
+        );
+    }
     Ok(())
 }
 

@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
+use crowdtrack_shared::sequence::{decode_frame_into, frame_dimensions};
 
 /// One image file and its frame number (the digits of its name, e.g. `000042.jpg` is 42; files
 /// without digits are numbered by position from 1).
@@ -53,14 +54,20 @@ pub struct Rgb {
 
 /// Decodes `path` to RGB; the error names the file.
 pub fn load(path: &Path) -> anyhow::Result<Rgb> {
-    let img = image::open(path)
-        .with_context(|| format!("{}: cannot decode image", path.display()))?
-        .to_rgb8();
-    Ok(Rgb {
-        width: img.width() as usize,
-        height: img.height() as usize,
-        data: img.into_raw(),
-    })
+    let mut rgb = Rgb::default();
+    load_into(path, &mut rgb)?;
+    Ok(rgb)
+}
+
+/// Decodes `path` into `rgb` (its buffer reused), strictly: a truncated or corrupt JPEG is an
+/// error naming the file, not a frame filled with grey.
+pub fn load_into(path: &Path, rgb: &mut Rgb) -> anyhow::Result<()> {
+    let (w, h) = frame_dimensions(path)?;
+    rgb.width = w as usize;
+    rgb.height = h as usize;
+    rgb.data.resize(rgb.width * rgb.height * 3, 0);
+    decode_frame_into(path, w, h, &mut rgb.data)?;
+    Ok(())
 }
 
 /// Pixel duplication of an RGB image into `out` (resized as needed): OpenCV's INTER_NEAREST at

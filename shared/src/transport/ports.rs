@@ -355,16 +355,21 @@ impl<S: Stream<Record = u8>> Outbox<S> {
 /// One received message: its header and records, read in place in shared memory.
 pub struct Received<S: Stream> {
     sample: Sample<ipc::Service, [S::Record], S::Header>,
+    /// The header as checked: a copy, emptied when it disagreed with the payload.
+    header: S::Header,
+    /// Whether the header disagreed with the payload (then the records read as empty).
+    malformed: bool,
     /// CLOCK_MONOTONIC when it was taken off the queue.
     pub received_ns: u64,
 }
 
 impl<S: Stream> Received<S> {
     pub fn header(&self) -> &S::Header {
-        self.sample.user_header()
+        &self.header
     }
+    /// The records; none when the header disagreed with them (see [`Inbox::malformed`]).
     pub fn records(&self) -> &[S::Record] {
-        self.sample.payload()
+        if self.malformed { &[] } else { self.sample.payload() }
     }
     pub fn is_end(&self) -> bool {
         self.header().stream().is_end()
@@ -383,6 +388,7 @@ pub struct Inbox<S: Stream> {
     /// Next expected sequence number per publisher (every publisher counts from 0).
     next_sequence: std::cell::RefCell<std::collections::HashMap<u128, u32>>,
     lost: Cell<u64>,
+    malformed: Cell<u64>,
     ended: Cell<bool>,
     _stream: PhantomData<S>,
 }
@@ -420,6 +426,7 @@ impl<S: Stream> Inbox<S> {
             view,
             next_sequence: Default::default(),
             lost: Cell::new(0),
+            malformed: Cell::new(0),
             ended: Cell::new(false),
             _stream: PhantomData,
         })
@@ -443,10 +450,17 @@ impl<S: Stream> Inbox<S> {
         self.service.dynamic_config().number_of_publishers()
     }
 
-    /// Messages lost before reaching this inbox: gaps in each publisher's sequence numbers,
-    /// counted from its first message (0) on.
+    /// Messages lost before reaching this inbox (gaps in each publisher's sequence numbers,
+    /// counted from its first message on) and messages whose records were dropped because
+    /// their header disagreed with them ([`Self::malformed`]).
     pub fn lost(&self) -> u64 {
-        self.lost.get()
+        self.lost.get() + self.malformed.get()
+    }
+
+    /// Messages whose header's sizes disagreed with their payload (a stage in another language
+    /// may send one): each was reported on stderr and delivered with no records.
+    pub fn malformed(&self) -> u64 {
+        self.malformed.get()
     }
 
     /// Whether the end-of-stream marker has been received.
@@ -482,7 +496,25 @@ impl<S: Stream> Inbox<S> {
         if h.is_end() {
             self.ended.set(true);
         }
-        Ok(Some(Received { sample, received_ns }))
+        let mut header = *sample.user_header();
+        let found = sample.payload().len() as u64;
+        let malformed = header.expected_records().is_some_and(|n| n != found);
+        if malformed {
+            self.malformed.set(self.malformed.get() + 1);
+            eprintln!(
+                "{}: frame {}: the header describes {} records, the payload holds {found}: records dropped",
+                self.name,
+                h.frame,
+                header.expected_records().unwrap_or(0)
+            );
+            header.describe_empty();
+        }
+        Ok(Some(Received {
+            sample,
+            header,
+            malformed,
+            received_ns,
+        }))
     }
 
     /// Connects to every publisher present now. iceoryx2 connects a subscriber to publishers

@@ -5,8 +5,8 @@ use std::fmt::Debug;
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::messages::{
-    Appearance, ConfidenceMapHeader, Detection, Feedback, FrameHeader, GroundSample, Particle, ParticlesHeader,
-    SamplesHeader, StreamHeader, TimingRecord, Track,
+    Appearance, ConfidenceMapHeader, Detection, Feedback, FrameHeader, GroundSample, NO_PIXELS, Particle,
+    ParticlesHeader, PixelFormat, SamplesHeader, StreamHeader, TimingRecord, Track,
 };
 
 /// Which stream a service carries.
@@ -85,6 +85,13 @@ impl StreamKind {
 pub trait Header: Debug + Default + Copy + ZeroCopySend + 'static {
     fn stream(&self) -> &StreamHeader;
     fn stream_mut(&mut self) -> &mut StreamHeader;
+    /// How many records the header says the payload holds, for headers that size it (`None`:
+    /// any number). An inbox checks it against the payload before anyone indexes by it.
+    fn expected_records(&self) -> Option<u64> {
+        None
+    }
+    /// Makes the header describe an empty payload: what a malformed message is delivered as.
+    fn describe_empty(&mut self) {}
 }
 
 impl Header for StreamHeader {
@@ -97,14 +104,50 @@ impl Header for StreamHeader {
 }
 
 macro_rules! header_with_stream {
-    ($($t:ty),*) => {$(
+    ($t:ty, |$h:ident| $expected:expr, |$e:ident| $empty:block) => {
         impl Header for $t {
-            fn stream(&self) -> &StreamHeader { &self.stream }
-            fn stream_mut(&mut self) -> &mut StreamHeader { &mut self.stream }
+            fn stream(&self) -> &StreamHeader {
+                &self.stream
+            }
+            fn stream_mut(&mut self) -> &mut StreamHeader {
+                &mut self.stream
+            }
+            fn expected_records(&self) -> Option<u64> {
+                let $h = self;
+                $expected
+            }
+            fn describe_empty(&mut self) {
+                let $e = self;
+                $empty
+            }
         }
-    )*};
+    };
 }
-header_with_stream!(FrameHeader, ConfidenceMapHeader, ParticlesHeader, SamplesHeader);
+header_with_stream!(
+    FrameHeader,
+    // Pixels in a known format fill `height` rows of `stride` bytes; stages ignore the others'.
+    |h| PixelFormat::from_u32(h.pixel_format).map(|_| h.stride as u64 * h.height as u64),
+    |h| {
+        (h.width, h.height, h.stride, h.pixel_format) = (0, 0, 0, NO_PIXELS);
+    }
+);
+header_with_stream!(ConfidenceMapHeader, |h| Some(h.width as u64 * h.height as u64), |h| {
+    (h.width, h.height) = (0, 0);
+});
+header_with_stream!(
+    ParticlesHeader,
+    |h| Some(h.trackers as u64 * h.particles_per_tracker as u64),
+    |h| {
+        h.trackers = 0;
+    }
+);
+header_with_stream!(
+    SamplesHeader,
+    |h| Some(h.pedestrians as u64 * h.samples_per_pedestrian as u64),
+    |h| {
+        h.pedestrians = 0;
+    }
+);
 
 /// A stream's static description: its kind, record type and header type.
 pub trait Stream: 'static {
