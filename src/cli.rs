@@ -42,6 +42,9 @@ pub enum Command {
     /// ORCA crowd, through real PETS 2009 calibrations or a generated ring of cameras.
     #[command(after_help = crate::commands::synth::EXAMPLES)]
     Synth(crate::commands::synth::SynthArgs),
+    /// Removes the shared-memory files of crowdtrack runs whose launcher died.
+    #[command(after_help = crate::commands::cleanup::EXAMPLES)]
+    Cleanup(crate::commands::cleanup::CleanupArgs),
     /// Measuring tools.
     #[command(
         subcommand,
@@ -70,7 +73,8 @@ Examples:
 Writes DIR/tracks.csv (frame,id,x,y in metres), DIR/views/<view>/detections.txt (MOTChallenge
 CSV of each view's detections), DIR/latency.json, DIR/trace.json (open it in
 https://ui.perfetto.dev), DIR/run.json and DIR/logs/<stage>.log. Exit status is non-zero when a
-stage fails, stalls or never becomes ready; the run's shared memory is removed in every case.";
+stage fails, stalls or never becomes ready, and what arrived is still written (run.json says
+`status`, `failed_stages`, `frames_tracked`); the run's shared memory is removed in every case.";
 
 #[derive(Debug, Args)]
 pub struct RunArgs {

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod ablation;
+pub mod cleanup;
 pub mod demo;
 mod eval;
 mod ground_truth;
@@ -17,6 +18,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Synth(args) => synth::run(&args),
         Command::Demo(args) => demo::run(&args),
         Command::Ablation(args) => ablation::run(&args),
+        Command::Cleanup(args) => cleanup::run(&args),
         Command::Stage(cmd) => crate::stages::run(cmd),
         Command::Bench(crate::cli::BenchCommand::Transport(args)) => bench_transport(&args),
         Command::Bench(crate::cli::BenchCommand::TransportReceiver(args)) => crate::bench::transport::receive(&args),

@@ -14,8 +14,9 @@ use crowdtrack_shared::sequence::{
 };
 use crowdtrack_shared::transport::{
     AppearanceStream, ConfidenceStream, DetectionsStream, FeedbackStream, FramesStream, Header, Inbox, Outbox,
-    ParticlesStream, Received, RunPrefix, SamplesStream, ServiceSettings, Side, StreamKind, StreamServices,
-    TimingStream, TracksStream, TransportPlan, open_node, remove_run_files,
+    ParticlesStream, Received, RunPrefix, RunState, SamplesStream, ServiceSettings, Side, StreamKind, StreamServices,
+    TimingStream, TracksStream, TransportPlan, open_node, remove_dead_run, remove_run_files, restrict_run_files,
+    scan_runs,
 };
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
@@ -49,6 +50,15 @@ pub struct RunOptions {
 /// What the run did, printed at the end and written as `DIR/run.json`.
 #[derive(Serialize)]
 pub struct RunSummary {
+    /// `completed`, `failed` (a stage crashed, failed or stalled; a frame could not be
+    /// published) or `interrupted` (SIGINT/SIGTERM): the outputs hold what arrived before.
+    pub status: RunStatus,
+    /// What ended a run that did not complete.
+    pub error: Option<String>,
+    /// The stages at fault in a failed run (crashed, failed, stalled or never ready).
+    pub failed_stages: Vec<String>,
+    /// Frames whose tracks arrived (all of them in a completed run).
+    pub frames_tracked: u64,
     pub prefix: String,
     pub views: Vec<String>,
     pub frames: u64,
@@ -59,6 +69,9 @@ pub struct RunSummary {
     pub latency: LatencyReport,
     /// Files of the run left in /dev/shm or iceoryx2's folders and removed at the end.
     pub leftover_files_removed: usize,
+    /// Earlier runs whose processes all died (a killed launcher) and whose files this run
+    /// removed before starting ([`crowdtrack_shared::transport::scan_runs`]).
+    pub dead_runs_removed: Vec<String>,
     /// The recording folder, with `--record`.
     pub recording: Option<PathBuf>,
     /// Stages replaced by a recording's replayer, with `--replay`.
@@ -69,6 +82,27 @@ pub struct RunSummary {
     /// frame): published without pixels, so each stage answers them empty and counts them
     /// dropped.
     pub unusable_frames: Vec<UnusableFrame>,
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RunStatus {
+    Completed,
+    Failed,
+    Interrupted,
+}
+
+/// Stages at fault, named in the error and listed in `run.json`.
+#[derive(Debug, thiserror::Error)]
+#[error("{message}")]
+struct StageFault {
+    stages: Vec<String>,
+    message: String,
+}
+
+fn stage_fault(stages: Vec<String>, message: String) -> anyhow::Error {
+    anyhow::Error::new(StageFault { stages, message })
 }
 
 /// A frame of one view published without pixels, and why.
@@ -144,6 +178,8 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
         None => RunPrefix::unique(),
     };
     std::fs::create_dir_all(opts.out.join("logs")).with_context(|| format!("creating {}", opts.out.display()))?;
+    // Runs whose launcher died left their shared memory behind; the next run removes it.
+    let dead_runs_removed = remove_dead_runs();
 
     // Every instance, in pipeline order.
     let mut instances = Vec::new();
@@ -180,6 +216,8 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
     let result = (|| {
         let node = open_node(&prefix, "launcher")?;
         let services = create_services(&node, &prefix, &pipeline, &sizes, instances.len())?;
+        // iceoryx2 makes its management segment world-writable: every file of a run is the user's.
+        restrict_run_files(&prefix).context("making the run's shared-memory files owner-only")?;
         let timing = Inbox::<TimingStream>::open(&node, &prefix, None)?;
         let tracks = Inbox::<TracksStream>::open(&node, &prefix, None)?;
         let detections = (0..views.len())
@@ -239,7 +277,6 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
         let mut r = Run::start(
             opts,
             &pipeline,
-            &sequence,
             &manifest,
             &views,
             &sizes,
@@ -252,17 +289,34 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
             recorder,
             shadow,
         )?;
-        let outcome = r.play(opts.fps);
+        let outcome = r.launch(&pipeline, &sequence).and_then(|()| r.play(opts.fps));
         let summary = r.shutdown(outcome);
         drop((detections, tracks, timing, services));
         summary
     })();
     let removed = remove_run_files(&prefix);
-    let mut summary = result?;
+    let (mut summary, failure) = result?;
     summary.leftover_files_removed = removed;
     summary.replayed = replayed;
+    summary.dead_runs_removed = dead_runs_removed;
     std::fs::write(opts.out.join("run.json"), serde_json::to_string_pretty(&summary)?)?;
-    Ok(summary)
+    match failure {
+        None => Ok(summary),
+        Some(e) => {
+            eprintln!(
+                "the run {}: {} of {} frames tracked; what arrived is in {} (tracks.csv, latency.json, trace.json, run.json)",
+                if summary.status == RunStatus::Interrupted {
+                    "was interrupted"
+                } else {
+                    "failed"
+                },
+                summary.frames_tracked,
+                summary.frames,
+                opts.out.display()
+            );
+            Err(e)
+        }
+    }
 }
 
 struct Run<'a> {
@@ -290,6 +344,9 @@ struct Run<'a> {
     processes: Vec<StageProcess>,
     latency: LatencyCollector,
     track_rows: Vec<TrackRow>,
+    /// Frames whose tracks message arrived, and frames published.
+    frames_tracked: u64,
+    frames_published: u64,
     /// Per frame (from the first), which instances reported work on it.
     done: Vec<Vec<bool>>,
     ready: Vec<bool>,
@@ -406,7 +463,6 @@ impl<'a> Run<'a> {
     fn start(
         opts: &'a RunOptions,
         pipeline: &Pipeline,
-        sequence: &Path,
         manifest: &'a SequenceManifest,
         views: &'a [String],
         sizes: &'a [(u32, u32)],
@@ -450,7 +506,7 @@ impl<'a> Run<'a> {
                 view: i.view.map(|v| views[v].clone()),
             })
             .collect();
-        let mut run = Run {
+        let run = Run {
             opts,
             manifest,
             views,
@@ -468,6 +524,8 @@ impl<'a> Run<'a> {
             processes: Vec::new(),
             latency: LatencyCollector::new(info, monotonic_ns()),
             track_rows: Vec::new(),
+            frames_tracked: 0,
+            frames_published: 0,
             detections,
             detection_rows: vec![Vec::new(); views.len()],
             recorder,
@@ -478,14 +536,13 @@ impl<'a> Run<'a> {
             failed: vec![false; instances.len()],
             started: Instant::now(),
         };
-        if let Err(e) = run
-            .spawn_all(pipeline, sequence)
-            .and_then(|()| run.wait_ready(Duration::from_secs_f64(pipeline.ready_timeout_s)))
-        {
-            stop_all(&mut run.processes, Duration::from_secs(1), true);
-            return Err(e);
-        }
         Ok(run)
+    }
+
+    /// Starts every stage and waits until all report ready.
+    fn launch(&mut self, pipeline: &Pipeline, sequence: &Path) -> anyhow::Result<()> {
+        self.spawn_all(pipeline, sequence)?;
+        self.wait_ready(Duration::from_secs_f64(pipeline.ready_timeout_s))
     }
 
     fn spawn_all(&mut self, pipeline: &Pipeline, sequence: &Path) -> anyhow::Result<()> {
@@ -598,6 +655,7 @@ impl<'a> Run<'a> {
             let h = msg.header().stream();
             self.latency.end_to_end(h.stamps.source_ns, msg.received_ns);
             push_tracks(&msg, &mut self.track_rows);
+            self.frames_tracked += 1;
         }
         Ok(())
     }
@@ -619,13 +677,16 @@ impl<'a> Run<'a> {
                 && !(status.success() && self.finished[i])
             {
                 p.reported = true;
-                return Err(anyhow!(
-                    "stage `{}` (pid {}) {} before finishing; last lines of {}:\n{}",
-                    p.name,
-                    p.pid(),
-                    describe_exit(&status),
-                    p.log.display(),
-                    p.log_tail(8)
+                return Err(stage_fault(
+                    vec![p.name.clone()],
+                    format!(
+                        "stage `{}` (pid {}) {} before finishing; last lines of {}:\n{}",
+                        p.name,
+                        p.pid(),
+                        describe_exit(&status),
+                        p.log.display(),
+                        p.log_tail(8)
+                    ),
                 ));
             }
             if self.failed[i] && p.exit.is_none() {
@@ -638,11 +699,14 @@ impl<'a> Run<'a> {
                     .exit
                     .map(|s| describe_exit(&s))
                     .unwrap_or_else(|| "did not exit".into());
-                return Err(anyhow!(
-                    "stage `{}` failed ({status}); last lines of {}:\n{}",
-                    p.name,
-                    p.log.display(),
-                    p.log_tail(8)
+                return Err(stage_fault(
+                    vec![p.name.clone()],
+                    format!(
+                        "stage `{}` failed ({status}); last lines of {}:\n{}",
+                        p.name,
+                        p.log.display(),
+                        p.log_tail(8)
+                    ),
                 ));
             }
         }
@@ -691,12 +755,15 @@ impl<'a> Run<'a> {
                 return Ok(());
             }
             if start.elapsed() > timeout {
-                bail!(
-                    "stage(s) {} did not report ready within {:.0} s (see {}/logs)",
-                    missing.join(", "),
-                    timeout.as_secs_f64(),
-                    self.opts.out.display()
-                );
+                return Err(stage_fault(
+                    missing.iter().map(|m| m.to_string()).collect(),
+                    format!(
+                        "stage(s) {} did not report ready within {:.0} s (see {}/logs)",
+                        missing.join(", "),
+                        timeout.as_secs_f64(),
+                        self.opts.out.display()
+                    ),
+                ));
             }
             self.wait(&waitset)?;
         }
@@ -775,11 +842,14 @@ impl<'a> Run<'a> {
                 } else {
                     "the end of the stream".into()
                 };
-                bail!(
-                    "stall: {} did not finish {what} within {:.0} s",
-                    waiting.join(", "),
-                    self.stall_timeout.as_secs_f64()
-                );
+                return Err(stage_fault(
+                    waiting.iter().map(|w| w.to_string()).collect(),
+                    format!(
+                        "stall: {} did not finish {what} within {:.0} s",
+                        waiting.join(", "),
+                        self.stall_timeout.as_secs_f64()
+                    ),
+                ));
             }
             self.wait(&waitset)?;
         }
@@ -851,11 +921,14 @@ impl<'a> Run<'a> {
             }
         }
         self.latency.published(frame, start, monotonic_ns());
+        self.frames_published += 1;
         Ok(())
     }
 
-    /// Stops every stage, writes the outputs and reports.
-    fn shutdown(mut self, outcome: anyhow::Result<()>) -> anyhow::Result<RunSummary> {
+    /// Stops every stage, writes the outputs and reports. A run that failed or was interrupted
+    /// still writes what arrived before (its error is returned beside the summary); `Err` only
+    /// when the outputs could not be written.
+    fn shutdown(mut self, outcome: anyhow::Result<()>) -> anyhow::Result<(RunSummary, Option<anyhow::Error>)> {
         let interrupted = outcome.as_ref().err().is_some_and(|e| e.is::<Interrupted>());
         let grace = if outcome.is_ok() {
             Duration::from_secs(5)
@@ -865,13 +938,13 @@ impl<'a> Run<'a> {
         stop_all(&mut self.processes, grace, outcome.is_err());
         // Remove what dead stages left behind (their nodes, ports and segments).
         self.node.try_cleanup_dead_nodes();
-        outcome.map_err(|e| {
+        let failure = outcome.err().map(|e| {
             if interrupted {
                 anyhow!("interrupted: stopped {} stage(s) cleanly", self.processes.len())
             } else {
                 e
             }
-        })?;
+        });
         let _ = self.drain();
         let tracks = self.opts.out.join("tracks.csv");
         let file = std::fs::File::create(&tracks).with_context(|| format!("creating {}", tracks.display()))?;
@@ -897,7 +970,7 @@ impl<'a> Run<'a> {
             }
         }
         let wall = self.started.elapsed().as_secs_f64();
-        let latency = self.latency.report(self.manifest.num_frames() as u64, wall);
+        let latency = self.latency.report(self.frames_published, wall);
         std::fs::write(
             self.opts.out.join("latency.json"),
             serde_json::to_string_pretty(&latency)?,
@@ -906,7 +979,8 @@ impl<'a> Run<'a> {
             self.opts.out.join("trace.json"),
             serde_json::to_string(&self.latency.trace())?,
         )?;
-        let shadow = self.shadow.as_ref().map(|sh| {
+        // Scores of a run cut short would compare the two sides on different frames.
+        let shadow = self.shadow.as_ref().filter(|_| failure.is_none()).map(|sh| {
             compare(
                 &sh.role,
                 &sh.spec,
@@ -940,7 +1014,25 @@ impl<'a> Run<'a> {
                 eprintln!("{}", shadow_table(r));
             }
         }
-        Ok(RunSummary {
+        let (status, error, failed_stages) = match &failure {
+            None => (RunStatus::Completed, None, Vec::new()),
+            Some(e) => (
+                if interrupted {
+                    RunStatus::Interrupted
+                } else {
+                    RunStatus::Failed
+                },
+                Some(format!("{e:#}")),
+                e.downcast_ref::<StageFault>()
+                    .map(|f| f.stages.clone())
+                    .unwrap_or_default(),
+            ),
+        };
+        let summary = RunSummary {
+            status,
+            error,
+            failed_stages,
+            frames_tracked: self.frames_tracked,
             prefix: self.prefix.to_string(),
             views: self.views.to_vec(),
             frames: self.manifest.num_frames() as u64,
@@ -949,11 +1041,13 @@ impl<'a> Run<'a> {
             per_view_detections,
             latency,
             leftover_files_removed: 0,
+            dead_runs_removed: Vec::new(),
             recording,
             replayed: Vec::new(),
             shadow,
             unusable_frames: std::mem::take(&mut self.unusable),
-        })
+        };
+        Ok((summary, failure))
     }
 }
 
@@ -961,6 +1055,24 @@ impl<'a> Run<'a> {
 #[derive(Debug, thiserror::Error)]
 #[error("interrupted")]
 struct Interrupted;
+
+/// Removes the files of crowdtrack runs with no live process (as `crowdtrack cleanup` does,
+/// nodeless runs after a minute); their prefixes.
+fn remove_dead_runs() -> Vec<String> {
+    let mut removed = Vec::new();
+    for r in scan_runs() {
+        if r.state(Duration::from_secs(60)) == RunState::Dead && remove_dead_run(&r) > 0 {
+            eprintln!(
+                "removed {} file(s) ({:.1} MB) of dead run {} (its processes had all died)",
+                r.files.len(),
+                r.bytes as f64 / 1e6,
+                r.prefix
+            );
+            removed.push(r.prefix);
+        }
+    }
+    removed
+}
 
 /// A shadow stage's outputs as the launcher collects them, and the stage it shadows.
 struct ShadowTaps {

@@ -14,7 +14,9 @@ mod runtime;
 mod settings;
 mod streams;
 
-pub use cleanup::{ICEORYX_ROOT, remove_run_files, run_files};
+pub use cleanup::{
+    ICEORYX_ROOT, RunFiles, RunState, remove_dead_run, remove_run_files, restrict_run_files, run_files, scan_runs,
+};
 pub use fusion_inputs::{FusionFrame, FusionInputs};
 pub use names::{RunPrefix, RunPrefixError, Side, iceoryx_config, service_name, side_service_name};
 pub use ports::{Inbox, Outbox, Received, StreamServices, TransportError, open_node};

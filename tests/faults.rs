@@ -1,0 +1,141 @@
+//! Faults during a run of the whole method (three views of the S2.L2 twin, real detector,
+//! frame-tracker, crowd-sim and fuser processes): a stage of each role killed with SIGKILL at a
+//! random moment is named, the others are stopped, the run exits non-zero and still writes what
+//! arrived (tracks, latency, trace, run.json with the status and the failed stage), and nothing
+//! of the run is left in shared memory.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use common::*;
+use serde_json::Value;
+
+const FRAMES: u32 = 30;
+
+/// The pids of the processes whose command line holds all of `words`.
+fn pids_with(words: &[&str]) -> Vec<i32> {
+    let mut found = Vec::new();
+    for e in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<i32>() else {
+            continue;
+        };
+        if let Ok(cmd) = std::fs::read(e.path().join("cmdline")) {
+            let cmd = String::from_utf8_lossy(&cmd).replace('\0', " ");
+            if words.iter().all(|w| cmd.contains(w)) && !cmd.contains("cargo") {
+                found.push(pid);
+            }
+        }
+    }
+    found
+}
+
+/// A small deterministic generator: the same moments and victims on every run of the test.
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Waits for `child` up to `limit`; its exit status and stderr.
+fn wait_for(child: std::process::Child, limit: Duration) -> (std::process::ExitStatus, String, Duration) {
+    let start = Instant::now();
+    let mut child = child;
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut err = String::new();
+            std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut err).unwrap();
+            return (status, err, start.elapsed());
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            panic!("the launcher did not end within {limit:?} of the kill");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+fn start_run(sequence: &Path, out: &Path, prefix: &str) -> std::process::Child {
+    let pipeline = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("pipelines/multiview.toml");
+    Command::new(env!("CARGO_BIN_EXE_crowdtrack"))
+        .arg("run")
+        .arg(pipeline)
+        .arg("--sequence")
+        .arg(sequence)
+        .arg("--out")
+        .arg(out)
+        .args(["--prefix", prefix, "--fps", "5", "--json"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Waits until the stage named `stage` of the run has a process; its pid.
+fn stage_pid(prefix: &str, stage: &str) -> i32 {
+    let start = Instant::now();
+    loop {
+        let pids = pids_with(&[prefix, &format!("--stage-name {stage} ")]);
+        if let Some(&pid) = pids.first() {
+            return pid;
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "stage {stage} never started");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn a_stage_of_each_role_killed_mid_run_is_named_and_the_run_keeps_what_arrived() {
+    let dir = tempfile::tempdir().unwrap();
+    twin(&dir.path().join("twin"), FRAMES);
+    let sequence = dir.path().join("twin/sequence.toml");
+    let mut rng = Lcg(15);
+    for role in ["detector", "tracker", "crowd-sim", "fuser"] {
+        let stage = match role {
+            "detector" | "tracker" => format!("{role}-{}", VIEWS[(rng.next() * 3.0) as usize % 3]),
+            _ => role.to_string(),
+        };
+        let prefix = unique_prefix(&format!("fault_{}", role.replace('-', "_")));
+        let out = dir.path().join(role);
+        let child = start_run(&sequence, &out, &prefix);
+        let pid = stage_pid(&prefix, &stage);
+        // Somewhere in the paced run's first half (the run takes FRAMES / 5 = 6 s once ready).
+        std::thread::sleep(Duration::from_secs_f64(1.0 + 2.0 * rng.next()));
+        assert_eq!(unsafe { libc::kill(pid, libc::SIGKILL) }, 0, "{stage} was gone already");
+        let (status, err, took) = wait_for(child, Duration::from_secs(30));
+        assert!(!status.success(), "{role}: {err}");
+        assert!(
+            err.contains(&format!("stage `{stage}`")) && err.contains("SIGKILL"),
+            "{role}: {err}"
+        );
+        assert_clean(&prefix);
+        let summary: Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+        assert_eq!(summary["status"], "failed", "{summary}");
+        assert_eq!(summary["failed_stages"], serde_json::json!([stage]), "{summary}");
+        assert!(summary["error"].as_str().unwrap().contains("SIGKILL"), "{summary}");
+        let tracked = summary["frames_tracked"].as_u64().unwrap();
+        assert!(tracked < FRAMES as u64, "{role}: {tracked} frames tracked after a kill");
+        // What arrived is written: the tracks of the frames the fuser finished, and the timing.
+        let tracks = read_tracks(&out.join("tracks.csv"));
+        let frames: std::collections::BTreeSet<u32> = tracks.iter().map(|t| t.0).collect();
+        assert!(
+            frames.len() as u64 <= tracked,
+            "{role}: {} frames in tracks.csv",
+            frames.len()
+        );
+        let latency = read_latency(&out);
+        assert!(latency["frames_published"].as_u64().unwrap() >= tracked, "{latency}");
+        assert!(out.join("trace.json").exists());
+        eprintln!(
+            "{role}: killed {stage}; launcher ended {:.2} s later, {tracked} frames tracked",
+            took.as_secs_f64()
+        );
+    }
+}
