@@ -406,3 +406,65 @@ fn absurd_counts_and_sizes_are_refused_before_rendering() {
         assert!(!o.status.success() && err.contains(named), "{flag}: {err}");
     }
 }
+
+#[test]
+fn views_of_different_sizes_are_rendered_and_tracked_by_the_whole_method() {
+    // Real camera networks mix sensors: view 2 as a 640x480 camera (its calibration's image
+    // size changed; the principal point and focal length kept), views 1 and 3 at 768x576.
+    let dir = tempfile::tempdir().unwrap();
+    let small = dir.path().join("View_002_640x480.xml");
+    let xml = std::fs::read_to_string(shared_data("pets2009/calibration/View_002.xml")).unwrap();
+    assert!(xml.contains(r#"width="768" height="576""#));
+    std::fs::write(
+        &small,
+        xml.replace(r#"width="768" height="576""#, r#"width="640" height="480""#),
+    )
+    .unwrap();
+    let cams = [
+        shared_data("pets2009/calibration/View_001.xml"),
+        small,
+        shared_data("pets2009/calibration/View_003.xml"),
+    ]
+    .map(|p| p.display().to_string())
+    .join(",");
+    let out = dir.path().join("mixed");
+    let gt = shared_data("pets2009/mot/PETS09-S2L2/gt/gt.txt");
+    let o = crowdtrack(&[
+        "synth",
+        "--from-gt",
+        gt.to_str().unwrap(),
+        "--calibrations",
+        &cams,
+        "--frames",
+        "24",
+        "--seed",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for (view, size) in [
+        ("View_001", (768, 576)),
+        ("View_002", (640, 480)),
+        ("View_003", (768, 576)),
+    ] {
+        let img = image::open(out.join(view).join("img/000024.jpg")).unwrap();
+        assert_eq!((img.width(), img.height()), size, "{view}");
+    }
+    let run = dir.path().join("run");
+    let prefix = unique_prefix("mixedsizes");
+    let pipeline = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("pipelines/multiview.toml");
+    let o = crowdtrack_run(&pipeline, &out.join("sequence.toml"), &run, &prefix);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_clean(&prefix);
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(summary["latency"]["frames_dropped"], 0, "{summary}");
+    assert!(summary["track_rows"].as_u64().unwrap() > 100, "{summary}");
+    // The small view's detections are within its own image.
+    let dets = std::fs::read_to_string(run.join("views/View_002/detections.txt")).unwrap();
+    assert!(dets.lines().count() > 20);
+    for l in dets.lines() {
+        let v: Vec<f64> = l.split(',').take(6).map(|x| x.parse().unwrap()).collect();
+        assert!(v[2] + v[4] / 2.0 < 640.0 && v[3] + v[5] / 2.0 < 480.0, "{l}");
+    }
+}

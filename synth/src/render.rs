@@ -110,7 +110,15 @@ impl ViewRenderer {
         boxes: &mut Vec<ViewBox>,
     ) -> &'s [u8] {
         let bg = &self.background;
-        let canvas = scratch.canvas.get_or_insert_with(|| Canvas::new(bg.width, bg.height));
+        // One scratch serves views of different sizes (real camera networks mix them).
+        if scratch
+            .canvas
+            .as_ref()
+            .is_none_or(|c| (c.width, c.height) != (bg.width, bg.height))
+        {
+            scratch.canvas = Some(Canvas::new(bg.width, bg.height));
+        }
+        let canvas = scratch.canvas.as_mut().expect("made above");
         canvas.rgb.copy_from_slice(&bg.rgb);
         canvas.depth.copy_from_slice(&bg.depth);
         canvas.ids.fill(0);

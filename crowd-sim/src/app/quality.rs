@@ -14,7 +14,7 @@ pub struct QualityArgs {
     pub tracks: PathBuf,
     #[arg(long, default_value_t = 7.0)]
     pub fps: f64,
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=10000))]
     pub samples: usize,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,

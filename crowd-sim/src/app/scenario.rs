@@ -10,9 +10,9 @@ use crowd_sim::scenarios::{Scenario, build};
 pub struct ScenarioArgs {
     #[arg(value_enum)]
     pub scenario: Scenario,
-    #[arg(long, default_value_t = 250)]
+    #[arg(long, default_value_t = 250, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100000))]
     pub agents: usize,
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100000))]
     pub steps: usize,
     #[arg(long)]
     pub out: PathBuf,

@@ -16,10 +16,10 @@ pub struct StageCli {
     #[arg(long, value_enum, default_value = "orca")]
     pub model: Model,
     /// Samples per pedestrian (n = 2N).
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=10000))]
     pub samples: usize,
     /// Accelerations kept per pedestrian (m).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
     pub history: usize,
     /// Frame rate; default: the sequence manifest's.
     #[arg(long)]

@@ -31,8 +31,8 @@ pub struct TrackArgs {
     pub width: u32,
     #[arg(long, default_value_t = 576)]
     pub height: u32,
-    /// Last frame (default: the last frame with a detection).
-    #[arg(long)]
+    /// Last frame (default: the last frame with a detection); at most 10,000,000.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=10_000_000))]
     pub last_frame: Option<u32>,
     /// The frames (folder): with pixels, each target's online boosting classifier scores
     /// detections and particles (Eqs. 3 and 5).
