@@ -12,6 +12,7 @@ pub mod data_paths;
 pub mod eval;
 pub mod geometry;
 pub mod messages;
+pub mod mutate;
 pub mod recording;
 pub mod sequence;
 #[cfg(feature = "transport")]

@@ -484,4 +484,17 @@ command = "{bin} stage replay-detector {common} --detections '{pipeline_dir}/d e
         assert!(expand_command("x {view}", &ph).unwrap_err().contains("not per_view"));
         assert!(expand_command("x {nope}", &ph).unwrap_err().contains("{nope}"));
     }
+
+    #[test]
+    fn damaged_pipeline_files_are_refused_by_name() {
+        let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("pipelines/multiview.toml");
+        let original = std::fs::read(&shipped).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let n = crowdtrack_shared::mutate::cases(1500);
+        let s = crowdtrack_shared::mutate::survive(dir.path(), "multiview.toml", &original, n, 1, |p| {
+            Pipeline::load(p).map(|_| ()).map_err(|e| e.to_string())
+        })
+        .unwrap_or_else(|e| panic!("{e}"));
+        assert!(s.refused > n / 2, "{s:?}");
+    }
 }
