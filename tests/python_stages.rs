@@ -141,6 +141,66 @@ fn python_records_have_the_rust_layouts() {
     }
 }
 
+#[test]
+fn python_inboxes_check_headers_by_the_rust_rule() {
+    use crowdtrack_shared::transport::Header;
+    // (header kind, four fields) -> records the header says its payload holds.
+    let cases: [(&str, [u32; 4]); 9] = [
+        ("FrameHeader", [768, 576, PixelFormat::Rgb8 as u32, 2304]),
+        ("FrameHeader", [640, 480, PixelFormat::Grey8 as u32, 640]),
+        ("FrameHeader", [768, 576, NO_PIXELS, 2304]),
+        ("FrameHeader", [10, 10, 99, 30]),
+        ("ConfidenceMapHeader", [96, 72, 0, 0]),
+        ("ParticlesHeader", [7, 100, 0, 0]),
+        ("ParticlesHeader", [0, 100, 0, 0]),
+        ("SamplesHeader", [12, 200, 0, 0]),
+        ("SamplesHeader", [u32::MAX, u32::MAX, 0, 0]),
+    ];
+    let rust: Vec<Option<u64>> = cases
+        .iter()
+        .map(|(kind, [a, b, c, d])| match *kind {
+            "FrameHeader" => FrameHeader {
+                width: *a,
+                height: *b,
+                pixel_format: *c,
+                stride: *d,
+                ..Default::default()
+            }
+            .expected_records(),
+            "ConfidenceMapHeader" => ConfidenceMapHeader {
+                width: *a,
+                height: *b,
+                ..Default::default()
+            }
+            .expected_records(),
+            "ParticlesHeader" => ParticlesHeader {
+                trackers: *a,
+                particles_per_tracker: *b,
+                ..Default::default()
+            }
+            .expected_records(),
+            _ => SamplesHeader {
+                pedestrians: *a,
+                samples_per_pedestrian: *b,
+                ..Default::default()
+            }
+            .expected_records(),
+        })
+        .collect();
+    let script = format!(
+        "import json\nimport crowdtrack_stages.messages as m\nout = []\nfor kind, (a, b, c, d) in {}:\n    \
+         h = getattr(m, kind)()\n    names = [f[0] for f in h._fields_[1:5]]\n    \
+         for n, v in zip(names, (a, b, c, d)):\n        \
+         if not n.startswith('_') and n != 'cell_px': setattr(h, n, v)\n    \
+         out.append(m.expected_records(h))\nprint(json.dumps(out))",
+        serde_json::to_string(&cases).unwrap()
+    );
+    let o = python().args(["-c", &script]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let py: Vec<Option<u64>> = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(py, rust);
+}
+
 /// A short twin with PNG frames, so the launcher and OpenCV decode the same pixels (two JPEG
 /// decoders differ by a grey level here and there).
 fn png_twin(dir: &Path) -> PathBuf {

@@ -147,6 +147,34 @@ class SamplesHeader(ctypes.Structure):
     ]
 
 
+def expected_records(header):
+    """How many records ``header`` says its payload holds, or None for headers that do not
+    size it: the same rule as ``shared::transport::Header::expected_records``."""
+    if isinstance(header, FrameHeader):
+        known = header.pixel_format in (PixelFormat.RGB8, PixelFormat.GREY8)
+        return header.stride * header.height if known else None
+    if isinstance(header, ConfidenceMapHeader):
+        return header.width * header.height
+    if isinstance(header, ParticlesHeader):
+        return header.trackers * header.particles_per_tracker
+    if isinstance(header, SamplesHeader):
+        return header.pedestrians * header.samples_per_pedestrian
+    return None
+
+
+def describe_empty(header):
+    """Makes ``header`` (a copy) describe an empty payload, as a malformed message is delivered."""
+    if isinstance(header, FrameHeader):
+        header.width = header.height = header.stride = 0
+        header.pixel_format = NO_PIXELS
+    elif isinstance(header, ConfidenceMapHeader):
+        header.width = header.height = 0
+    elif isinstance(header, ParticlesHeader):
+        header.trackers = 0
+    elif isinstance(header, SamplesHeader):
+        header.pedestrians = 0
+
+
 @_named("crowdtrack::Detection")
 class Detection(ctypes.Structure):
     """One detected person: image box (pixels, top-left corner), score, id (-1 if none)."""

@@ -10,11 +10,21 @@ this run and counts sequence gaps as lost messages.
 
 import ctypes
 import re
+import sys
 
 import iceoryx2 as iox2
 import numpy as np
 
-from .messages import FLAG_END_OF_STREAM, NO_VIEW, STREAMS, Stamps, StreamKind, monotonic_ns
+from .messages import (
+    FLAG_END_OF_STREAM,
+    NO_VIEW,
+    STREAMS,
+    Stamps,
+    StreamKind,
+    describe_empty,
+    expected_records,
+    monotonic_ns,
+)
 
 _PREFIX = re.compile(r"^[a-z][a-z0-9_]{0,39}$")
 
@@ -98,11 +108,13 @@ class Received:
     """One received message, read in place in shared memory. It holds the sample: views made
     by :meth:`array` keep it alive, and it returns to the publisher when the last goes."""
 
-    def __init__(self, sample, header, received_ns: int, record):
+    def __init__(self, sample, header, received_ns: int, record, malformed: bool = False):
         self._sample = sample
         self.header = header
         self.received_ns = received_ns
         self._record = record
+        # The header disagreed with the payload: the records read as empty.
+        self.malformed = malformed
 
     @property
     def stream(self):
@@ -115,7 +127,8 @@ class Received:
     def records(self):
         """The records as a ctypes array over shared memory (no copy)."""
         payload = self._sample.payload()
-        array = (self._record * payload.len()).from_address(payload.as_ptr())
+        count = 0 if self.malformed else payload.len()
+        array = (self._record * count).from_address(payload.as_ptr())
         array._owner = payload  # the slice keeps the sample alive
         return array
 
@@ -145,6 +158,8 @@ class Inbox:
         self._run = run_id(prefix)
         self._next = {}
         self.lost = 0
+        # Messages whose header disagreed with their payload (also counted in ``lost``).
+        self.malformed = 0
         self.ended = False
 
     def publishers(self) -> int:
@@ -175,6 +190,21 @@ class Inbox:
         self._next[publisher] = (stream.sequence + 1) & 0xFFFFFFFF
         if stream.flags & FLAG_END_OF_STREAM:
             self.ended = True
+        expected = expected_records(header)
+        found = sample.payload().len()
+        if expected is not None and expected != found:
+            # Checked, not trusted: reported, delivered empty (a copy of the header, emptied)
+            # and counted among the lost, as the Rust inboxes do.
+            print(
+                f"{self.name}: frame {stream.frame}: the header describes {expected} records, "
+                f"the payload holds {found}: records dropped",
+                file=sys.stderr,
+            )
+            self.lost += 1
+            self.malformed += 1
+            header = type(header).from_buffer_copy(header)
+            describe_empty(header)
+            return Received(sample, header, received_ns, self._record, malformed=True)
         return Received(sample, header, received_ns, self._record)
 
 

@@ -4,7 +4,9 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 
 use anyhow::{Context, bail};
-use crowdtrack_shared::annotations::{compare_ground, feet_on_ground, read_tracks, write_ground_csv};
+use crowdtrack_shared::annotations::{
+    GroundDrops, compare_ground, feet_on_ground_counted, read_tracks, write_ground_csv,
+};
 use crowdtrack_shared::geometry::TsaiCamera;
 use serde::Serialize;
 
@@ -16,8 +18,9 @@ struct GroundTruthReport {
     annotations: String,
     out: String,
     rows_written: usize,
-    /// Boxes whose feet lie at or above the horizon, so they have no ground point.
+    /// Rows with no ground point: all of them, and by reason.
     rows_dropped: usize,
+    dropped: GroundDrops,
     #[serde(skip_serializing_if = "Option::is_none")]
     agreement: Option<crowdtrack_shared::annotations::GroundAgreement>,
 }
@@ -31,7 +34,7 @@ pub fn run(args: &GroundTruthArgs) -> anyhow::Result<()> {
             args.annotations.display()
         );
     }
-    let (ground, dropped) = feet_on_ground(&boxes, &camera);
+    let (ground, dropped) = feet_on_ground_counted(&boxes, &camera);
     let file = File::create(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let mut out = BufWriter::new(file);
     let skipped = write_ground_csv(&mut out, ground.rows()).and_then(|s| out.flush().map(|()| s));
@@ -50,7 +53,8 @@ pub fn run(args: &GroundTruthArgs) -> anyhow::Result<()> {
         annotations: args.annotations.display().to_string(),
         out: args.out.display().to_string(),
         rows_written: written,
-        rows_dropped: dropped,
+        rows_dropped: dropped.total(),
+        dropped,
         agreement,
     };
     if args.json {
@@ -59,7 +63,13 @@ pub fn run(args: &GroundTruthArgs) -> anyhow::Result<()> {
     }
     let mut rows = vec![
         ("rows written", report.rows_written.to_string()),
-        ("rows dropped (feet above horizon)", report.rows_dropped.to_string()),
+        (
+            "rows dropped: no box / absurd box / feet above horizon",
+            format!(
+                "{} / {} / {}",
+                dropped.no_box, dropped.absurd_box, dropped.above_horizon
+            ),
+        ),
     ];
     if let Some(a) = &report.agreement {
         rows.push(("pairs compared", a.matched.to_string()));
