@@ -189,7 +189,8 @@ def stage(connect) -> None:
     outcome = rt.run([frames], on_wake)
     if counts["bad"]:
         print(f"{a.stage_name}: {counts['bad']} bad frame(s) skipped", flush=True)
-    rt.conclude(outcome, counts["handled"], frames.lost + counts["bad"])
+    # A malformed frame arrives without pixels, so "bad" counts it already.
+    rt.conclude(outcome, counts["handled"], frames.lost - frames.malformed + counts["bad"])
 
 
 if __name__ == "__main__":

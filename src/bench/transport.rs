@@ -216,11 +216,16 @@ fn bench(
                 sleep_until(t0 + period * i + period / 2);
             }
             let len = if small { SMALL_BYTES } else { frame_bytes };
+            // Headers that describe their payload exactly (inboxes check): a small message is
+            // one grey row of SMALL_BYTES pixels.
             let header = |h: &mut FrameHeader| {
-                h.width = if small { SMALL_BYTES as u32 / 3 } else { args.width };
-                h.height = if small { 1 } else { args.height };
-                h.pixel_format = PixelFormat::Rgb8 as u32;
-                h.stride = 3 * h.width;
+                if small {
+                    (h.width, h.height, h.stride) = (SMALL_BYTES as u32, 1, SMALL_BYTES as u32);
+                    h.pixel_format = PixelFormat::Grey8 as u32;
+                } else {
+                    (h.width, h.height, h.stride) = (args.width, args.height, 3 * args.width);
+                    h.pixel_format = PixelFormat::Rgb8 as u32;
+                }
             };
             if small {
                 out.send(i + 1, len, Stamps::default(), |h: &mut FrameHeader, bytes| {

@@ -267,7 +267,8 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
             cli.stage.stage_name
         );
     }
-    rt.conclude(outcome, handled, frames.lost() + bad)
+    // A malformed frame arrives without pixels, so `bad` counts it already.
+    rt.conclude(outcome, handled, frames.lost() - frames.malformed() + bad)
         .context("detector stage")?;
     Ok(())
 }

@@ -217,8 +217,11 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
                 },
             };
             let h = *msg.header();
+            // Feedback arrives in frame order: one held for a later frame means this frame's
+            // will never come (a gap), so the tracker goes on.
             let awaiting_feedback = feedback.publishers() > 0
                 && !feedback.ended()
+                && held_fb.is_none()
                 && last_stepped.is_some_and(|t| fed_back.is_none_or(|f| f < t));
             if !msg.is_end() && awaiting_feedback {
                 held_dets = Some(msg);
@@ -390,5 +393,7 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
     if let (Some(e), Some(p)) = (write_error, &args.out) {
         return Err(anyhow::Error::new(e).context(format!("writing {}", p.display())));
     }
-    Ok(rt.conclude(outcome, handled, detections.lost() + feedback.lost())?)
+    // Frames and maps whose header disagreed with their payload were tracked without them.
+    let malformed = frames.as_ref().map_or(0, |f| f.malformed()) + maps.as_ref().map_or(0, |m| m.malformed());
+    Ok(rt.conclude(outcome, handled, detections.lost() + feedback.lost() + malformed)?)
 }

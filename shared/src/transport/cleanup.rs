@@ -15,9 +15,21 @@ use super::names::{RunPrefix, iceoryx_config};
 /// iceoryx2's default root folder (node monitors, service descriptions, event sockets).
 pub const ICEORYX_ROOT: &str = "/tmp/iceoryx2";
 
+/// Whether an iceoryx2 file name is of run `prefix` exactly: `run`'s files are not `run_1`'s,
+/// though both start with `run_`.
+fn belongs_to(name: &str, prefix: &str) -> bool {
+    let Some(rest) = name.strip_prefix(prefix).and_then(|r| r.strip_prefix('_')) else {
+        return false;
+    };
+    match prefix_of(name) {
+        Some(p) => p == prefix,
+        // Names without an id (`<prefix>_node.details`): nothing between the prefix and the suffix.
+        None => !rest.split('.').next().unwrap_or("").contains('_'),
+    }
+}
+
 /// Files of the run `prefix` still present, in /dev/shm and under [`ICEORYX_ROOT`].
 pub fn run_files(prefix: &RunPrefix) -> Vec<std::path::PathBuf> {
-    let start = prefix.file_prefix();
     let mut found = Vec::new();
     let mut visit = vec![
         Path::new("/dev/shm").to_path_buf(),
@@ -32,7 +44,7 @@ pub fn run_files(prefix: &RunPrefix) -> Vec<std::path::PathBuf> {
             let is_dir = e.file_type().is_ok_and(|t| t.is_dir());
             if is_dir && dir != Path::new("/dev/shm") {
                 visit.push(path);
-            } else if e.file_name().to_string_lossy().starts_with(&start) {
+            } else if belongs_to(&e.file_name().to_string_lossy(), prefix.as_str()) {
                 found.push(path);
             }
         }
@@ -143,6 +155,23 @@ fn made_by_run_prefix_unique(prefix: &str) -> bool {
         && parts.next().is_none()
 }
 
+/// The run's iceoryx2 nodes: (alive, dead). A node not known to be dead counts as alive, and
+/// so does the whole run when the node list cannot be read.
+fn count_nodes(prefix: &RunPrefix) -> (usize, usize) {
+    let (mut alive, mut dead) = (0, 0);
+    let listed = Node::<ipc::Service>::list(&iceoryx_config(prefix), |state| {
+        match state {
+            NodeState::Dead(_) => dead += 1,
+            _ => alive += 1,
+        }
+        CallbackProgression::Continue
+    });
+    if listed.is_err() {
+        alive += 1;
+    }
+    (alive, dead)
+}
+
 /// Every run prefix with files in /dev/shm or under [`ICEORYX_ROOT`], with its nodes' states.
 pub fn scan_runs() -> Vec<RunFiles> {
     let mut by_prefix: BTreeMap<String, Vec<PathBuf>> = BTreeMap::new();
@@ -182,17 +211,10 @@ pub fn scan_runs() -> Vec<RunFiles> {
                     f.extension().is_some_and(|e| e == "service")
                         && std::fs::read_to_string(f).is_ok_and(|t| t.contains(&mine))
                 });
-            let (mut alive_nodes, mut dead_nodes) = (0, 0);
-            if let Ok(p) = RunPrefix::new(&prefix) {
-                let _ = Node::<ipc::Service>::list(&iceoryx_config(&p), |state| {
-                    match state {
-                        NodeState::Dead(_) => dead_nodes += 1,
-                        // Alive, or not known to be dead: treated as alive.
-                        _ => alive_nodes += 1,
-                    }
-                    CallbackProgression::Continue
-                });
-            }
+            let (alive_nodes, dead_nodes) = match RunPrefix::new(&prefix) {
+                Ok(p) => count_nodes(&p),
+                Err(_) => (0, 0),
+            };
             RunFiles {
                 prefix,
                 files,
@@ -232,6 +254,10 @@ pub fn remove_dead_run(run: &RunFiles) -> usize {
     let Ok(prefix) = RunPrefix::new(&run.prefix) else {
         return 0;
     };
+    // A run may have started under the same prefix since the scan.
+    if count_nodes(&prefix).0 > 0 {
+        return 0;
+    }
     let _ = Node::<ipc::Service>::list(&iceoryx_config(&prefix), |state| {
         if let NodeState::Dead(view) = state {
             let _ = view.try_remove_stale_resources();
@@ -267,6 +293,14 @@ mod tests {
         ] {
             assert_eq!(prefix_of(&name), prefix, "{name}");
         }
+        // `run`'s files are not `run_1`'s.
+        assert!(belongs_to(&format!("run_{hash}_1.data"), "run"));
+        assert!(!belongs_to(&format!("run_1_{hash}_1.data"), "run"));
+        assert!(belongs_to("run_1_8812.node_monitor", "run_1"));
+        assert!(!belongs_to("run_1_8812.node_monitor", "run"));
+        assert!(belongs_to("run_node.details", "run"));
+        assert!(!belongs_to("run_1_node.details", "run"));
+        assert!(!belongs_to("runner_1.event", "run"));
         assert!(made_by_run_prefix_unique("ct_4411_1f2e3d"));
         assert!(!made_by_run_prefix_unique("ct_run"));
         assert!(!made_by_run_prefix_unique("iox2"));
