@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
-use crowdtrack_shared::sequence::{decode_frame_into, frame_dimensions};
+use crowdtrack_shared::sequence::{FrameError, decode_frame_into, frame_dimensions};
 
 /// One image file and its frame number (the digits of its name, e.g. `000042.jpg` is 42; files
 /// without digits are numbered by position from 1).
@@ -60,14 +60,23 @@ pub fn load(path: &Path) -> anyhow::Result<Rgb> {
 }
 
 /// Decodes `path` into `rgb` (its buffer reused), strictly: a truncated or corrupt JPEG is an
-/// error naming the file, not a frame filled with grey.
+/// error naming the file, not a frame filled with grey. Images in other pixel formats (RGBA,
+/// 16-bit PNGs) are converted to 8-bit RGB.
 pub fn load_into(path: &Path, rgb: &mut Rgb) -> anyhow::Result<()> {
     let (w, h) = frame_dimensions(path)?;
     rgb.width = w as usize;
     rgb.height = h as usize;
     rgb.data.resize(rgb.width * rgb.height * 3, 0);
-    decode_frame_into(path, w, h, &mut rgb.data)?;
-    Ok(())
+    match decode_frame_into(path, w, h, &mut rgb.data) {
+        Err(FrameError::UnsupportedPixels { .. }) => {
+            let img = image::open(path)
+                .with_context(|| format!("{}: cannot decode image", path.display()))?
+                .to_rgb8();
+            rgb.data.copy_from_slice(img.as_raw());
+            Ok(())
+        }
+        other => other.map(|_| ()).map_err(Into::into),
+    }
 }
 
 /// Pixel duplication of an RGB image into `out` (resized as needed): OpenCV's INTER_NEAREST at
@@ -92,5 +101,25 @@ pub fn upscale_into(src: &[u8], w: usize, h: usize, k: usize, out: &mut Rgb) {
         for d in 1..k {
             out.data.copy_within(y * k * row..(y * k + 1) * row, (y * k + d) * row);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rgba_and_16_bit_pngs_load_as_rgb() {
+        let dir = tempfile::tempdir().unwrap();
+        let rgba = image::RgbaImage::from_fn(6, 4, |x, y| image::Rgba([x as u8 * 40, y as u8 * 60, 7, 128]));
+        let p = dir.path().join("rgba.png");
+        rgba.save(&p).unwrap();
+        let got = load(&p).unwrap();
+        assert_eq!((got.width, got.height), (6, 4));
+        assert_eq!(&got.data[..6], &[0, 0, 7, 40, 0, 7]);
+        let deep = image::ImageBuffer::<image::Rgb<u16>, Vec<u16>>::from_pixel(3, 2, image::Rgb([65535, 0, 32896]));
+        let p = dir.path().join("deep.png");
+        deep.save(&p).unwrap();
+        assert_eq!(load(&p).unwrap().data, [255, 0, 128].repeat(6));
     }
 }
