@@ -242,53 +242,60 @@ pub fn compare(
     let mut main = side(&role.name, &role.command, latency);
     let mut other = side(&shadow.name, &shadow.command, latency);
     let mut notes = Vec::new();
-    if role.outputs.contains(&StreamKind::Detections) {
-        match (
-            score_detections(main_out.detections, manifest, views),
-            score_detections(shadow_out.detections, manifest, views),
-        ) {
-            (Ok(a), Ok(b)) => {
-                (main.precision, main.recall) = (Some(a.precision), Some(a.recall));
-                (other.precision, other.recall) = (Some(b.precision), Some(b.recall));
-                notes.push(format!(
-                    "detections: person boxes of the HOG windows, feet on the ground, matched within {MATCH_M} m to each view's annotations"
-                ));
-            }
-            (Err(e), _) | (_, Err(e)) => notes.push(format!("detections not scored: {e:#}")),
+    let mut score = |scored: (anyhow::Result<MotMetrics>, anyhow::Result<MotMetrics>),
+                     what: &str,
+                     how: String,
+                     set: fn(&mut ShadowSide, &MotMetrics)| match scored {
+        (Ok(a), Ok(b)) => {
+            set(&mut main, &a);
+            set(&mut other, &b);
+            notes.push(format!("{what}: {how}"));
         }
+        (Err(e), _) | (_, Err(e)) => notes.push(format!("{what} not scored: {e:#}")),
+    };
+    let detection_rates =
+        |s: &mut ShadowSide, m: &MotMetrics| (s.precision, s.recall) = (Some(m.precision), Some(m.recall));
+    let track_scores = |s: &mut ShadowSide, m: &MotMetrics| (s.mota, s.idf1) = (Some(m.mota), Some(m.idf1));
+    if role.outputs.contains(&StreamKind::Detections) {
+        score(
+            (
+                score_detections(main_out.detections, manifest, views),
+                score_detections(shadow_out.detections, manifest, views),
+            ),
+            "detections",
+            format!(
+                "person boxes of the HOG windows, feet on the ground, matched within {MATCH_M} m to each view's annotations"
+            ),
+            detection_rates,
+        );
     }
     if role.outputs.contains(&StreamKind::Particles) {
-        match (
-            score_view_tracks(main_out.view_tracks, manifest, views),
-            score_view_tracks(shadow_out.view_tracks, manifest, views),
-        ) {
-            (Ok(a), Ok(b)) => {
-                (main.mota, main.idf1) = (Some(a.mota), Some(a.idf1));
-                (other.mota, other.idf1) = (Some(b.mota), Some(b.idf1));
-                (main.precision, main.recall) = (Some(a.precision), Some(a.recall));
-                (other.precision, other.recall) = (Some(b.precision), Some(b.recall));
-                notes.push(format!(
-                    "view tracks: each tracker's weighted mean foot point and box from its particles, while within {} frame(s) of a detection, feet on the ground, matched within {MATCH_M} m to each view's annotations",
-                    super::run::REPORT_MISSED
-                ));
-            }
-            (Err(e), _) | (_, Err(e)) => notes.push(format!("view tracks not scored: {e:#}")),
-        }
+        score(
+            (
+                score_view_tracks(main_out.view_tracks, manifest, views),
+                score_view_tracks(shadow_out.view_tracks, manifest, views),
+            ),
+            "view tracks",
+            format!(
+                "each tracker's weighted mean foot point and box from its particles, while within {} frame(s) of a detection, feet on the ground, matched within {MATCH_M} m to each view's annotations",
+                super::run::REPORT_MISSED
+            ),
+            |s, m| {
+                (s.mota, s.idf1) = (Some(m.mota), Some(m.idf1));
+                (s.precision, s.recall) = (Some(m.precision), Some(m.recall));
+            },
+        );
     }
     if role.outputs.contains(&StreamKind::Tracks) {
-        match (
-            score_tracks(main_out.tracks, manifest),
-            score_tracks(shadow_out.tracks, manifest),
-        ) {
-            (Ok(a), Ok(b)) => {
-                (main.mota, main.idf1) = (Some(a.mota), Some(a.idf1));
-                (other.mota, other.idf1) = (Some(b.mota), Some(b.idf1));
-                notes.push(format!(
-                    "tracks: ground plane, within {MATCH_M} m of the sequence's ground truth"
-                ));
-            }
-            (Err(e), _) | (_, Err(e)) => notes.push(format!("tracks not scored: {e:#}")),
-        }
+        score(
+            (
+                score_tracks(main_out.tracks, manifest),
+                score_tracks(shadow_out.tracks, manifest),
+            ),
+            "tracks",
+            format!("ground plane, within {MATCH_M} m of the sequence's ground truth"),
+            track_scores,
+        );
     }
     if notes.is_empty() {
         notes.push(format!(
