@@ -245,8 +245,10 @@ fn plain_opencv(frames: &Path, out: &Path) -> BTreeMap<u32, Vec<[f64; 5]>> {
             frames.to_str().unwrap(),
             "--upscale",
             "2",
+            // One thread, as the stage runs by default: with more, OpenCV's detectMultiScale
+            // now and then finds a different set of windows (docs/python-stages.md).
             "--threads",
-            "2",
+            "1",
             "--rgb",
         ])
         .arg("--model")

@@ -13,7 +13,6 @@ has the best score of every window whose foot falls in a cell.
 """
 
 import math
-import os
 
 import numpy as np
 
@@ -39,7 +38,12 @@ def parse_args(argv=None):
     ap.add_argument("--group-threshold", type=int, default=2, help="OpenCV's grouping (0: none; default 2)")
     ap.add_argument("--cell-px", type=int, default=8, help="frame pixels per confidence-map cell (default 8)")
     ap.add_argument("--temperature", type=float, default=0.5, help="logistic temperature of the map (default 0.5)")
-    ap.add_argument("--threads", type=int, help="OpenCV threads (default: cores / views, at least 1)")
+    ap.add_argument(
+        "--threads",
+        type=int,
+        default=1,
+        help="OpenCV threads (default 1: OpenCV's multi-threaded detectMultiScale is not reproducible)",
+    )
     ap.add_argument("--model", help="an OpenCV HOG model file (default: OpenCV's people detector)")
     ap.add_argument(
         "--raise-after",
@@ -132,7 +136,7 @@ def stage(connect) -> None:
     a = parse_args()
     import cv2
 
-    cv2.setNumThreads(a.threads or max(1, (os.cpu_count() or 1) // max(1, len(a.views))))
+    cv2.setNumThreads(a.threads)
     detector = OpenCvHog(a)
     rt = connect(a)
     view = rt.view
