@@ -63,6 +63,8 @@ const RUN_EXAMPLES: &str = "\
 Examples:
   crowdtrack run pipelines/replay.toml --sequence ~/.cache/crowdtrack/pets2009-s2l1/sequence.toml --out runs/s2l1
   crowdtrack run pipelines/replay.toml --out runs/paced --fps 7 --json
+  # A live camera at 25 frames/s: frames the pipeline cannot take in time are skipped, counted
+  crowdtrack run pipelines/multiview.toml --sequence twin/sequence.toml --out runs/live --fps 25 --live
   # Record the detectors' outputs once, then rerun trackers and fuser on them without detecting
   crowdtrack run pipelines/multiview.toml --sequence twin/sequence.toml --out runs/a --record detections,confidence
   crowdtrack run pipelines/multiview.toml --sequence twin/sequence.toml --out runs/b --replay runs/a/recording
@@ -86,6 +88,11 @@ pub struct RunArgs {
     /// Play at this many frames per second instead of as fast as the pipeline allows.
     #[arg(long)]
     pub fps: Option<f64>,
+    /// With --fps, play like a live camera: frames never wait for the pipeline. When
+    /// `max_in_flight` frames are unfinished, a frame that falls due replaces the one waiting;
+    /// the replaced frame is skipped, counted and listed in run.json.
+    #[arg(long, requires = "fps")]
+    pub live: bool,
     /// Play this sequence manifest instead of the pipeline file's `sequence`.
     #[arg(long, value_name = "TOML")]
     pub sequence: Option<PathBuf>,

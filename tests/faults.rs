@@ -64,6 +64,10 @@ fn wait_for(child: std::process::Child, limit: Duration) -> (std::process::ExitS
 
 fn start_run(sequence: &Path, out: &Path, prefix: &str) -> std::process::Child {
     let pipeline = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("pipelines/multiview.toml");
+    start_pipeline(&pipeline, sequence, out, prefix)
+}
+
+fn start_pipeline(pipeline: &Path, sequence: &Path, out: &Path, prefix: &str) -> std::process::Child {
     Command::new(env!("CARGO_BIN_EXE_crowdtrack"))
         .arg("run")
         .arg(pipeline)
@@ -138,4 +142,114 @@ fn a_stage_of_each_role_killed_mid_run_is_named_and_the_run_keeps_what_arrived()
             took.as_secs_f64()
         );
     }
+}
+
+/// multiview.toml with the detectors restarted on failure, at most `max` times each.
+fn restarting_pipeline(dir: &Path, max: u32) -> PathBuf {
+    let path = dir.join(format!("restart-{max}.toml"));
+    std::fs::copy(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("pipelines/multiview.toml"),
+        &path,
+    )
+    .unwrap();
+    edit_pipeline(
+        &path,
+        &[(
+            "outputs = [\"detections\", \"confidence\"]",
+            &format!("outputs = [\"detections\", \"confidence\"]\nrestart = \"on-failure\"\nmax_restarts = {max}"),
+        )],
+    );
+    path
+}
+
+/// Waits until the stage named `stage` of the run has a process other than `old`; its pid.
+fn new_stage_pid(prefix: &str, stage: &str, old: i32) -> i32 {
+    let start = Instant::now();
+    loop {
+        let pids = pids_with(&[prefix, &format!("--stage-name {stage} ")]);
+        if let Some(&pid) = pids.iter().find(|p| **p != old) {
+            return pid;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "stage {stage} was not restarted"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn a_detector_that_crashes_is_restarted_and_the_run_completes_counting_its_lost_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    twin(&dir.path().join("twin"), FRAMES);
+    let sequence = dir.path().join("twin/sequence.toml");
+    let stage = format!("detector-{}", VIEWS[1]);
+
+    // Restarts allowed: killed once, it is started again and the run completes.
+    let prefix = unique_prefix("restart_ok");
+    let out = dir.path().join("restarted");
+    let child = start_pipeline(&restarting_pipeline(dir.path(), 3), &sequence, &out, &prefix);
+    let pid = stage_pid(&prefix, &stage);
+    std::thread::sleep(Duration::from_secs(2));
+    // Stopped first, so that frames wait in its queue when it dies: they are lost with it.
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGSTOP) }, 0, "{stage} was gone already");
+    std::thread::sleep(Duration::from_millis(600));
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGKILL) }, 0);
+    let new_pid = new_stage_pid(&prefix, &stage, pid);
+    let (status, err, _) = wait_for(child, Duration::from_secs(60));
+    assert!(status.success(), "{err}");
+    assert!(
+        err.contains(&format!("stage `{stage}`")) && err.contains("restarting"),
+        "{err}"
+    );
+    assert_clean(&prefix);
+    let summary: Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "completed", "{summary}");
+    let restarts = summary["restarts"].as_array().unwrap();
+    assert_eq!(restarts.len(), 1, "{summary}");
+    assert_eq!(restarts[0]["stage"], stage.as_str());
+    assert_eq!(restarts[0]["restarted"], true);
+    assert!(restarts[0]["exit"].as_str().unwrap().contains("SIGKILL"), "{summary}");
+    // Every frame reached the fuser: the lost ones answered empty, and counted as the
+    // detector's drops.
+    assert_eq!(summary["frames_tracked"], FRAMES as u64, "{summary}");
+    let lost = restarts[0]["frames_lost"].as_array().unwrap().len() as u64;
+    assert!(lost >= 1, "frames were waiting for the stopped detector: {summary}");
+    let latency = read_latency(&out);
+    let entry = latency_entry(&latency, "stages", "stage", &stage);
+    assert_eq!(entry["dropped"].as_u64().unwrap(), lost, "{entry}");
+    assert_eq!(
+        summary["latency"]["frames_dropped"].as_u64().unwrap(),
+        lost,
+        "{summary}"
+    );
+    // The restarted process worked on the frames after the crash, in the same log.
+    let log = std::fs::read_to_string(out.join("logs").join(format!("{stage}.log"))).unwrap();
+    assert!(log.contains("--- crowdtrack: restarting"), "{log}");
+    assert!(entry["frames"].as_u64().unwrap() + lost >= FRAMES as u64 - 1, "{entry}");
+    let tracks = read_tracks(&out.join("tracks.csv"));
+    assert!(tracks.iter().any(|t| t.0 == FRAMES), "no tracks in the last frame");
+    eprintln!("restarted {stage} (pid {pid} -> {new_pid}); {lost} frame(s) lost");
+
+    // Out of restarts: the second crash fails the run, naming the stage.
+    let prefix = unique_prefix("restart_out");
+    let out = dir.path().join("out-of-restarts");
+    let child = start_pipeline(&restarting_pipeline(dir.path(), 1), &sequence, &out, &prefix);
+    let pid = stage_pid(&prefix, &stage);
+    std::thread::sleep(Duration::from_secs(2));
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGKILL) }, 0);
+    let second = new_stage_pid(&prefix, &stage, pid);
+    std::thread::sleep(Duration::from_millis(500));
+    assert_eq!(unsafe { libc::kill(second, libc::SIGKILL) }, 0);
+    let (status, err, _) = wait_for(child, Duration::from_secs(30));
+    assert!(!status.success(), "{err}");
+    assert!(
+        err.contains(&format!("stage `{stage}`")) && err.contains("SIGKILL"),
+        "{err}"
+    );
+    assert_clean(&prefix);
+    let summary: Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "failed", "{summary}");
+    assert_eq!(summary["failed_stages"], serde_json::json!([stage]), "{summary}");
+    assert_eq!(summary["restarts"].as_array().unwrap().len(), 1, "{summary}");
 }

@@ -9,6 +9,7 @@ this run and counts sequence gaps as lost messages.
 """
 
 import ctypes
+import os
 import re
 import sys
 
@@ -161,6 +162,8 @@ class Inbox:
         # Messages whose header disagreed with their payload (also counted in ``lost``).
         self.malformed = 0
         self.ended = False
+        # Set by a restarted stage (the launcher's CROWDTRACK_RESTARTED): see ``receive``.
+        self.joined_late = bool(os.environ.get("CROWDTRACK_RESTARTED"))
 
     def publishers(self) -> int:
         """Publishers connected now."""
@@ -185,7 +188,8 @@ class Inbox:
                 f"service `{self.name}`: message from another run (run id {stream.run:x}, expected {self._run:x})"
             )
         publisher = sample.header.publisher_id.value
-        expected = self._next.get(publisher, 0)
+        # A restarted stage joined running streams: gaps count from the first message it gets.
+        expected = self._next.get(publisher, stream.sequence if self.joined_late else 0)
         self.lost += (stream.sequence - expected) & 0xFFFFFFFF
         self._next[publisher] = (stream.sequence + 1) & 0xFFFFFFFF
         if stream.flags & FLAG_END_OF_STREAM:

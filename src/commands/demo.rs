@@ -158,6 +158,7 @@ pub fn run_pipeline(
         pipeline,
         out: out.to_path_buf(),
         fps: None,
+        live: false,
         sequence: Some(sequence.to_path_buf()),
         prefix,
         json: quiet,

@@ -33,6 +33,7 @@ fn run_pipeline(args: &crate::cli::RunArgs) -> anyhow::Result<()> {
         pipeline: args.pipeline.clone(),
         out: args.out.clone(),
         fps: args.fps,
+        live: args.live,
         sequence: args.sequence.clone(),
         prefix: args.prefix.clone(),
         json: args.json,
@@ -62,6 +63,12 @@ fn run_pipeline(args: &crate::cli::RunArgs) -> anyhow::Result<()> {
             summary.tracks.display(),
             l.frames_dropped
         );
+        if !summary.skipped_frames.is_empty() {
+            println!(
+                "{} frame(s) skipped: the pipeline was still busy when the next fell due (--live; listed in run.json)",
+                summary.skipped_frames.len()
+            );
+        }
         if !summary.unusable_frames.is_empty() {
             println!(
                 "{} frame(s) could not be decoded and were published without pixels (listed above and in run.json)",

@@ -14,6 +14,8 @@ pub struct StageProcess {
     pub name: String,
     pub log: PathBuf,
     child: Child,
+    argv: Vec<String>,
+    nice: i32,
     pub exit: Option<ExitStatus>,
     /// Whether an unexpected exit has been reported already.
     pub reported: bool,
@@ -24,9 +26,36 @@ impl StageProcess {
     /// with stdin closed and stdout/stderr appended to `log`.
     pub fn spawn(name: &str, argv: &[String], log: &Path, nice: i32) -> anyhow::Result<StageProcess> {
         let out = File::create(log).with_context(|| format!("creating {}", log.display()))?;
+        Self::spawn_logging_to(name, argv, log, out, nice, None)
+    }
+
+    /// Starts the same command again after this process exited, appending to the same log
+    /// after a line saying why.
+    pub fn respawn(&self, why: &str, restart: u32) -> anyhow::Result<StageProcess> {
+        use std::io::Write as _;
+        let mut out = File::options()
+            .append(true)
+            .open(&self.log)
+            .with_context(|| format!("opening {}", self.log.display()))?;
+        writeln!(out, "--- crowdtrack: restarting `{}`: {why} ---", self.name)
+            .with_context(|| format!("writing {}", self.log.display()))?;
+        Self::spawn_logging_to(&self.name, &self.argv, &self.log, out, self.nice, Some(restart))
+    }
+
+    fn spawn_logging_to(
+        name: &str,
+        argv: &[String],
+        log: &Path,
+        out: File,
+        nice: i32,
+        restart: Option<u32>,
+    ) -> anyhow::Result<StageProcess> {
         let err = out.try_clone()?;
         let mut command = Command::new(&argv[0]);
         command.args(&argv[1..]).stdin(Stdio::null()).stdout(out).stderr(err);
+        if let Some(n) = restart {
+            command.env(crowdtrack_shared::transport::RESTARTED_ENV, n.to_string());
+        }
         if nice != 0 {
             // Before exec, so that every thread the stage starts inherits it (Linux's niceness
             // is per thread). nice(2) adds to the current value and caps it at 19, so a positive
@@ -50,8 +79,42 @@ impl StageProcess {
             name: name.into(),
             log: log.into(),
             child,
+            argv: argv.to_vec(),
+            nice,
             exit: None,
             reported: false,
+        })
+    }
+
+    /// Whether the process has exited, and how, without reaping it: until it is reaped its
+    /// pid stays taken (a zombie), so its peers do not yet count it dead (the stage runtime's
+    /// dead-peer check) while the launcher removes what it left in shared memory.
+    pub fn peek_exit(&self) -> Option<ExitStatus> {
+        use std::os::unix::process::ExitStatusExt;
+        if self.exit.is_some() {
+            return self.exit;
+        }
+        // SAFETY: a zeroed siginfo_t is a valid value; waitid only writes into it.
+        let mut info: libc::siginfo_t = unsafe { std::mem::zeroed() };
+        // SAFETY: the pid is our own unreaped child; WNOWAIT leaves it waitable.
+        let r = unsafe {
+            libc::waitid(
+                libc::P_PID,
+                self.child.id(),
+                &mut info,
+                libc::WEXITED | libc::WNOHANG | libc::WNOWAIT,
+            )
+        };
+        // SAFETY: si_pid and si_status are set when waitid reports a child.
+        let (pid, status) = unsafe { (info.si_pid(), info.si_status()) };
+        if r != 0 || pid == 0 {
+            return None;
+        }
+        // As wait(2) encodes it: the exit code in the second byte, or the signal.
+        Some(match info.si_code {
+            libc::CLD_EXITED => ExitStatus::from_raw((status & 0xff) << 8),
+            libc::CLD_DUMPED => ExitStatus::from_raw(status | 0x80),
+            _ => ExitStatus::from_raw(status),
         })
     }
 

@@ -160,9 +160,16 @@ impl LatencyCollector {
             .record(received_ns.saturating_sub(sent_ns));
     }
 
+    /// A stage process's Finished record: its dropped inputs add to those of the instance's
+    /// earlier processes (a restarted stage has several).
     pub fn finished(&mut self, stage: usize, dropped: u64) {
+        self.lost(stage, dropped);
+    }
+
+    /// Frames a stage lost, counted as dropped by it (a crashed stage's unfinished frames).
+    pub fn lost(&mut self, stage: usize, frames: u64) {
         if let Some(d) = self.dropped.get_mut(stage) {
-            *d = dropped;
+            *d += frames;
         }
     }
 

@@ -4,6 +4,7 @@ mod children;
 pub mod latency;
 mod pipeline;
 pub mod recording;
+mod restart;
 mod run;
 pub mod shadow;
 

@@ -14,6 +14,8 @@
 //! skip_frames = false               # may this stage miss frames under load? (default false)
 //! nice = 0                          # run this many steps nicer than the launcher, as nice -n (-20 to 19; below 0 needs privilege)
 //! outputs = ["detections", "confidence"]  # the streams it publishes: `--replay` can stand in for it
+//! restart = "on-failure"            # restart it when it crashes ("never", the default, fails the run)
+//! max_restarts = 3                  # restarts allowed per instance (0-100; default 3)
 //! ```
 //!
 //! Placeholders in `command`: `{bin}` (this crowdtrack executable), `{bin_dir}` (its folder,
@@ -80,7 +82,26 @@ struct StageToml {
     nice: i32,
     #[serde(default)]
     outputs: Vec<String>,
+    #[serde(default)]
+    restart: RestartToml,
+    #[serde(default = "default_max_restarts")]
+    max_restarts: u32,
 }
+
+#[derive(Debug, Default, Deserialize, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+enum RestartToml {
+    #[default]
+    Never,
+    OnFailure,
+}
+
+fn default_max_restarts() -> u32 {
+    3
+}
+
+/// The most restarts a pipeline file may allow one stage instance.
+pub const MAX_RESTARTS: u32 = 100;
 
 /// The most frames a pipeline may have in flight.
 pub const MAX_IN_FLIGHT: usize = 64;
@@ -115,6 +136,9 @@ pub struct StageSpec {
     pub outputs: Vec<StreamKind>,
     /// A shadow stage (`crowdtrack run --shadow`): it publishes on the shadow services.
     pub shadow: bool,
+    /// Restarts allowed per instance after a crash (`restart = "on-failure"`); 0: a crash
+    /// fails the run. Meant for stateless stages (detectors): a restarted stage starts afresh.
+    pub max_restarts: u32,
 }
 
 /// A checked pipeline file.
@@ -223,6 +247,18 @@ impl Pipeline {
                     ));
                 }
             }
+            if s.max_restarts > MAX_RESTARTS {
+                return Err(invalid(
+                    format!("stage[{i}].max_restarts"),
+                    format!("{} is more than {MAX_RESTARTS}", s.max_restarts),
+                ));
+            }
+            if s.restart == RestartToml::OnFailure && s.outputs.is_empty() {
+                return Err(invalid(
+                    format!("stage[{i}].restart"),
+                    "a restarted stage's lost frames are answered empty on its declared `outputs`: declare them".into(),
+                ));
+            }
             if shlex::split(&s.command).is_none_or(|w| w.is_empty()) {
                 return Err(invalid(
                     format!("stage[{i}].command"),
@@ -253,6 +289,10 @@ impl Pipeline {
                         .filter_map(|o| StreamKind::ALL.into_iter().find(|k| k.name() == o))
                         .collect(),
                     shadow: false,
+                    max_restarts: match s.restart {
+                        RestartToml::Never => 0,
+                        RestartToml::OnFailure => s.max_restarts,
+                    },
                 })
                 .collect(),
         })
@@ -390,6 +430,31 @@ command = "{bin} stage replay-detector {common} --detections '{pipeline_dir}/d e
         .unwrap_err()
         .to_string();
         assert!(e.contains("stage[0].nice") && e.contains("25"), "{e}");
+    }
+
+    #[test]
+    fn a_restart_policy_is_read_and_checked() {
+        let with = |lines: &str| {
+            Pipeline::parse(
+                &GOOD.replacen("[[stage]]\n", &format!("[[stage]]\n{lines}\n"), 1),
+                Path::new("p.toml"),
+            )
+        };
+        assert_eq!(with("").unwrap().stages[0].max_restarts, 0);
+        let p = with("restart = \"on-failure\"\noutputs = [\"detections\"]").unwrap();
+        assert_eq!(p.stages[0].max_restarts, 3);
+        let p = with("restart = \"on-failure\"\nmax_restarts = 7\noutputs = [\"detections\"]").unwrap();
+        assert_eq!(p.stages[0].max_restarts, 7);
+        // A limit without the policy restarts nothing.
+        assert_eq!(with("max_restarts = 7").unwrap().stages[0].max_restarts, 0);
+        let e = with("restart = \"on-failure\"").unwrap_err().to_string();
+        assert!(e.contains("stage[0].restart") && e.contains("outputs"), "{e}");
+        let e = with("restart = \"always\"").unwrap_err().to_string();
+        assert!(e.contains("p.toml:") && e.contains("always"), "{e}");
+        let e = with("restart = \"on-failure\"\nmax_restarts = 1000\noutputs = [\"detections\"]")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("stage[0].max_restarts: 1000 is more than 100"), "{e}");
     }
 
     #[test]

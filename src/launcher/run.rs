@@ -15,8 +15,8 @@ use crowdtrack_shared::sequence::{
 use crowdtrack_shared::transport::{
     AppearanceStream, ConfidenceStream, DetectionsStream, FeedbackStream, FramesStream, Header, Inbox, Outbox,
     ParticlesStream, Received, RunPrefix, RunState, SamplesStream, ServiceSettings, Side, StreamKind, StreamServices,
-    TimingStream, TracksStream, TransportPlan, open_node, remove_dead_run, remove_run_files, restrict_run_files,
-    scan_runs,
+    TimingStream, TracksStream, TransportPlan, open_node, remove_dead_run, remove_node_of, remove_run_files,
+    restrict_run_files, scan_runs,
 };
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
@@ -26,6 +26,7 @@ use super::children::{StageProcess, describe_exit, stop_all};
 use super::latency::{InstanceInfo, LatencyCollector, LatencyReport, table};
 use super::pipeline::{Pipeline, Placeholders, expand_command};
 use super::recording::{Recorder, RecordingIndex, replace_replayed};
+use super::restart::{RestartRecord, StandIn, open_stand_in};
 use super::shadow::{Outputs, ShadowReport, ShadowRequest, add_shadow, compare, table as shadow_table};
 
 /// What `crowdtrack run` was asked to do.
@@ -33,6 +34,9 @@ pub struct RunOptions {
     pub pipeline: PathBuf,
     pub out: PathBuf,
     pub fps: Option<f64>,
+    /// With `fps`: frames never wait for the pipeline; one that cannot be published before the
+    /// next falls due is skipped (`--live`).
+    pub live: bool,
     /// Overrides the pipeline file's `sequence`.
     pub sequence: Option<PathBuf>,
     pub prefix: Option<String>,
@@ -82,6 +86,11 @@ pub struct RunSummary {
     /// frame): published without pixels, so each stage answers them empty and counts them
     /// dropped.
     pub unusable_frames: Vec<UnusableFrame>,
+    /// Frames never published because the pipeline was busy when the next one fell due
+    /// (`--live`): no stage saw them, so they have no tracks.
+    pub skipped_frames: Vec<u32>,
+    /// Crashes of stages with `restart = "on-failure"`, each with the frames it lost.
+    pub restarts: Vec<RestartRecord>,
 }
 
 /// How a run ended.
@@ -118,6 +127,11 @@ struct Instance {
     view: Option<usize>,
     /// Whether its Work records gate frame completion (stages that may skip frames do not).
     gates: bool,
+    /// Restarts allowed after a crash (0: a crash fails the run).
+    max_restarts: u32,
+    /// Its declared output streams, and their side: where the launcher answers for it.
+    outputs: Vec<StreamKind>,
+    side: Side,
 }
 
 /// Runs a pipeline to its end. Errors name the stage, file or field at fault; the run's
@@ -190,6 +204,9 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
                     name: format!("{}-{}", s.name, v),
                     view: Some(i),
                     gates: !s.skip_frames,
+                    max_restarts: s.max_restarts,
+                    outputs: s.outputs.clone(),
+                    side: if s.shadow { Side::Shadow } else { Side::Main },
                 });
             }
         } else {
@@ -197,6 +214,9 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
                 name: s.name.clone(),
                 view: None,
                 gates: !s.skip_frames,
+                max_restarts: s.max_restarts,
+                outputs: s.outputs.clone(),
+                side: if s.shadow { Side::Shadow } else { Side::Main },
             });
         }
     }
@@ -289,7 +309,9 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
             recorder,
             shadow,
         )?;
-        let outcome = r.launch(&pipeline, &sequence).and_then(|()| r.play(opts.fps));
+        let outcome = r
+            .launch(&pipeline, &sequence)
+            .and_then(|()| r.play(opts.fps, opts.live));
         let summary = r.shutdown(outcome);
         drop((detections, tracks, timing, services));
         summary
@@ -328,12 +350,15 @@ struct Run<'a> {
     instances: &'a [Instance],
     max_in_flight: usize,
     stall_timeout: Duration,
+    ready_timeout: Duration,
     node: &'a Node<ipc::Service>,
     frames: Vec<Outbox<FramesStream>>,
     /// Per view, its video decoder when the view is a video file.
     videos: Vec<Option<VideoDecoder>>,
     /// Frames the launcher could not decode and published without pixels: (view, frame, why).
     unusable: Vec<UnusableFrame>,
+    /// Frames skipped in a live run (never published).
+    skipped: Vec<u32>,
     timing: &'a Inbox<TimingStream>,
     tracks: &'a Inbox<TracksStream>,
     /// Per-view detections, written as MOTChallenge files when a detector produced any.
@@ -353,6 +378,21 @@ struct Run<'a> {
     finished: Vec<bool>,
     failed: Vec<bool>,
     started: Instant,
+    /// Frames published or skipped so far (the next frame's index), and whether the frames'
+    /// end-of-stream went out.
+    next: usize,
+    end_sent: bool,
+    /// Whether frames are being played (stages crashing before that are not restarted).
+    playing: bool,
+    /// Per instance, restarts used; every crash handled so far.
+    restarts_used: Vec<u32>,
+    restarts: Vec<RestartRecord>,
+    /// Publishers answering for crashed stages: (instance, stream, publisher).
+    stand_ins: Vec<(usize, StreamKind, Box<dyn StandIn>)>,
+    /// Crashed instances to start again once the frames in flight are through, and since
+    /// when restarted ones are awaited to report ready.
+    respawn_due: Vec<usize>,
+    respawning_since: Option<Instant>,
 }
 
 /// Creates every service of the run with the settings of [`ServiceSettings::of`].
@@ -515,10 +555,12 @@ impl<'a> Run<'a> {
             instances,
             max_in_flight: pipeline.max_in_flight,
             stall_timeout,
+            ready_timeout: Duration::from_secs_f64(pipeline.ready_timeout_s),
             node,
             frames,
             videos,
             unusable: Vec::new(),
+            skipped: Vec::new(),
             timing,
             tracks,
             processes: Vec::new(),
@@ -535,6 +577,14 @@ impl<'a> Run<'a> {
             finished: vec![false; instances.len()],
             failed: vec![false; instances.len()],
             started: Instant::now(),
+            next: 0,
+            end_sent: false,
+            playing: false,
+            restarts_used: vec![0; instances.len()],
+            restarts: Vec::new(),
+            stand_ins: Vec::new(),
+            respawn_due: Vec::new(),
+            respawning_since: None,
         };
         Ok(run)
     }
@@ -662,6 +712,7 @@ impl<'a> Run<'a> {
 
     /// A stage that exited or failed before finishing, as an error naming it.
     fn check_processes(&mut self) -> anyhow::Result<()> {
+        self.check_restartable()?;
         // A stage's Finished record is sent before it exits: after seeing an exit, read the
         // records that may have arrived since the last drain before judging it.
         if self
@@ -689,7 +740,8 @@ impl<'a> Run<'a> {
                     ),
                 ));
             }
-            if self.failed[i] && p.exit.is_none() {
+            let may_restart = self.playing && self.restarts_used[i] < self.instances[i].max_restarts;
+            if self.failed[i] && p.exit.is_none() && !may_restart {
                 // It reported failure; wait for its exit status to report it.
                 let start = Instant::now();
                 while p.poll().is_none() && start.elapsed() < Duration::from_secs(2) {
@@ -711,6 +763,147 @@ impl<'a> Run<'a> {
             }
         }
         Ok(())
+    }
+
+    /// Stages with restarts left that exited before finishing: answered for and due to start
+    /// again (see [`Self::stand_in_for`]). Looked at before the processes are reaped.
+    fn check_restartable(&mut self) -> anyhow::Result<()> {
+        if !self.playing {
+            return Ok(());
+        }
+        let exited: Vec<(usize, std::process::ExitStatus)> = self
+            .processes
+            .iter()
+            .enumerate()
+            .filter(|(i, p)| !p.reported && self.restarts_used[*i] < self.instances[*i].max_restarts)
+            .filter_map(|(i, p)| p.peek_exit().map(|s| (i, s)))
+            .collect();
+        if exited.is_empty() {
+            return Ok(());
+        }
+        // Its Finished record may have arrived since the last drain.
+        self.drain()?;
+        for (i, status) in exited {
+            if !(status.success() && self.finished[i]) {
+                self.stand_in_for(i, &status)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Handles the crash of restartable instance `i`: removes what its process left in shared
+    /// memory before reaping it (so no peer sees a dead node), answers every frame it was given
+    /// and did not finish with an empty message on each of its outputs, counts those frames as
+    /// dropped by it, and schedules its restart (or, when its input has ended already, ends its
+    /// outputs in its place).
+    fn stand_in_for(&mut self, i: usize, status: &std::process::ExitStatus) -> anyhow::Result<()> {
+        let exit = describe_exit(status);
+        let p = &mut self.processes[i];
+        if !remove_node_of(self.node, p.pid(), Duration::from_secs(1)) {
+            eprintln!(
+                "stage `{}`: its iceoryx2 node could not be removed; peers may stop",
+                p.name
+            );
+        }
+        p.poll();
+        p.reported = true;
+        let inst = &self.instances[i];
+        let first = self.manifest.first_frame;
+        let lost: Vec<usize> = (0..self.next).filter(|&f| !self.done[f][i]).collect();
+        for &kind in &inst.outputs {
+            if !self.stand_ins.iter().any(|(j, k, _)| *j == i && *k == kind) {
+                let view = inst.view.map(|v| v as u16);
+                let publisher = open_stand_in(self.node, &self.prefix, kind, view, inst.side, self.stall_timeout)
+                    .with_context(|| format!("answering for stage `{}`", inst.name))?;
+                self.stand_ins.push((i, kind, publisher));
+            }
+            let (_, _, publisher) = self
+                .stand_ins
+                .iter()
+                .find(|(j, k, _)| *j == i && *k == kind)
+                .expect("opened above");
+            for &f in &lost {
+                publisher
+                    .answer_empty(first + f as u32)
+                    .with_context(|| format!("answering frame {} for stage `{}`", first + f as u32, inst.name))?;
+            }
+            if self.end_sent {
+                publisher.end(self.manifest.last_frame)?;
+            }
+        }
+        for &f in &lost {
+            self.done[f][i] = true;
+        }
+        self.latency.lost(i, lost.len() as u64);
+        self.restarts_used[i] += 1;
+        self.failed[i] = false;
+        let restarted = !self.end_sent;
+        if restarted {
+            self.ready[i] = false;
+            self.respawn_due.push(i);
+        } else {
+            self.finished[i] = true;
+        }
+        eprintln!(
+            "stage `{}` (pid {}) {exit}: {} frame(s) it had not finished answered empty; {} ({} of {} restarts)",
+            inst.name,
+            self.processes[i].pid(),
+            lost.len(),
+            if restarted {
+                "restarting it once the frames in flight are through"
+            } else {
+                "its input had ended, so not restarted"
+            },
+            self.restarts_used[i],
+            inst.max_restarts
+        );
+        self.restarts.push(RestartRecord {
+            stage: inst.name.clone(),
+            exit,
+            at_s: self.started.elapsed().as_secs_f64(),
+            frames_lost: lost.iter().map(|&f| first + f as u32).collect(),
+            restarted,
+        });
+        Ok(())
+    }
+
+    /// Starts crashed instances again once no frame is in flight (so none of theirs arrives
+    /// late), then holds publishing until they report ready. Whether publishing must wait.
+    fn restart_due(&mut self, in_flight: usize) -> anyhow::Result<bool> {
+        if !self.respawn_due.is_empty() && in_flight == 0 {
+            for i in std::mem::take(&mut self.respawn_due) {
+                let why = self
+                    .restarts
+                    .iter()
+                    .rev()
+                    .find(|r| r.stage == self.instances[i].name)
+                    .map_or_else(String::new, |r| r.exit.clone());
+                self.processes[i] = self.processes[i].respawn(&why, self.restarts_used[i])?;
+            }
+            self.respawning_since = Some(Instant::now());
+        }
+        if let Some(since) = self.respawning_since {
+            if self.ready.iter().all(|r| *r) {
+                self.respawning_since = None;
+            } else if since.elapsed() > self.ready_timeout {
+                let missing: Vec<String> = self
+                    .instances
+                    .iter()
+                    .zip(&self.ready)
+                    .filter(|(_, r)| !**r)
+                    .map(|(i, _)| i.name.clone())
+                    .collect();
+                return Err(stage_fault(
+                    missing.clone(),
+                    format!(
+                        "restarted stage(s) {} did not report ready within {:.0} s",
+                        missing.join(", "),
+                        self.ready_timeout.as_secs_f64()
+                    ),
+                ));
+            }
+        }
+        Ok(!self.respawn_due.is_empty() || self.respawning_since.is_some())
     }
 
     /// Waits on the timing and track listeners with a short tick; `Err` on Ctrl-C/SIGTERM.
@@ -776,7 +969,9 @@ impl<'a> Run<'a> {
             .all(|(d, inst)| *d || !inst.gates)
     }
 
-    fn play(&mut self, fps: Option<f64>) -> anyhow::Result<()> {
+    /// Publishes every frame, at most `max_in_flight` unfinished at a time, paced at `fps` if
+    /// given; `live` skips frames instead of waiting (see [`RunOptions::live`]).
+    fn play(&mut self, fps: Option<f64>, live: bool) -> anyhow::Result<()> {
         let waitset = self.waitset()?;
         let (timing, tracks) = (self.timing, self.tracks);
         let _g1 = waitset
@@ -794,32 +989,49 @@ impl<'a> Run<'a> {
             .progress_chars("=> "),
         );
         self.started = Instant::now();
-        let (mut next, mut oldest) = (0usize, 0usize);
+        self.playing = true;
+        let mut oldest = 0usize;
         let mut last_progress = Instant::now();
-        let mut end_sent = false;
         loop {
             self.drain()?;
             self.check_processes()?;
+            let next = self.next;
             while oldest < next && self.frame_complete(oldest) {
                 oldest += 1;
                 last_progress = Instant::now();
                 progress.set_position(oldest as u64);
             }
-            if oldest == total && end_sent && self.finished.iter().all(|f| *f) {
+            let restarting = self.restart_due(next - oldest)?;
+            if restarting {
+                last_progress = Instant::now();
+            }
+            if oldest == total && self.end_sent && self.finished.iter().all(|f| *f) {
                 progress.finish_and_clear();
                 return Ok(());
             }
             let due = fps.is_none_or(|f| self.started.elapsed().as_secs_f64() * f >= next as f64);
-            if next < total && next - oldest < self.max_in_flight && due {
+            let room = next - oldest < self.max_in_flight && !restarting;
+            if next < total && due && live {
+                // A live camera keeps only its newest frame: frames that fell due while the
+                // pipeline was full are skipped when a later one is due.
+                let newest = fps.map_or(next, |f| (self.started.elapsed().as_secs_f64() * f) as usize);
+                let newest = newest.clamp(next, total - 1);
+                if !room && newest > next {
+                    self.skip(next);
+                    self.next += 1;
+                    continue;
+                }
+            }
+            if next < total && room && due {
                 self.publish(next)?;
-                next += 1;
+                self.next += 1;
                 continue;
             }
-            if next == total && !end_sent {
+            if next == total && !self.end_sent && !restarting {
                 for f in &self.frames {
                     f.send_end(self.manifest.last_frame)?;
                 }
-                end_sent = true;
+                self.end_sent = true;
             }
             if last_progress.elapsed() > self.stall_timeout {
                 let waiting: Vec<&str> = if oldest < total {
@@ -853,6 +1065,12 @@ impl<'a> Run<'a> {
             }
             self.wait(&waitset)?;
         }
+    }
+
+    /// Skips frame `index` (never published): every stage counts as done with it.
+    fn skip(&mut self, index: usize) {
+        self.skipped.push(self.manifest.first_frame + index as u32);
+        self.done[index].iter_mut().for_each(|d| *d = true);
     }
 
     /// Decodes frame `index` of every view straight into a loaned shared-memory slice and sends it.
@@ -1046,6 +1264,8 @@ impl<'a> Run<'a> {
             replayed: Vec::new(),
             shadow,
             unusable_frames: std::mem::take(&mut self.unusable),
+            skipped_frames: std::mem::take(&mut self.skipped),
+            restarts: std::mem::take(&mut self.restarts),
         };
         Ok((summary, failure))
     }

@@ -171,7 +171,7 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
     let (mut held_frame, mut held_map): (Option<Received<FramesStream>>, Option<Received<ConfidenceStream>>) =
         (None, None);
     let mut held_dets: Option<Received<DetectionsStream>> = None;
-    let (mut skipped, mut bad_frames) = (0u64, 0u64);
+    let (mut skipped, mut bad_frames, mut stale) = (0u64, 0u64, 0u64);
     let mut listeners = vec![detections.listener(), feedback.listener()];
     if let (Some(f), Some(m)) = (&frames, &maps) {
         listeners.push(f.listener());
@@ -217,6 +217,16 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
                 },
             };
             let h = *msg.header();
+            // Detections of a frame tracked already (a restarted detector's stand-in answer for a
+            // frame its predecessor had answered) are dropped and counted.
+            if !msg.is_end() && last_stepped.is_some_and(|t| h.frame <= t) {
+                stale += 1;
+                eprintln!(
+                    "frame {}: detections again, after the frame was tracked: dropped",
+                    h.frame
+                );
+                continue;
+            }
             // Feedback arrives in frame order: one held for a later frame means this frame's
             // will never come (a gap), so the tracker goes on.
             let awaiting_feedback = feedback.publishers() > 0
@@ -395,5 +405,9 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
     }
     // Frames and maps whose header disagreed with their payload were tracked without them.
     let malformed = frames.as_ref().map_or(0, |f| f.malformed()) + maps.as_ref().map_or(0, |m| m.malformed());
-    Ok(rt.conclude(outcome, handled, detections.lost() + feedback.lost() + malformed)?)
+    Ok(rt.conclude(
+        outcome,
+        handled,
+        detections.lost() + feedback.lost() + malformed + stale,
+    )?)
 }

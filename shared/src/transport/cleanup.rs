@@ -7,6 +7,7 @@ use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime};
 
+use iceoryx2::node::NodeView;
 use iceoryx2::prelude::*;
 use serde::Serialize;
 
@@ -170,6 +171,38 @@ fn count_nodes(prefix: &RunPrefix) -> (usize, usize) {
         alive += 1;
     }
     (alive, dead)
+}
+
+/// Removes what the exited process `pid` left of its iceoryx2 node (its ports, so its
+/// publishers' slots and subscribers' queues are free again), waiting up to `wait` for iceoryx2
+/// to see the node dead. Whether no node of `pid` is left. Call it before reaping the process:
+/// stages count a peer dead only once its pid is gone, so none sees this one die.
+pub fn remove_node_of(node: &Node<ipc::Service>, pid: u32, wait: Duration) -> bool {
+    let start = std::time::Instant::now();
+    loop {
+        let mut left = false;
+        let listed = Node::<ipc::Service>::list(node.config(), |state| {
+            let of_pid = |id: &iceoryx2::identifiers::UniqueNodeId| {
+                id.pid::<ipc::Service>().is_ok_and(|p| p.value() as u32 == pid)
+            };
+            match state {
+                NodeState::Dead(view) if of_pid(view.id()) => {
+                    left = true;
+                    let _ = view.blocking_remove_stale_resources(Duration::ZERO);
+                }
+                NodeState::Alive(view) if of_pid(view.id()) => left = true,
+                _ => {}
+            }
+            CallbackProgression::Continue
+        });
+        if listed.is_ok() && !left {
+            return true;
+        }
+        if start.elapsed() > wait {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
 }
 
 /// Every run prefix with files in /dev/shm or under [`ICEORYX_ROOT`], with its nodes' states.

@@ -1,7 +1,10 @@
 //! What a fuser-role stage waits for, frame by frame: every view's particle sets of frame t (and
 //! its tracks' colour signatures, from views whose tracker sends them) and, from its second
-//! frame on while a simulator publishes, the simulator's samples for t (made from the tracks of
-//! t - 1). Messages are gathered as they arrive; frames come out in order once complete.
+//! frame on while a simulator publishes, the simulator's samples made from the tracks of the
+//! frame fused before t. The simulator labels them with that frame + 1, which is t unless frames
+//! were skipped in between (a live run under overload): then they are still the newest
+//! prediction there is, one frame step ahead of the last fused frame. Messages are gathered as
+//! they arrive; frames come out in order once complete.
 
 use std::cell::{Cell, RefCell};
 use std::collections::BTreeMap;
@@ -39,6 +42,8 @@ pub struct FusionInputs {
     pending: RefCell<BTreeMap<u32, Vec<PendingView>>>,
     pending_samples: RefCell<BTreeMap<u32, Received<SamplesStream>>>,
     first_frame: Cell<Option<u32>>,
+    /// The last frame taken out by [`FusionInputs::next`].
+    last_taken: Cell<Option<u32>>,
 }
 
 /// What arrived of one view for one frame.
@@ -71,6 +76,7 @@ impl FusionInputs {
             pending: RefCell::new(BTreeMap::new()),
             pending_samples: RefCell::new(BTreeMap::new()),
             first_frame: Cell::new(None),
+            last_taken: Cell::new(None),
         })
     }
 
@@ -136,13 +142,14 @@ impl FusionInputs {
         let mut pending = self.pending.borrow_mut();
         let mut pending_samples = self.pending_samples.borrow_mut();
         let (&frame, views) = pending.iter().next()?;
-        let needs_samples =
-            self.samples.publishers() > 0 && Some(frame) != self.first_frame.get() && !self.samples.ended();
+        // The samples made from the last fused frame's tracks (none before the first).
+        let samples_label = self.last_taken.get().map(|t| t.wrapping_add(1));
+        let needs_samples = self.samples.publishers() > 0 && samples_label.is_some() && !self.samples.ended();
         let complete = views
             .iter()
             .zip(&self.appearance)
             .all(|(p, a)| p.particles.is_some() && (p.appearance.is_some() || a.publishers() == 0 || a.ended()));
-        if !complete || (needs_samples && !pending_samples.contains_key(&frame)) {
+        if !complete || (needs_samples && !samples_label.is_some_and(|l| pending_samples.contains_key(&l))) {
             return None;
         }
         let (views, appearance): (Vec<_>, Vec<_>) = pending
@@ -151,10 +158,12 @@ impl FusionInputs {
             .map(|p| (p.particles.expect("checked complete"), p.appearance))
             .unzip();
         // Samples of older frames can no longer be used.
-        while pending_samples.first_key_value().is_some_and(|(&f, _)| f < frame) {
+        let label = samples_label.unwrap_or(frame);
+        while pending_samples.first_key_value().is_some_and(|(&f, _)| f < label) {
             pending_samples.pop_first();
         }
-        let samples = pending_samples.remove(&frame);
+        let samples = pending_samples.remove(&label);
+        self.last_taken.set(Some(frame));
         let source_ns = views
             .iter()
             .map(|m| m.header().stream.stamps.source_ns)

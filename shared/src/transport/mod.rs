@@ -15,12 +15,13 @@ mod settings;
 mod streams;
 
 pub use cleanup::{
-    ICEORYX_ROOT, RunFiles, RunState, remove_dead_run, remove_run_files, restrict_run_files, run_files, scan_runs,
+    ICEORYX_ROOT, RunFiles, RunState, remove_dead_run, remove_node_of, remove_run_files, restrict_run_files, run_files,
+    scan_runs,
 };
 pub use fusion_inputs::{FusionFrame, FusionInputs};
 pub use names::{RunPrefix, RunPrefixError, Side, iceoryx_config, service_name, side_service_name};
 pub use ports::{Inbox, Outbox, Received, StreamServices, TransportError, open_node};
-pub use runtime::{Flow, StageArgs, StageError, StageRuntime, StopReason, Wake};
+pub use runtime::{Flow, RESTARTED_ENV, StageArgs, StageError, StageRuntime, StopReason, Wake};
 pub use settings::{ServiceSettings, TransportPlan};
 pub use streams::{
     AppearanceStream, ConfidenceStream, DetectionsStream, FeedbackStream, FramesStream, Header, ParticlesStream,

@@ -387,6 +387,8 @@ pub struct Inbox<S: Stream> {
     pub view: Option<u16>,
     /// Next expected sequence number per publisher (every publisher counts from 0).
     next_sequence: std::cell::RefCell<std::collections::HashMap<u128, u32>>,
+    /// Opened on running streams (a restarted stage): a publisher's first message sets its count.
+    joined_late: bool,
     lost: Cell<u64>,
     malformed: Cell<u64>,
     ended: Cell<bool>,
@@ -425,11 +427,19 @@ impl<S: Stream> Inbox<S> {
             run: prefix.run_id(),
             view,
             next_sequence: Default::default(),
+            joined_late: false,
             lost: Cell::new(0),
             malformed: Cell::new(0),
             ended: Cell::new(false),
             _stream: PhantomData,
         })
+    }
+
+    /// Marks this inbox as opened on streams already running (a restarted stage): messages
+    /// sent before it subscribed are not counted lost.
+    pub fn joined_late(mut self) -> Self {
+        self.joined_late = true;
+        self
     }
 
     pub fn name(&self) -> &str {
@@ -488,7 +498,10 @@ impl<S: Stream> Inbox<S> {
         }
         let publisher = sample.header().publisher_id().value();
         let mut next = self.next_sequence.borrow_mut();
-        let expected = next.entry(publisher).or_insert(0);
+        // A subscriber that joined a running stream counts gaps from the first message it got.
+        let expected = next
+            .entry(publisher)
+            .or_insert(if self.joined_late { h.sequence } else { 0 });
         self.lost
             .set(self.lost.get() + h.sequence.wrapping_sub(*expected) as u64);
         *expected = h.sequence.wrapping_add(1);

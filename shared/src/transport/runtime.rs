@@ -99,6 +99,10 @@ pub enum StopReason {
     Terminated,
 }
 
+/// Set (to the restart count) in the environment of a stage the launcher started again after
+/// a crash: its inputs are running streams, so it counts gaps from the first message it gets.
+pub const RESTARTED_ENV: &str = "CROWDTRACK_RESTARTED";
+
 /// A connected stage.
 pub struct StageRuntime {
     node: Node<ipc::Service>,
@@ -106,6 +110,7 @@ pub struct StageRuntime {
     args: StageArgs,
     timing: Outbox<TimingStream>,
     launcher_pid: i32,
+    restarted: bool,
 }
 
 impl StageRuntime {
@@ -124,6 +129,7 @@ impl StageRuntime {
             args: args.clone(),
             timing,
             launcher_pid,
+            restarted: std::env::var_os(RESTARTED_ENV).is_some(),
         })
     }
 
@@ -148,7 +154,8 @@ impl StageRuntime {
 
     /// Opens an input.
     pub fn inbox<S: Stream>(&self, view: Option<u16>) -> Result<Inbox<S>, StageError> {
-        Ok(Inbox::open(&self.node, &self.prefix, view)?)
+        let inbox = Inbox::open(&self.node, &self.prefix, view)?;
+        Ok(if self.restarted { inbox.joined_late() } else { inbox })
     }
 
     /// Opens an output sized for `initial_len` records per message (it grows if needed); on the

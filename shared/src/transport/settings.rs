@@ -44,7 +44,9 @@ impl ServiceSettings {
         let buffer = plan.max_in_flight + 2;
         let nodes = plan.stages + 2;
         let base = ServiceSettings {
-            max_publishers: 1,
+            // The stage, and the launcher answering in its place the frames it lost when it
+            // crashed and is restarted (`restart = "on-failure"`).
+            max_publishers: 2,
             // Every stage may subscribe, plus the launcher (tracks, per-view detections).
             max_subscribers: plan.stages + 1,
             max_nodes: nodes,
@@ -56,6 +58,8 @@ impl ServiceSettings {
         };
         match stream {
             StreamKind::Frames => ServiceSettings {
+                // Only the launcher publishes frames.
+                max_publishers: 1,
                 safe_overflow: plan.frames_may_be_skipped,
                 initial_slice_len: plan.frame_bytes.max(1),
                 growable: false,
