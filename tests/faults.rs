@@ -253,3 +253,61 @@ fn a_detector_that_crashes_is_restarted_and_the_run_completes_counting_its_lost_
     assert_eq!(summary["failed_stages"], serde_json::json!([stage]), "{summary}");
     assert_eq!(summary["restarts"].as_array().unwrap().len(), 1, "{summary}");
 }
+
+#[test]
+fn a_simulator_a_fuser_and_a_tracker_killed_in_turn_are_restarted_and_every_frame_is_fused() {
+    let dir = tempfile::tempdir().unwrap();
+    twin(&dir.path().join("twin"), FRAMES);
+    let sequence = dir.path().join("twin/sequence.toml");
+    let pipeline = dir.path().join("restart-all.toml");
+    std::fs::copy(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("pipelines/multiview.toml"),
+        &pipeline,
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(&pipeline).unwrap();
+    let text: String = text
+        .lines()
+        .map(|l| {
+            if l.starts_with("outputs = ") {
+                format!("{l}\nrestart = \"on-failure\"\n")
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    assert_eq!(text.matches("restart = ").count(), 4, "{text}");
+    std::fs::write(&pipeline, text).unwrap();
+    let prefix = unique_prefix("restart_all");
+    let out = dir.path().join("out");
+    let child = start_pipeline(&pipeline, &sequence, &out, &prefix);
+    let victims = ["crowd-sim", "fuser", &format!("tracker-{}", VIEWS[0])].map(String::from);
+    stage_pid(&prefix, "fuser");
+    std::thread::sleep(Duration::from_secs(1));
+    for stage in &victims {
+        let pid = stage_pid(&prefix, stage);
+        assert_eq!(unsafe { libc::kill(pid, libc::SIGKILL) }, 0, "{stage} was gone already");
+        new_stage_pid(&prefix, stage, pid);
+        std::thread::sleep(Duration::from_millis(700));
+    }
+    let (status, err, _) = wait_for(child, Duration::from_secs(90));
+    assert!(status.success(), "{err}");
+    assert_clean(&prefix);
+    let summary: Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "completed", "{summary}");
+    let restarted: Vec<&str> = summary["restarts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r["restarted"] == true)
+        .map(|r| r["stage"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        restarted,
+        victims.iter().map(String::as_str).collect::<Vec<_>>(),
+        "{summary}"
+    );
+    assert_eq!(summary["frames_tracked"], FRAMES as u64, "{summary}");
+    let tracks = read_tracks(&out.join("tracks.csv"));
+    assert!(tracks.iter().any(|t| t.0 == FRAMES), "no tracks in the last frame");
+}

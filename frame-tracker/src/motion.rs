@@ -14,8 +14,12 @@ pub struct Particle {
     pub v: f32,
 }
 
-/// Eqs. 1-2 for every particle: `(x, y) += (u, v) + eps_xy`, `(u, v) += eps_uv`.
-pub fn propagate(particles: &mut [Particle], sigma_xy: f32, sigma_uv: f32, rng: &mut StdRng) {
+/// Eqs. 1-2 for every particle over `dt` frames (1 but after skipped frames):
+/// `(x, y) += (u, v) dt + eps_xy`, `(u, v) += eps_uv`, the noise grown as a random walk's,
+/// by `sqrt(dt)`. With `dt = 1` this is the paper's step exactly.
+pub fn propagate(particles: &mut [Particle], sigma_xy: f32, sigma_uv: f32, dt: f32, rng: &mut StdRng) {
+    let spread = dt.sqrt();
+    let (sigma_xy, sigma_uv) = (sigma_xy * spread, sigma_uv * spread);
     for p in particles {
         let n: [f32; 4] = [
             StandardNormal.sample(rng),
@@ -23,8 +27,8 @@ pub fn propagate(particles: &mut [Particle], sigma_xy: f32, sigma_uv: f32, rng: 
             StandardNormal.sample(rng),
             StandardNormal.sample(rng),
         ];
-        p.x += p.u + sigma_xy * n[0];
-        p.y += p.v + sigma_xy * n[1];
+        p.x += p.u * dt + sigma_xy * n[0];
+        p.y += p.v * dt + sigma_xy * n[1];
         p.u += sigma_uv * n[2];
         p.v += sigma_uv * n[3];
     }
@@ -111,9 +115,35 @@ mod tests {
             1000
         ];
         for _ in 0..10 {
-            propagate(&mut ps, 0.5, 0.0, &mut rng);
+            propagate(&mut ps, 0.5, 0.0, 1.0, &mut rng);
         }
         let m = mean(&ps, &vec![1.0; 1000]);
         assert!((m.x - 20.0).abs() < 0.2 && (m.y + 10.0).abs() < 0.2, "{m:?}");
+    }
+
+    #[test]
+    fn a_step_over_skipped_frames_moves_and_spreads_as_that_many_steps() {
+        let start = Particle {
+            x: 0.0,
+            y: 0.0,
+            u: 2.0,
+            v: -1.0,
+        };
+        let spread = |ps: &[Particle]| {
+            let m = mean(ps, &vec![1.0; ps.len()]);
+            (ps.iter().map(|p| (p.x - m.x).powi(2)).sum::<f32>() / ps.len() as f32).sqrt()
+        };
+        let mut rng = StdRng::seed_from_u64(3);
+        let mut one = vec![start; 4000];
+        for _ in 0..4 {
+            propagate(&mut one, 0.5, 0.0, 1.0, &mut rng);
+        }
+        let mut four = vec![start; 4000];
+        propagate(&mut four, 0.5, 0.0, 4.0, &mut rng);
+        let (a, b) = (mean(&one, &vec![1.0; 4000]), mean(&four, &vec![1.0; 4000]));
+        assert!((a.x - 8.0).abs() < 0.1 && (b.x - 8.0).abs() < 0.1, "{a:?} {b:?}");
+        assert!((b.y + 4.0).abs() < 0.1, "{b:?}");
+        // Four steps of sigma 0.5 spread as one of sigma 1.
+        assert!((spread(&one) - 1.0).abs() < 0.05 && (spread(&four) - 1.0).abs() < 0.05);
     }
 }

@@ -84,12 +84,13 @@ impl Target {
     }
 
     /// Resamples by the last weights (so that the previous frame's weights are its observation
-    /// alone and the new ones will be this frame's alone), then Eqs. 1-2 for every particle.
-    pub fn predict(&mut self, c: &TrackerConfig) {
+    /// alone and the new ones will be this frame's alone), then Eqs. 1-2 for every particle,
+    /// over the `dt` frames since the last step.
+    pub fn predict(&mut self, c: &TrackerConfig, dt: f32) {
         resample(&mut self.particles, &self.weights, &mut self.scratch, &mut self.rng);
         self.weights.fill(1.0);
         let (sp, sv) = self.sigmas(c);
-        propagate(&mut self.particles, sp, sv, &mut self.rng);
+        propagate(&mut self.particles, sp, sv, dt, &mut self.rng);
         self.estimate = mean(&self.particles, &self.weights);
     }
 

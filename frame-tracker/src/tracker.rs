@@ -81,6 +81,7 @@ fn train_classifier(t: &mut Target, px: &Pixels, others: &[[f32; 4]], c: &Tracke
 struct Candidate {
     last: Detection,
     first_foot: [f32; 2],
+    first_frame: u32,
     hits: u32,
     extended: bool,
 }
@@ -120,7 +121,14 @@ pub struct FrameTracker {
     boxes: Vec<[f32; 4]>,
     signatures: Vec<(i64, Signature)>,
     out: Vec<TrackOutput>,
+    /// The frame of the last step: targets are predicted over the frames since.
+    last_frame: Option<u32>,
 }
+
+/// The most frames one prediction spans: after a longer gap (frames skipped under overload) a
+/// target is predicted this far and no farther, as constant velocity stops being a guess
+/// worth its spread.
+pub const MAX_PREDICTED_FRAMES: u32 = 10;
 
 impl FrameTracker {
     pub fn new(config: TrackerConfig, width: u32, height: u32) -> FrameTracker {
@@ -146,6 +154,7 @@ impl FrameTracker {
             boxes: Vec::new(),
             signatures: Vec::new(),
             out: Vec::new(),
+            last_frame: None,
         }
     }
 
@@ -221,8 +230,13 @@ impl FrameTracker {
             detections: self.dets.len(),
             ..StepStats::default()
         };
+        // Frames since the last step: 1 unless frames were skipped (a live run under load).
+        let dt = self
+            .last_frame
+            .map_or(1, |last| frame.saturating_sub(last).clamp(1, MAX_PREDICTED_FRAMES)) as f32;
+        self.last_frame = Some(frame);
         for t in &mut self.targets {
-            t.predict(c);
+            t.predict(c, dt);
         }
         // Association (Eqs. 3-4).
         let (nt, nd) = (self.targets.len(), self.dets.len());
@@ -392,6 +406,7 @@ impl FrameTracker {
                 None => self.candidates.push(Candidate {
                     last: *d,
                     first_foot: d.foot(),
+                    first_frame: frame,
                     hits: 1,
                     extended: true,
                 }),
@@ -403,7 +418,8 @@ impl FrameTracker {
             if self.candidates[k].hits >= c.init_frames {
                 let cd = self.candidates.swap_remove(k);
                 let f = cd.last.foot();
-                let n = (cd.hits - 1).max(1) as f32;
+                // Per frame, also across skipped frames.
+                let n = frame.saturating_sub(cd.first_frame).max(1) as f32;
                 let v = [(f[0] - cd.first_foot[0]) / n, (f[1] - cd.first_foot[1]) / n];
                 let id = self.next_id;
                 self.next_id += 1;
@@ -516,6 +532,35 @@ mod tests {
         assert!(
             tr.targets().is_empty(),
             "stopped after max_missed frames without detections"
+        );
+    }
+
+    #[test]
+    fn a_prediction_spans_the_frames_skipped_since_the_last_step() {
+        let mut tr = FrameTracker::new(TrackerConfig::default(), 768, 576);
+        let at = |f: u32| (100.0 + 8.0 * f as f32, 300.0);
+        for f in 1..=9u32 {
+            let (x, y) = at(f);
+            tr.step(f, &[person(x, y)], None, None);
+        }
+        // Frames 10 and 11 skipped; frame 12 stepped without a detection: the target coasts
+        // three frames on its velocity, not one (which would leave it 16 px behind).
+        let (out, _) = tr.step(12, &[], None, None);
+        assert_eq!(out.len(), 1);
+        let foot = out[0].bbox.foot();
+        let (x, y) = at(12);
+        // Along the motion within 6 px; across it the filter's own velocity error shows.
+        assert!(
+            (foot[0] - x).abs() < 6.0 && (foot[1] - y).abs() < 10.0,
+            "{foot:?} vs {x},{y}"
+        );
+        // Gaps longer than MAX_PREDICTED_FRAMES are predicted that far only.
+        let before = tr.targets()[0].estimate;
+        tr.step(12 + 100, &[], None, None);
+        let after = tr.targets()[0].estimate;
+        assert!(
+            (after.x - before.x).abs() < before.u.abs() * (MAX_PREDICTED_FRAMES as f32 + 3.0),
+            "{before:?} -> {after:?}"
         );
     }
 

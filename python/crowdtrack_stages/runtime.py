@@ -160,16 +160,23 @@ class StageRuntime:
             raise StageError(f"the launcher (pid {self._launcher_pid}) is gone")
         # As in Rust: a node counts as dead only once its process is gone too (a peer that
         # merely finished first looks dead while it removes itself).
+        # A node the launcher removed between the listing and the pid check (it does so before
+        # reaping a stage it restarts) is not a death: candidates are listed again, and only
+        # those still there count.
+        def dead_views():
+            for state in iox2.Node.list(iox2.ServiceType.Ipc, self.node.config):
+                if isinstance(state, iox2.NodeState.Dead):
+                    yield state[0]
+
+        exited = {v.id.pid() for v in dead_views() if not _process_exists(v.id.pid())}
         died = 0
-        for state in iox2.Node.list(iox2.ServiceType.Ipc, self.node.config):
-            if isinstance(state, iox2.NodeState.Dead):
-                view = state[0]
-                if not _process_exists(view.id.pid()):
-                    died += 1
-                    try:
-                        view.try_remove_stale_resources()
-                    except Exception:
-                        pass
+        for view in dead_views() if exited else []:
+            if view.id.pid() in exited:
+                died += 1
+                try:
+                    view.try_remove_stale_resources()
+                except Exception:
+                    pass
         if died:
             raise StageError(f"{died} peer process(es) of this run died")
 

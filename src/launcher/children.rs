@@ -136,6 +136,11 @@ impl StageProcess {
         }
     }
 
+    /// SIGKILL, if it has not exited.
+    pub fn kill(&self) {
+        self.signal(libc::SIGKILL);
+    }
+
     fn signal(&self, sig: i32) {
         if self.exit.is_none() {
             // SAFETY: kill has no memory preconditions; the pid is our own unreaped child.

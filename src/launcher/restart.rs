@@ -30,6 +30,14 @@ pub struct RestartRecord {
     pub restarted: bool,
 }
 
+/// A stand-in publisher of one crashed instance on one of its output streams.
+pub struct StandInPort {
+    pub instance: usize,
+    pub kind: StreamKind,
+    pub view: Option<u16>,
+    pub publisher: Box<dyn StandIn>,
+}
+
 /// Publishes empty messages on one of a dead stage's output streams, in its place.
 pub trait StandIn {
     /// An empty message for `frame` (the header describes no records).

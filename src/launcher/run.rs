@@ -26,7 +26,7 @@ use super::children::{StageProcess, describe_exit, stop_all};
 use super::latency::{InstanceInfo, LatencyCollector, LatencyReport, table};
 use super::pipeline::{Pipeline, Placeholders, expand_command};
 use super::recording::{Recorder, RecordingIndex, replace_replayed};
-use super::restart::{RestartRecord, StandIn, open_stand_in};
+use super::restart::{RestartRecord, StandInPort, open_stand_in};
 use super::shadow::{Outputs, ShadowReport, ShadowRequest, add_shadow, compare, table as shadow_table};
 
 /// What `crowdtrack run` was asked to do.
@@ -382,13 +382,17 @@ struct Run<'a> {
     /// end-of-stream went out.
     next: usize,
     end_sent: bool,
+    /// The oldest frame not finished by every stage (frames before it are finished).
+    oldest: usize,
     /// Whether frames are being played (stages crashing before that are not restarted).
     playing: bool,
     /// Per instance, restarts used; every crash handled so far.
     restarts_used: Vec<u32>,
     restarts: Vec<RestartRecord>,
-    /// Publishers answering for crashed stages: (instance, stream, publisher).
-    stand_ins: Vec<(usize, StreamKind, Box<dyn StandIn>)>,
+    /// Publishers answering for crashed stages.
+    stand_ins: Vec<StandInPort>,
+    /// Per instance, when it reported failure without exiting (a restartable one is killed).
+    failed_since: Vec<Option<Instant>>,
     /// Crashed instances to start again once the frames in flight are through, and since
     /// when restarted ones are awaited to report ready.
     respawn_due: Vec<usize>,
@@ -579,10 +583,12 @@ impl<'a> Run<'a> {
             started: Instant::now(),
             next: 0,
             end_sent: false,
+            oldest: 0,
             playing: false,
             restarts_used: vec![0; instances.len()],
             restarts: Vec::new(),
             stand_ins: Vec::new(),
+            failed_since: vec![None; instances.len()],
             respawn_due: Vec::new(),
             respawning_since: None,
         };
@@ -714,11 +720,14 @@ impl<'a> Run<'a> {
     fn check_processes(&mut self) -> anyhow::Result<()> {
         self.check_restartable()?;
         // A stage's Finished record is sent before it exits: after seeing an exit, read the
-        // records that may have arrived since the last drain before judging it.
+        // records that may have arrived since the last drain before judging it. Stages that may
+        // still be restarted are left unreaped: check_restartable reaps them.
+        let restartable: Vec<bool> = (0..self.processes.len()).map(|i| self.may_restart(i)).collect();
         if self
             .processes
             .iter_mut()
-            .map(|p| p.poll().is_some())
+            .zip(&restartable)
+            .map(|(p, r)| !r && p.poll().is_some())
             .fold(false, |a, b| a | b)
         {
             self.drain()?;
@@ -740,8 +749,17 @@ impl<'a> Run<'a> {
                     ),
                 ));
             }
-            let may_restart = self.playing && self.restarts_used[i] < self.instances[i].max_restarts;
-            if self.failed[i] && p.exit.is_none() && !may_restart {
+            if restartable[i] {
+                // It reported failure and does not exit: killed, it goes the restart way.
+                if self.failed[i] && p.exit.is_none() {
+                    let since = *self.failed_since[i].get_or_insert_with(Instant::now);
+                    if since.elapsed() > Duration::from_secs(2) {
+                        p.kill();
+                    }
+                }
+                continue;
+            }
+            if self.failed[i] && p.exit.is_none() {
                 // It reported failure; wait for its exit status to report it.
                 let start = Instant::now();
                 while p.poll().is_none() && start.elapsed() < Duration::from_secs(2) {
@@ -768,15 +786,9 @@ impl<'a> Run<'a> {
     /// Stages with restarts left that exited before finishing: answered for and due to start
     /// again (see [`Self::stand_in_for`]). Looked at before the processes are reaped.
     fn check_restartable(&mut self) -> anyhow::Result<()> {
-        if !self.playing {
-            return Ok(());
-        }
-        let exited: Vec<(usize, std::process::ExitStatus)> = self
-            .processes
-            .iter()
-            .enumerate()
-            .filter(|(i, p)| !p.reported && self.restarts_used[*i] < self.instances[*i].max_restarts)
-            .filter_map(|(i, p)| p.peek_exit().map(|s| (i, s)))
+        let exited: Vec<(usize, std::process::ExitStatus)> = (0..self.processes.len())
+            .filter(|&i| self.may_restart(i))
+            .filter_map(|i| self.processes[i].peek_exit().map(|s| (i, s)))
             .collect();
         if exited.is_empty() {
             return Ok(());
@@ -784,11 +796,20 @@ impl<'a> Run<'a> {
         // Its Finished record may have arrived since the last drain.
         self.drain()?;
         for (i, status) in exited {
-            if !(status.success() && self.finished[i]) {
+            if status.success() && self.finished[i] {
+                // Done: reaped as any stage that finished.
+                self.processes[i].poll();
+            } else {
                 self.stand_in_for(i, &status)?;
             }
         }
         Ok(())
+    }
+
+    /// Whether instance `i` is running and would be restarted if it crashed now.
+    fn may_restart(&self, i: usize) -> bool {
+        let p = &self.processes[i];
+        self.playing && p.exit.is_none() && !p.reported && self.restarts_used[i] < self.instances[i].max_restarts
     }
 
     /// Handles the crash of restartable instance `i`: removes what its process left in shared
@@ -798,37 +819,66 @@ impl<'a> Run<'a> {
     /// outputs in its place).
     fn stand_in_for(&mut self, i: usize, status: &std::process::ExitStatus) -> anyhow::Result<()> {
         let exit = describe_exit(status);
+        let inst = &self.instances[i];
+        // The stand-ins first, so that no consumer ever sees an output without a publisher.
+        // A per-view output of a stage that has no view (the fuser's feedback) gets one per view.
+        for &kind in &inst.outputs {
+            let views: Vec<Option<u16>> = match (kind.per_view(), inst.view) {
+                (true, Some(v)) => vec![Some(v as u16)],
+                (true, None) => (0..self.views.len() as u16).map(Some).collect(),
+                (false, _) => vec![None],
+            };
+            for view in views {
+                if !self
+                    .stand_ins
+                    .iter()
+                    .any(|s| s.instance == i && s.kind == kind && s.view == view)
+                {
+                    let publisher = open_stand_in(self.node, &self.prefix, kind, view, inst.side, self.stall_timeout)
+                        .map_err(|e| {
+                        stage_fault(
+                            vec![inst.name.clone()],
+                            format!("answering for stage `{}`: {e:#}", inst.name),
+                        )
+                    })?;
+                    self.stand_ins.push(StandInPort {
+                        instance: i,
+                        kind,
+                        view,
+                        publisher,
+                    });
+                }
+            }
+        }
         let p = &mut self.processes[i];
         if !remove_node_of(self.node, p.pid(), Duration::from_secs(1)) {
-            eprintln!(
-                "stage `{}`: its iceoryx2 node could not be removed; peers may stop",
-                p.name
-            );
+            p.poll();
+            p.reported = true;
+            return Err(stage_fault(
+                vec![p.name.clone()],
+                format!(
+                    "stage `{}` (pid {}) {exit}; its iceoryx2 node could not be removed to restart it",
+                    p.name,
+                    p.pid()
+                ),
+            ));
         }
         p.poll();
         p.reported = true;
-        let inst = &self.instances[i];
         let first = self.manifest.first_frame;
-        let lost: Vec<usize> = (0..self.next).filter(|&f| !self.done[f][i]).collect();
-        for &kind in &inst.outputs {
-            if !self.stand_ins.iter().any(|(j, k, _)| *j == i && *k == kind) {
-                let view = inst.view.map(|v| v as u16);
-                let publisher = open_stand_in(self.node, &self.prefix, kind, view, inst.side, self.stall_timeout)
-                    .with_context(|| format!("answering for stage `{}`", inst.name))?;
-                self.stand_ins.push((i, kind, publisher));
-            }
-            let (_, _, publisher) = self
-                .stand_ins
-                .iter()
-                .find(|(j, k, _)| *j == i && *k == kind)
-                .expect("opened above");
+        // The frames in flight it had not finished (older ones are finished, or skipped by a
+        // stage that may skip frames).
+        let lost: Vec<usize> = (self.oldest..self.next).filter(|&f| !self.done[f][i]).collect();
+        for port in self.stand_ins.iter().filter(|s| s.instance == i) {
+            // The simulator labels what it makes from frame t's tracks t + 1.
+            let label = |f: usize| first + f as u32 + u32::from(port.kind == StreamKind::Samples);
             for &f in &lost {
-                publisher
-                    .answer_empty(first + f as u32)
+                port.publisher
+                    .answer_empty(label(f))
                     .with_context(|| format!("answering frame {} for stage `{}`", first + f as u32, inst.name))?;
             }
             if self.end_sent {
-                publisher.end(self.manifest.last_frame)?;
+                port.publisher.end(label(self.manifest.num_frames() as usize - 1))?;
             }
         }
         for &f in &lost {
@@ -837,6 +887,7 @@ impl<'a> Run<'a> {
         self.latency.lost(i, lost.len() as u64);
         self.restarts_used[i] += 1;
         self.failed[i] = false;
+        self.failed_since[i] = None;
         let restarted = !self.end_sent;
         if restarted {
             self.ready[i] = false;
@@ -990,19 +1041,21 @@ impl<'a> Run<'a> {
         );
         self.started = Instant::now();
         self.playing = true;
-        let mut oldest = 0usize;
         let mut last_progress = Instant::now();
         loop {
             self.drain()?;
             self.check_processes()?;
             let next = self.next;
-            while oldest < next && self.frame_complete(oldest) {
-                oldest += 1;
+            while self.oldest < next && self.frame_complete(self.oldest) {
+                self.oldest += 1;
                 last_progress = Instant::now();
-                progress.set_position(oldest as u64);
+                progress.set_position(self.oldest as u64);
             }
+            let oldest = self.oldest;
             let restarting = self.restart_due(next - oldest)?;
-            if restarting {
+            // Waiting for a restarted stage to be ready is timed by ready_timeout_s; waiting
+            // for the frames in flight before restarting it, by the stall timeout as always.
+            if self.respawning_since.is_some() {
                 last_progress = Instant::now();
             }
             if oldest == total && self.end_sent && self.finished.iter().all(|f| *f) {

@@ -44,6 +44,9 @@ pub struct FusionInputs {
     first_frame: Cell<Option<u32>>,
     /// The last frame taken out by [`FusionInputs::next`].
     last_taken: Cell<Option<u32>>,
+    /// Messages for a frame fused already, or a second one for the same frame and view (a
+    /// restarted stage's stand-in answering a frame the stage had sent): dropped.
+    duplicates: Cell<u64>,
 }
 
 /// What arrived of one view for one frame.
@@ -77,6 +80,7 @@ impl FusionInputs {
             pending_samples: RefCell::new(BTreeMap::new()),
             first_frame: Cell::new(None),
             last_taken: Cell::new(None),
+            duplicates: Cell::new(0),
         })
     }
 
@@ -94,7 +98,13 @@ impl FusionInputs {
         while let Some(s) = self.samples.receive()? {
             if !s.is_end() {
                 rt.arrived(None, &s)?;
-                self.pending_samples.borrow_mut().insert(s.header().stream.frame, s);
+                let frame = s.header().stream.frame;
+                let mut pending = self.pending_samples.borrow_mut();
+                if self.fused(frame) || pending.contains_key(&frame) {
+                    self.duplicate("samples", frame);
+                } else {
+                    pending.insert(frame, s);
+                }
             }
         }
         let nviews = self.particles.len();
@@ -107,7 +117,15 @@ impl FusionInputs {
                 }
                 rt.arrived(Some(v as u16), &msg)?;
                 let frame = msg.header().frame;
-                slot(&mut self.pending.borrow_mut(), frame, nviews)[v].appearance = Some(msg);
+                let mut pending = self.pending.borrow_mut();
+                let entry = &mut slot(&mut pending, frame, nviews)[v].appearance;
+                if self.fused(frame) || entry.is_some() {
+                    self.duplicate(&self.names[v], frame);
+                } else {
+                    *entry = Some(msg);
+                }
+                drop(pending);
+                self.forget_fused();
             }
         }
         for (v, inbox) in self.particles.iter().enumerate() {
@@ -131,10 +149,36 @@ impl FusionInputs {
                 if self.first_frame.get().is_none() {
                     self.first_frame.set(Some(h.stream.frame));
                 }
-                slot(&mut self.pending.borrow_mut(), h.stream.frame, nviews)[v].particles = Some(msg);
+                let mut pending = self.pending.borrow_mut();
+                let entry = &mut slot(&mut pending, h.stream.frame, nviews)[v].particles;
+                if self.fused(h.stream.frame) || entry.is_some() {
+                    self.duplicate(&self.names[v], h.stream.frame);
+                } else {
+                    *entry = Some(msg);
+                }
+                drop(pending);
+                self.forget_fused();
             }
         }
         Ok(())
+    }
+
+    /// Whether `frame` was fused already.
+    fn fused(&self, frame: u32) -> bool {
+        self.last_taken.get().is_some_and(|t| frame <= t)
+    }
+
+    fn duplicate(&self, what: &str, frame: u32) {
+        self.duplicates.set(self.duplicates.get() + 1);
+        eprintln!("{what}: frame {frame}: a second message for a frame fused or held already: dropped");
+    }
+
+    /// Drops the entries a duplicate of a fused frame made.
+    fn forget_fused(&self) {
+        let mut pending = self.pending.borrow_mut();
+        while pending.first_key_value().is_some_and(|(&f, _)| self.fused(f)) {
+            pending.pop_first();
+        }
     }
 
     /// The oldest frame whose inputs are all there, taken out; `None` while it must wait.
@@ -195,5 +239,6 @@ impl FusionInputs {
         self.particles.iter().map(|p| p.lost()).sum::<u64>()
             + self.appearance.iter().map(|a| a.lost()).sum::<u64>()
             + self.samples.lost()
+            + self.duplicates.get()
     }
 }

@@ -6,7 +6,7 @@
 use std::path::PathBuf;
 use std::time::Duration;
 
-use iceoryx2::node::NodeView;
+use iceoryx2::node::{DeadNodeView, NodeView};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
@@ -344,21 +344,32 @@ impl StageRuntime {
         // exit (token gone, details not yet), so a node only counts as dead once its process is
         // gone too; iceoryx2's own `try_cleanup_dead_nodes` cannot tell the two apart and made
         // stages fail when a peer merely finished first. (Its `cleanups` count is also doubled.)
-        let mut died = 0u64;
+        // A node the launcher removed between the listing and the pid check (it does so before
+        // reaping a stage it restarts) is not a death: candidates are listed again, and only
+        // those still there count.
+        let pid_of = |view: &DeadNodeView<ipc::Service>| view.id().pid::<ipc::Service>().map(|p| p.value()).ok();
+        let mut exited = Vec::new();
         let _ = Node::<ipc::Service>::list(self.node.config(), |state| {
             if let NodeState::Dead(view) = state {
-                let exited = view
-                    .id()
-                    .pid::<ipc::Service>()
-                    .map(|pid| !process_exists(pid.value()))
-                    .unwrap_or(true);
-                if exited {
-                    died += 1;
-                    let _ = view.blocking_remove_stale_resources(Duration::ZERO);
+                let pid = pid_of(&view);
+                if pid.is_none_or(|p| !process_exists(p)) {
+                    exited.push(pid);
                 }
             }
             CallbackProgression::Continue
         });
+        let mut died = 0u64;
+        if !exited.is_empty() {
+            let _ = Node::<ipc::Service>::list(self.node.config(), |state| {
+                if let NodeState::Dead(view) = state
+                    && exited.contains(&pid_of(&view))
+                {
+                    died += 1;
+                    let _ = view.blocking_remove_stale_resources(Duration::ZERO);
+                }
+                CallbackProgression::Continue
+            });
+        }
         if died > 0 {
             return Err(StageError::PeerDied(died));
         }
