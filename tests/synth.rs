@@ -428,21 +428,7 @@ fn views_of_different_sizes_are_rendered_and_tracked_by_the_whole_method() {
     .map(|p| p.display().to_string())
     .join(",");
     let out = dir.path().join("mixed");
-    let gt = shared_data("pets2009/mot/PETS09-S2L2/gt/gt.txt");
-    let o = crowdtrack(&[
-        "synth",
-        "--from-gt",
-        gt.to_str().unwrap(),
-        "--calibrations",
-        &cams,
-        "--frames",
-        "24",
-        "--seed",
-        "3",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    twin_with(&out, 24, &cams);
     for (view, size) in [
         ("View_001", (768, 576)),
         ("View_002", (640, 480)),

@@ -273,13 +273,18 @@ pub fn calibrations() -> String {
 /// Renders the first `frames` frames of the S2.L2 twin (views 1-3, seed 3) into `out`; returns
 /// `synth`'s JSON report.
 pub fn twin(out: &Path, frames: u32) -> serde_json::Value {
+    twin_with(out, frames, &calibrations())
+}
+
+/// [`twin`] seen by the cameras of `calibrations` (comma-separated calibration files).
+pub fn twin_with(out: &Path, frames: u32, calibrations: &str) -> serde_json::Value {
     let gt = shared_data("pets2009/mot/PETS09-S2L2/gt/gt.txt");
     let o = crowdtrack(&[
         "synth",
         "--from-gt",
         gt.to_str().unwrap(),
         "--calibrations",
-        &calibrations(),
+        calibrations,
         "--frames",
         &frames.to_string(),
         "--seed",
