@@ -11,7 +11,9 @@ use std::path::PathBuf;
 use common::*;
 use serde_json::Value;
 
-const FRAMES: u32 = 30;
+// Enough that a third of them, played, outlast the few frames trackers and the fuser take to
+// start people.
+const FRAMES: u32 = 45;
 
 #[test]
 fn a_live_run_at_three_times_the_sustained_rate_skips_frames_and_counts_every_one() {
@@ -56,12 +58,15 @@ fn a_live_run_at_three_times_the_sustained_rate_skips_frames_and_counts_every_on
     for stage in latency["stages"].as_array().unwrap() {
         assert_eq!(stage["dropped"], 0, "{stage}");
     }
-    // Tracks are written for the frames played, none for the skipped ones.
+    // Tracks are written for the frames played, none for the skipped ones. Trackers and the
+    // fuser need a few played frames to start people, then the crowd is tracked to the end.
     let rows = read_tracks(&live.join("tracks.csv"));
     let frames: BTreeSet<u32> = rows.iter().map(|r| r.0).collect();
-    assert!(
-        frames.len() as u64 > tracked / 2,
-        "{} frames with tracks of {tracked}",
+    let last_played = (1..=FRAMES).rev().find(|f| !skipped.contains(f)).unwrap();
+    assert_eq!(
+        frames.last(),
+        Some(&last_played),
+        "{} frames with tracks of {tracked}: {frames:?}",
         frames.len()
     );
     assert!(
