@@ -311,3 +311,39 @@ fn a_simulator_a_fuser_and_a_tracker_killed_in_turn_are_restarted_and_every_fram
     let tracks = read_tracks(&out.join("tracks.csv"));
     assert!(tracks.iter().any(|t| t.0 == FRAMES), "no tracks in the last frame");
 }
+
+#[test]
+fn a_restartable_stage_that_cannot_start_is_tried_max_restarts_times_then_named() {
+    let dir = tempfile::tempdir().unwrap();
+    twin(&dir.path().join("twin"), 4);
+    let sequence = dir.path().join("twin/sequence.toml");
+    let pipeline = restarting_pipeline(dir.path(), 2);
+    edit_pipeline(
+        &pipeline,
+        &[("--nms-overlap min-area", "--nms-overlap min-area --no-such-option")],
+    );
+    let prefix = unique_prefix("restart_never_ready");
+    let out = dir.path().join("out");
+    let child = start_pipeline(&pipeline, &sequence, &out, &prefix);
+    let (status, err, _) = wait_for(child, Duration::from_secs(60));
+    assert!(!status.success(), "{err}");
+    assert!(
+        err.contains("stage `detector-View_00") && err.contains("exit code"),
+        "{err}"
+    );
+    assert_clean(&prefix);
+    let summary: Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "failed", "{summary}");
+    // Each view's detector was tried three times: started, then restarted twice.
+    let restarts = summary["restarts"].as_array().unwrap();
+    assert!(!restarts.is_empty(), "{summary}");
+    let failed = summary["failed_stages"][0].as_str().unwrap().to_string();
+    assert_eq!(
+        restarts.iter().filter(|r| r["stage"] == failed.as_str()).count(),
+        2,
+        "{summary}"
+    );
+    let log = std::fs::read_to_string(out.join("logs").join(format!("{failed}.log"))).unwrap();
+    assert_eq!(log.matches("--- crowdtrack: restarting").count(), 2, "{log}");
+    assert!(log.contains("--no-such-option"), "{log}");
+}

@@ -20,7 +20,8 @@ pub struct RestartRecord {
     pub stage: String,
     /// How the process ended (`killed by signal 9 (SIGKILL)`, `exit code 1`).
     pub exit: String,
-    /// Seconds into playing when the launcher saw it.
+    /// When the launcher saw it: seconds into playing, or since the stages were started when
+    /// it crashed before frames were played.
     pub at_s: f64,
     /// Frames it had been given and not finished: answered empty on its outputs, counted as
     /// dropped by it.

@@ -384,8 +384,6 @@ struct Run<'a> {
     end_sent: bool,
     /// The oldest frame not finished by every stage (frames before it are finished).
     oldest: usize,
-    /// Whether frames are being played (stages crashing before that are not restarted).
-    playing: bool,
     /// Per instance, restarts used; every crash handled so far.
     restarts_used: Vec<u32>,
     restarts: Vec<RestartRecord>,
@@ -584,7 +582,6 @@ impl<'a> Run<'a> {
             next: 0,
             end_sent: false,
             oldest: 0,
-            playing: false,
             restarts_used: vec![0; instances.len()],
             restarts: Vec::new(),
             stand_ins: Vec::new(),
@@ -809,7 +806,7 @@ impl<'a> Run<'a> {
     /// Whether instance `i` is running and would be restarted if it crashed now.
     fn may_restart(&self, i: usize) -> bool {
         let p = &self.processes[i];
-        self.playing && p.exit.is_none() && !p.reported && self.restarts_used[i] < self.instances[i].max_restarts
+        p.exit.is_none() && !p.reported && self.restarts_used[i] < self.instances[i].max_restarts
     }
 
     /// Handles the crash of restartable instance `i`: removes what its process left in shared
@@ -988,6 +985,8 @@ impl<'a> Run<'a> {
         loop {
             self.drain()?;
             self.check_processes()?;
+            // A restartable stage that crashed while starting is started again.
+            self.restart_due(0)?;
             let missing: Vec<&str> = self
                 .instances
                 .iter()
@@ -1040,7 +1039,6 @@ impl<'a> Run<'a> {
             .progress_chars("=> "),
         );
         self.started = Instant::now();
-        self.playing = true;
         let mut last_progress = Instant::now();
         loop {
             self.drain()?;
