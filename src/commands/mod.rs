@@ -63,6 +63,20 @@ fn run_pipeline(args: &crate::cli::RunArgs) -> anyhow::Result<()> {
             summary.tracks.display(),
             l.frames_dropped
         );
+        for r in &summary.restarts {
+            println!(
+                "stage `{}` {} at {:.1} s: {} frame(s) lost, {}",
+                r.stage,
+                r.exit,
+                r.at_s,
+                r.frames_lost.len(),
+                if r.restarted {
+                    "restarted"
+                } else {
+                    "not restarted (its input had ended)"
+                }
+            );
+        }
         if !summary.skipped_frames.is_empty() {
             println!(
                 "{} frame(s) skipped: the pipeline was still busy when the next fell due (--live; listed in run.json)",
