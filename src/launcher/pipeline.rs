@@ -28,7 +28,7 @@
 use std::path::{Path, PathBuf};
 
 use crowdtrack_shared::sequence::line_column;
-use crowdtrack_shared::transport::StreamKind;
+use crowdtrack_shared::transport::{Side, StreamKind};
 use serde::Deserialize;
 use thiserror::Error;
 
@@ -139,6 +139,13 @@ pub struct StageSpec {
     /// Restarts allowed per instance after a crash (`restart = "on-failure"`); 0: a crash
     /// fails the run. Meant for stateless stages (detectors): a restarted stage starts afresh.
     pub max_restarts: u32,
+}
+
+impl StageSpec {
+    /// The services it publishes on: the shadow ones for a shadow stage.
+    pub fn side(&self) -> Side {
+        if self.shadow { Side::Shadow } else { Side::Main }
+    }
 }
 
 /// A checked pipeline file.

@@ -198,26 +198,20 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
     // Every instance, in pipeline order.
     let mut instances = Vec::new();
     for s in &pipeline.stages {
+        let instance = |name: String, view: Option<usize>| Instance {
+            name,
+            view,
+            gates: !s.skip_frames,
+            max_restarts: s.max_restarts,
+            outputs: s.outputs.clone(),
+            side: s.side(),
+        };
         if s.per_view {
             for (i, v) in views.iter().enumerate() {
-                instances.push(Instance {
-                    name: format!("{}-{}", s.name, v),
-                    view: Some(i),
-                    gates: !s.skip_frames,
-                    max_restarts: s.max_restarts,
-                    outputs: s.outputs.clone(),
-                    side: if s.shadow { Side::Shadow } else { Side::Main },
-                });
+                instances.push(instance(format!("{}-{}", s.name, v), Some(i)));
             }
         } else {
-            instances.push(Instance {
-                name: s.name.clone(),
-                view: None,
-                gates: !s.skip_frames,
-                max_restarts: s.max_restarts,
-                outputs: s.outputs.clone(),
-                side: if s.shadow { Side::Shadow } else { Side::Main },
-            });
+            instances.push(instance(s.name.clone(), None));
         }
     }
     let sizes = views
@@ -393,7 +387,7 @@ struct Run<'a> {
     failed_since: Vec<Option<Instant>>,
     /// Crashed instances to start again once the frames in flight are through, and since
     /// when restarted ones are awaited to report ready.
-    respawn_due: Vec<usize>,
+    respawn_due: Vec<(usize, String)>,
     respawning_since: Option<Instant>,
 }
 
@@ -719,14 +713,13 @@ impl<'a> Run<'a> {
         // A stage's Finished record is sent before it exits: after seeing an exit, read the
         // records that may have arrived since the last drain before judging it. Stages that may
         // still be restarted are left unreaped: check_restartable reaps them.
-        let restartable: Vec<bool> = (0..self.processes.len()).map(|i| self.may_restart(i)).collect();
-        if self
-            .processes
-            .iter_mut()
-            .zip(&restartable)
-            .map(|(p, r)| !r && p.poll().is_some())
-            .fold(false, |a, b| a | b)
-        {
+        let mut exited = false;
+        for (i, p) in self.processes.iter_mut().enumerate() {
+            if !restartable(p, self.restarts_used[i], &self.instances[i]) {
+                exited |= p.poll().is_some();
+            }
+        }
+        if exited {
             self.drain()?;
         }
         for (i, p) in self.processes.iter_mut().enumerate() {
@@ -746,7 +739,7 @@ impl<'a> Run<'a> {
                     ),
                 ));
             }
-            if restartable[i] {
+            if restartable(p, self.restarts_used[i], &self.instances[i]) {
                 // It reported failure and does not exit: killed, it goes the restart way.
                 if self.failed[i] && p.exit.is_none() {
                     let since = *self.failed_since[i].get_or_insert_with(Instant::now);
@@ -805,8 +798,7 @@ impl<'a> Run<'a> {
 
     /// Whether instance `i` is running and would be restarted if it crashed now.
     fn may_restart(&self, i: usize) -> bool {
-        let p = &self.processes[i];
-        p.exit.is_none() && !p.reported && self.restarts_used[i] < self.instances[i].max_restarts
+        restartable(&self.processes[i], self.restarts_used[i], &self.instances[i])
     }
 
     /// Handles the crash of restartable instance `i`: removes what its process left in shared
@@ -888,7 +880,7 @@ impl<'a> Run<'a> {
         let restarted = !self.end_sent;
         if restarted {
             self.ready[i] = false;
-            self.respawn_due.push(i);
+            self.respawn_due.push((i, exit.clone()));
         } else {
             self.finished[i] = true;
         }
@@ -919,13 +911,7 @@ impl<'a> Run<'a> {
     /// late), then holds publishing until they report ready. Whether publishing must wait.
     fn restart_due(&mut self, in_flight: usize) -> anyhow::Result<bool> {
         if !self.respawn_due.is_empty() && in_flight == 0 {
-            for i in std::mem::take(&mut self.respawn_due) {
-                let why = self
-                    .restarts
-                    .iter()
-                    .rev()
-                    .find(|r| r.stage == self.instances[i].name)
-                    .map_or_else(String::new, |r| r.exit.clone());
+            for (i, why) in std::mem::take(&mut self.respawn_due) {
                 self.processes[i] = self.processes[i].respawn(&why, self.restarts_used[i])?;
             }
             self.respawning_since = Some(Instant::now());
@@ -1320,6 +1306,12 @@ impl<'a> Run<'a> {
         };
         Ok((summary, failure))
     }
+}
+
+/// Whether process `p` of `instance`, having used `used` restarts, is running and would be
+/// restarted if it crashed now.
+fn restartable(p: &StageProcess, used: u32, instance: &Instance) -> bool {
+    p.exit.is_none() && !p.reported && used < instance.max_restarts
 }
 
 /// The run was stopped by SIGINT/SIGTERM.

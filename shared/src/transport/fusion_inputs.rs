@@ -107,7 +107,6 @@ impl FusionInputs {
                 }
             }
         }
-        let nviews = self.particles.len();
         // Signatures first: a tracker sends them before its particles, so a frame whose
         // particles are here has its signatures here too.
         for (v, inbox) in self.appearance.iter().enumerate() {
@@ -116,16 +115,7 @@ impl FusionInputs {
                     continue;
                 }
                 rt.arrived(Some(v as u16), &msg)?;
-                let frame = msg.header().frame;
-                let mut pending = self.pending.borrow_mut();
-                let entry = &mut slot(&mut pending, frame, nviews)[v].appearance;
-                if self.fused(frame) || entry.is_some() {
-                    self.duplicate(&self.names[v], frame);
-                } else {
-                    *entry = Some(msg);
-                }
-                drop(pending);
-                self.forget_fused();
+                self.hold(msg.header().frame, v, msg, |p| &mut p.appearance);
             }
         }
         for (v, inbox) in self.particles.iter().enumerate() {
@@ -149,15 +139,7 @@ impl FusionInputs {
                 if self.first_frame.get().is_none() {
                     self.first_frame.set(Some(h.stream.frame));
                 }
-                let mut pending = self.pending.borrow_mut();
-                let entry = &mut slot(&mut pending, h.stream.frame, nviews)[v].particles;
-                if self.fused(h.stream.frame) || entry.is_some() {
-                    self.duplicate(&self.names[v], h.stream.frame);
-                } else {
-                    *entry = Some(msg);
-                }
-                drop(pending);
-                self.forget_fused();
+                self.hold(h.stream.frame, v, msg, |p| &mut p.particles);
             }
         }
         Ok(())
@@ -173,11 +155,18 @@ impl FusionInputs {
         eprintln!("{what}: frame {frame}: a second message for a frame fused or held already: dropped");
     }
 
-    /// Drops the entries a duplicate of a fused frame made.
-    fn forget_fused(&self) {
+    /// Holds `msg` in view `v`'s `field` of `frame`, unless that frame was fused or the field
+    /// holds one already: then it is a duplicate, dropped and counted.
+    fn hold<T>(&self, frame: u32, v: usize, msg: T, field: impl FnOnce(&mut PendingView) -> &mut Option<T>) {
+        if self.fused(frame) {
+            return self.duplicate(&self.names[v], frame);
+        }
         let mut pending = self.pending.borrow_mut();
-        while pending.first_key_value().is_some_and(|(&f, _)| self.fused(f)) {
-            pending.pop_first();
+        let entry = field(&mut slot(&mut pending, frame, self.particles.len())[v]);
+        if entry.is_some() {
+            self.duplicate(&self.names[v], frame);
+        } else {
+            *entry = Some(msg);
         }
     }
 
