@@ -51,6 +51,11 @@ pub enum Command {
         after_help = "Examples:\n  crowdtrack bench transport\n  crowdtrack bench transport --views 3 --frames 1000 --rate 30 --json"
     )]
     Bench(BenchCommand),
+    /// The stage that joins the hosts of a run: forwards chosen streams to other hosts over
+    /// Zenoh and publishes theirs here (the launcher starts it on every host of a pipeline
+    /// with [hosts]).
+    #[command(after_help = crate::bridge::EXAMPLES)]
+    Bridge(crate::bridge::BridgeArgs),
     /// Reference stage programs the launcher starts (replayed detections, baselines).
     #[command(
         subcommand,
@@ -71,6 +76,9 @@ Examples:
   # Measure OpenCV's detector (a Python stage) beside ours on the same frames, both scored
   crowdtrack run pipelines/multiview.toml --sequence twin/sequence.toml --out runs/s \\
       --shadow 'detector={pipeline_dir}/../scripts/python-stage.sh opencv_detector {common} --upscale 2'
+  # One run over two hosts (pipeline with [hosts]): start each host's launcher
+  crowdtrack run pipelines/multiview-two-hosts.toml --sequence twin/sequence.toml --out runs/cams --host cams --session s1
+  crowdtrack run pipelines/multiview-two-hosts.toml --sequence twin/sequence.toml --out runs/fusion --host fusion --session s1
 
 Writes DIR/tracks.csv (frame,id,x,y in metres), DIR/views/<view>/detections.txt (MOTChallenge
 CSV of each view's detections), DIR/latency.json, DIR/trace.json (open it in
@@ -116,6 +124,15 @@ pub struct RunArgs {
     /// never downstream, and the report sets both stages' latency and scores side by side.
     #[arg(long, value_name = "ROLE=COMMAND")]
     pub shadow: Option<String>,
+    /// Run this host's share of a pipeline with [hosts]: the per-view stages of its cameras,
+    /// the stages placed on it, and a bridge to the other hosts (start the launcher of every
+    /// host, each with its own --host; the one with the fuser writes the tracks).
+    #[arg(long, value_name = "NAME")]
+    pub host: Option<String>,
+    /// With --host: the name the hosts' launchers share for this run (part of every Zenoh key;
+    /// default: the pipeline file's name).
+    #[arg(long, value_name = "NAME", requires = "host")]
+    pub session: Option<String>,
     /// Print the run summary as JSON.
     #[arg(long)]
     pub json: bool,

@@ -1,6 +1,7 @@
 //! `crowdtrack`: the launcher and tools of the crowdtrack multi-camera pedestrian tracker.
 
 mod bench;
+mod bridge;
 mod cli;
 mod commands;
 mod cpu_latency;

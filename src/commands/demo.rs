@@ -166,6 +166,8 @@ pub fn run_pipeline(
         record: Vec::new(),
         replay: None,
         shadow: None,
+        host: None,
+        session: None,
     })
 }
 

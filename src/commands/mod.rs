@@ -20,6 +20,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Ablation(args) => ablation::run(&args),
         Command::Cleanup(args) => cleanup::run(&args),
         Command::Stage(cmd) => crate::stages::run(cmd),
+        Command::Bridge(args) => crate::bridge::run(args),
         Command::Bench(crate::cli::BenchCommand::Transport(args)) => bench_transport(&args),
         Command::Bench(crate::cli::BenchCommand::TransportReceiver(args)) => crate::bench::transport::receive(&args),
     }
@@ -48,6 +49,8 @@ fn run_pipeline(args: &crate::cli::RunArgs) -> anyhow::Result<()> {
             .as_deref()
             .map(crate::launcher::shadow::ShadowRequest::parse)
             .transpose()?,
+        host: args.host.clone(),
+        session: args.session.clone(),
     })?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);

@@ -1,6 +1,7 @@
 //! The launcher: pipeline files, stage processes, the run loop, cleanup and the latency report.
 
 mod children;
+pub mod hosts;
 pub mod latency;
 mod pipeline;
 pub mod recording;

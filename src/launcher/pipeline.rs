@@ -16,6 +16,12 @@
 //! outputs = ["detections", "confidence"]  # the streams it publishes: `--replay` can stand in for it
 //! restart = "on-failure"            # restart it when it crashes ("never", the default, fails the run)
 //! max_restarts = 3                  # restarts allowed per instance (0-100; default 3)
+//! inputs = ["frames"]               # the streams it reads (needed to run across hosts)
+//! host = "fusion"                   # with [hosts]: where a stage that is not per view runs
+//!
+//! [hosts.cams]                      # optional: the run spans hosts (crowdtrack run --host)
+//! endpoint = "tcp/10.10.0.1:7447"   # where this host's bridge listens (Zenoh)
+//! views = ["View_001", "View_002"]  # its cameras: their per-view stages run there
 //! ```
 //!
 //! Placeholders in `command`: `{bin}` (this crowdtrack executable), `{bin_dir}` (its folder,
@@ -67,6 +73,16 @@ struct PipelineToml {
     stall_timeout_s: f64,
     #[serde(default)]
     stage: Vec<StageToml>,
+    #[serde(default)]
+    hosts: std::collections::BTreeMap<String, HostToml>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct HostToml {
+    endpoint: String,
+    #[serde(default)]
+    views: Vec<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -86,6 +102,10 @@ struct StageToml {
     restart: RestartToml,
     #[serde(default = "default_max_restarts")]
     max_restarts: u32,
+    #[serde(default)]
+    inputs: Vec<String>,
+    #[serde(default)]
+    host: Option<String>,
 }
 
 #[derive(Debug, Default, Deserialize, Clone, Copy, PartialEq, Eq)]
@@ -139,6 +159,14 @@ pub struct StageSpec {
     /// Restarts allowed per instance after a crash (`restart = "on-failure"`); 0: a crash
     /// fails the run. Meant for stateless stages (detectors): a restarted stage starts afresh.
     pub max_restarts: u32,
+    /// The streams it reads, if declared: which streams must cross between hosts.
+    pub inputs: Vec<StreamKind>,
+    /// With [hosts]: the host a stage that is not per view runs on (per-view stages run on
+    /// the host of their view).
+    pub host: Option<String>,
+    /// Whether a frame waits for this stage before it counts as finished (false for the bridge,
+    /// which only carries other stages' messages).
+    pub gates: bool,
 }
 
 impl StageSpec {
@@ -159,6 +187,18 @@ pub struct Pipeline {
     pub ready_timeout_s: f64,
     pub stall_timeout_s: f64,
     pub stages: Vec<StageSpec>,
+    /// The hosts a run spans (`[hosts.NAME]`), by name; empty for a run on one host.
+    pub hosts: Vec<HostSpec>,
+}
+
+/// One host of a run across hosts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HostSpec {
+    pub name: String,
+    /// The Zenoh endpoint its bridge listens on (`tcp/ADDRESS:PORT`).
+    pub endpoint: String,
+    /// The views whose cameras it holds: their per-view stages and frames are there.
+    pub views: Vec<String>,
 }
 
 impl Pipeline {
@@ -266,6 +306,50 @@ impl Pipeline {
                     "a restarted stage's lost frames are answered empty on its declared `outputs`: declare them".into(),
                 ));
             }
+            for o in &s.inputs {
+                if !StreamKind::ALL
+                    .iter()
+                    .any(|k| k.name() == o && *k != StreamKind::Timing)
+                {
+                    return Err(invalid(
+                        format!("stage[{i}].inputs"),
+                        format!(
+                            "`{o}` is not a stream (frames, detections, confidence, particles, appearance, feedback, samples, tracks)"
+                        ),
+                    ));
+                }
+            }
+            match (&s.host, raw.hosts.is_empty(), s.per_view) {
+                (Some(h), false, false) if raw.hosts.contains_key(h) => {}
+                (Some(h), false, false) => {
+                    return Err(invalid(
+                        format!("stage[{i}].host"),
+                        format!(
+                            "`{h}` is not in [hosts] ({})",
+                            raw.hosts.keys().cloned().collect::<Vec<_>>().join(", ")
+                        ),
+                    ));
+                }
+                (Some(_), true, _) => {
+                    return Err(invalid(
+                        format!("stage[{i}].host"),
+                        "the file has no [hosts] table to name a host from".into(),
+                    ));
+                }
+                (Some(_), false, true) => {
+                    return Err(invalid(
+                        format!("stage[{i}].host"),
+                        "a per-view stage runs on the host of its view ([hosts.NAME] views); remove `host`".into(),
+                    ));
+                }
+                (None, false, false) => {
+                    return Err(invalid(
+                        format!("stage[{i}].host"),
+                        format!("`{}` is not per view: say on which of [hosts] it runs", s.name),
+                    ));
+                }
+                (None, _, _) => {}
+            }
             if shlex::split(&s.command).is_none_or(|w| w.is_empty()) {
                 return Err(invalid(
                     format!("stage[{i}].command"),
@@ -273,6 +357,46 @@ impl Pipeline {
                 ));
             }
         }
+        let mut hosts = Vec::new();
+        for (name, h) in &raw.hosts {
+            let field = format!("hosts.{name}");
+            crate::bridge::check_chunk(name).map_err(|e| invalid(field.clone(), e.to_string()))?;
+            if h.endpoint.trim().is_empty() {
+                return Err(invalid(format!("{field}.endpoint"), "empty".into()));
+            }
+            for v in &h.views {
+                if let Some((other, _)) = raw.hosts.iter().find(|(o, oh)| *o < name && oh.views.contains(v)) {
+                    return Err(invalid(
+                        format!("{field}.views"),
+                        format!("`{v}` is also on host `{other}`: a camera is on one host"),
+                    ));
+                }
+            }
+            hosts.push(HostSpec {
+                name: name.clone(),
+                endpoint: h.endpoint.trim().to_string(),
+                views: h.views.clone(),
+            });
+        }
+        if !hosts.is_empty() {
+            for (i, s) in raw.stage.iter().enumerate() {
+                if s.inputs.is_empty() {
+                    return Err(invalid(
+                        format!("stage[{i}].inputs"),
+                        format!(
+                            "a run across hosts needs each stage's `inputs` and `outputs` (to know which streams cross): `{}` declares no inputs",
+                            s.name
+                        ),
+                    ));
+                }
+            }
+        }
+        let stream_kinds = |names: &[String]| -> Vec<StreamKind> {
+            names
+                .iter()
+                .filter_map(|o| StreamKind::ALL.into_iter().find(|k| k.name() == o))
+                .collect()
+        };
         let base = path.parent().unwrap_or(Path::new("."));
         Ok(Pipeline {
             path: path.into(),
@@ -290,11 +414,10 @@ impl Pipeline {
                     per_view: s.per_view,
                     skip_frames: s.skip_frames,
                     nice: s.nice,
-                    outputs: s
-                        .outputs
-                        .iter()
-                        .filter_map(|o| StreamKind::ALL.into_iter().find(|k| k.name() == o))
-                        .collect(),
+                    outputs: stream_kinds(&s.outputs),
+                    inputs: stream_kinds(&s.inputs),
+                    host: s.host,
+                    gates: true,
                     shadow: false,
                     max_restarts: match s.restart {
                         RestartToml::Never => 0,
@@ -302,6 +425,7 @@ impl Pipeline {
                     },
                 })
                 .collect(),
+            hosts,
         })
     }
 }

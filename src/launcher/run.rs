@@ -49,6 +49,10 @@ pub struct RunOptions {
     pub replay: Option<PathBuf>,
     /// A second implementation of one stage, run beside it on the same inputs (`--shadow`).
     pub shadow: Option<ShadowRequest>,
+    /// Run only this host's share of a pipeline with [hosts] (`--host`).
+    pub host: Option<String>,
+    /// The name the hosts' launchers share (`--session`; default the pipeline file's name).
+    pub session: Option<String>,
 }
 
 /// What the run did, printed at the end and written as `DIR/run.json`.
@@ -187,6 +191,60 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
     if let Some(req) = &opts.shadow {
         add_shadow(&mut pipeline, req)?;
     }
+    let host_plan = match &opts.host {
+        Some(host) => {
+            if opts.shadow.is_some() || !opts.record.is_empty() || opts.replay.is_some() {
+                bail!("--host: --shadow, --record and --replay work on runs on one host only (not yet across hosts)");
+            }
+            let session = match &opts.session {
+                Some(s) => s.clone(),
+                None => opts
+                    .pipeline
+                    .file_stem()
+                    .map(|s| {
+                        s.to_string_lossy()
+                            .replace(|c: char| !c.is_ascii_alphanumeric() && c != '-', "_")
+                    })
+                    .unwrap_or_else(|| "crowdtrack".into()),
+            };
+            crate::bridge::check_chunk(&session).context("--session")?;
+            let (local, plan) = super::hosts::plan(&pipeline, &views, host, &session)?;
+            eprintln!(
+                "host {host}: views {}; sends {}; receives {}",
+                views
+                    .iter()
+                    .zip(&plan.local_views)
+                    .filter(|(_, l)| **l)
+                    .map(|(v, _)| v.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                if plan.send.is_empty() {
+                    "nothing".into()
+                } else {
+                    plan.send
+                        .iter()
+                        .map(|o| format!("{} to {}", o.stream, o.to.join(", ")))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                },
+                if plan.receive.is_empty() {
+                    "nothing".into()
+                } else {
+                    plan.receive
+                        .iter()
+                        .map(|i| format!("{} from {}", i.stream, i.from))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                }
+            );
+            pipeline = local;
+            Some(plan)
+        }
+        None => None,
+    };
+    let local_views: Vec<bool> = host_plan
+        .as_ref()
+        .map_or_else(|| vec![true; views.len()], |p| p.local_views.clone());
     let prefix = match &opts.prefix {
         Some(p) => RunPrefix::new(p)?,
         None => RunPrefix::unique(),
@@ -201,22 +259,25 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
         let instance = |name: String, view: Option<usize>| Instance {
             name,
             view,
-            gates: !s.skip_frames,
+            gates: s.gates && !s.skip_frames,
             max_restarts: s.max_restarts,
             outputs: s.outputs.clone(),
             side: s.side(),
         };
         if s.per_view {
-            for (i, v) in views.iter().enumerate() {
+            for (i, v) in views.iter().enumerate().filter(|(i, _)| local_views[*i]) {
                 instances.push(instance(format!("{}-{}", s.name, v), Some(i)));
             }
         } else {
             instances.push(instance(s.name.clone(), None));
         }
     }
+    // Frames of other hosts' cameras are neither read nor published here.
     let sizes = views
         .iter()
-        .map(|v| match manifest.view(v).unwrap().source() {
+        .zip(&local_views)
+        .map(|(v, local)| match manifest.view(v).unwrap().source() {
+            _ if !local => Ok((0, 0)),
             FrameSource::Folder { .. } => {
                 let path = manifest.view(v).unwrap().frame_path(manifest.first_frame).unwrap();
                 frame_dimensions(&path).with_context(|| format!("first frame of view {v}"))
@@ -302,6 +363,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
             &detections,
             recorder,
             shadow,
+            local_views,
         )?;
         let outcome = r
             .launch(&pipeline, &sequence)
@@ -349,6 +411,9 @@ struct Run<'a> {
     frames: Vec<Outbox<FramesStream>>,
     /// Per view, its video decoder when the view is a video file.
     videos: Vec<Option<VideoDecoder>>,
+    /// Views whose camera is on this host (all but on a run across hosts): only their frames
+    /// are read and published here.
+    local_views: Vec<bool>,
     /// Frames the launcher could not decode and published without pixels: (view, frame, why).
     unusable: Vec<UnusableFrame>,
     /// Frames skipped in a live run (never published).
@@ -510,6 +575,7 @@ impl<'a> Run<'a> {
         detections: &'a [Inbox<DetectionsStream>],
         recorder: Option<Recorder>,
         shadow: Option<ShadowTaps>,
+        local_views: Vec<bool>,
     ) -> anyhow::Result<Run<'a>> {
         let stall_timeout = Duration::from_secs_f64(pipeline.stall_timeout_s);
         let frames = sizes
@@ -528,7 +594,9 @@ impl<'a> Run<'a> {
             .collect::<Result<Vec<_>, _>>()?;
         let videos = views
             .iter()
-            .map(|v| match manifest.view(v).unwrap().source() {
+            .zip(&local_views)
+            .map(|(v, local)| match manifest.view(v).unwrap().source() {
+                _ if !local => Ok(None),
                 FrameSource::Video(path) => VideoDecoder::open(path)
                     .map(Some)
                     .with_context(|| format!("video of view {v}")),
@@ -555,6 +623,7 @@ impl<'a> Run<'a> {
             node,
             frames,
             videos,
+            local_views,
             unusable: Vec::new(),
             skipped: Vec::new(),
             timing,
@@ -600,7 +669,10 @@ impl<'a> Run<'a> {
         let mut index = 0;
         for spec in &pipeline.stages {
             let views_of: Vec<Option<usize>> = if spec.per_view {
-                (0..self.views.len()).map(Some).collect()
+                (0..self.views.len())
+                    .filter(|v| self.local_views[*v])
+                    .map(Some)
+                    .collect()
             } else {
                 vec![None]
             };
@@ -1115,6 +1187,9 @@ impl<'a> Run<'a> {
         let frame = self.manifest.first_frame + index as u32;
         let start = monotonic_ns();
         for (v, name) in self.views.iter().enumerate() {
+            if !self.local_views[v] {
+                continue;
+            }
             let (w, h) = self.sizes[v];
             let decode_start = monotonic_ns();
             let stamps = Stamps {

@@ -21,7 +21,7 @@ pub use cleanup::{
 pub use fusion_inputs::{FusionFrame, FusionInputs};
 pub use names::{RunPrefix, RunPrefixError, Side, iceoryx_config, service_name, side_service_name};
 pub use ports::{Inbox, Outbox, Received, StreamServices, TransportError, open_node};
-pub use runtime::{Flow, RESTARTED_ENV, StageArgs, StageError, StageRuntime, StopReason, Wake};
+pub use runtime::{Flow, RESTARTED_ENV, SEND_TIMEOUT, StageArgs, StageError, StageRuntime, StopReason, Wake};
 pub use settings::{ServiceSettings, TransportPlan};
 pub use streams::{
     AppearanceStream, ConfidenceStream, DetectionsStream, FeedbackStream, FramesStream, Header, ParticlesStream,

@@ -262,6 +262,29 @@ impl<S: Stream> Outbox<S> {
         self.send_flagged(last_frame, FLAG_END_OF_STREAM, 0, Stamps::default(), |_, _| {})
     }
 
+    /// Sends a message forwarded from another host as it was sent there: `original`'s frame,
+    /// flags, stream-specific header fields and stamps (`sent_ns` included, already moved into
+    /// this host's clock, so the receiver's edge spans the hop between hosts), with `fill`
+    /// writing the records in place. Run id, count and sequence number are this service's.
+    pub fn forward(
+        &self,
+        original: &S::Header,
+        len: usize,
+        fill: impl FnOnce(&mut [S::Record]),
+    ) -> Result<(), TransportError> {
+        let mut sample = self
+            .publisher
+            .loan_slice(len)
+            .map_err(|e| service_err(&self.name, "loan", e))?;
+        fill(sample.payload_mut());
+        let h = original.stream();
+        let mut stamps = h.stamps;
+        if stamps.sent_ns == 0 {
+            stamps.sent_ns = monotonic_ns();
+        }
+        self.send_stamped(sample, *original, h.frame, h.flags, stamps)
+    }
+
     fn send_flagged(
         &self,
         frame: u32,
@@ -282,6 +305,22 @@ impl<S: Stream> Outbox<S> {
     /// Writes the stream header, sends `sample` and wakes the receivers.
     fn stamp_and_send(
         &self,
+        sample: iceoryx2::sample_mut::SampleMut<ipc::Service, [S::Record], S::Header>,
+        header: S::Header,
+        frame: u32,
+        flags: u16,
+        stamps: Stamps,
+    ) -> Result<(), TransportError> {
+        let stamps = Stamps {
+            sent_ns: monotonic_ns(),
+            ..stamps
+        };
+        self.send_stamped(sample, header, frame, flags, stamps)
+    }
+
+    /// [`Self::stamp_and_send`] with `stamps` as given.
+    fn send_stamped(
+        &self,
         mut sample: iceoryx2::sample_mut::SampleMut<ipc::Service, [S::Record], S::Header>,
         mut header: S::Header,
         frame: u32,
@@ -297,10 +336,7 @@ impl<S: Stream> Outbox<S> {
             flags,
             count: len as u32,
             sequence,
-            stamps: Stamps {
-                sent_ns: monotonic_ns(),
-                ..stamps
-            },
+            stamps,
         };
         *sample.user_header_mut() = header;
         match sample.send() {
