@@ -101,8 +101,10 @@ fn two_hosts_over_zenoh_track_exactly_as_one_host_does() {
         .iter()
         .map(|o| serde_json::from_slice(&o.stdout).unwrap())
         .collect();
-    for s in &summaries {
+    for (s, other) in summaries.iter().zip(["fusion", "cams"]) {
         assert_eq!(s["status"], "completed", "{s}");
+        // The run's summary carries its bridge's report: the other host's clock among it.
+        assert!(s["bridge"]["clocks"][other]["uncertainty_ns"].is_u64(), "{s}");
         for stage in s["latency"]["stages"].as_array().unwrap() {
             assert_eq!(stage["dropped"], 0, "{stage}");
         }

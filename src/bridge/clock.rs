@@ -21,7 +21,7 @@ pub struct Exchange {
 }
 
 /// How far another host's clock is from this one's.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct ClockOffset {
     /// This host's clock minus the remote's: add it to a remote stamp to get a local one.
     pub offset_ns: i64,

@@ -81,7 +81,7 @@ pub struct BridgeArgs {
 }
 
 /// What one stream carried, for bridge-<host>.json.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, serde::Deserialize)]
 pub struct StreamTotals {
     pub stream: String,
     pub key: String,
@@ -93,7 +93,7 @@ pub struct StreamTotals {
 }
 
 /// bridge-<host>.json.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, serde::Deserialize)]
 pub struct BridgeReport {
     pub host: String,
     pub session: String,

@@ -66,6 +66,22 @@ fn run_pipeline(args: &crate::cli::RunArgs) -> anyhow::Result<()> {
             summary.tracks.display(),
             l.frames_dropped
         );
+        if let Some(b) = &summary.bridge {
+            for (host, c) in &b.clocks {
+                println!(
+                    "clock of host {host}: {:+.3} ms from this host's, within {:.3} ms",
+                    c.offset_ns as f64 / 1e6,
+                    c.uncertainty_ns as f64 / 1e6
+                );
+            }
+            let bytes = |list: &[crate::bridge::StreamTotals]| list.iter().map(|t| t.bytes).sum::<u64>();
+            println!(
+                "bridge: {:.1} KiB per frame sent to other hosts, {:.1} KiB received, {} lost",
+                bytes(&b.sent) as f64 / summary.frames.max(1) as f64 / 1024.0,
+                bytes(&b.received) as f64 / summary.frames.max(1) as f64 / 1024.0,
+                b.received.iter().map(|t| t.lost).sum::<u64>()
+            );
+        }
         for r in &summary.restarts {
             println!(
                 "stage `{}` {} at {:.1} s: {} frame(s) lost, {}",

@@ -95,6 +95,9 @@ pub struct RunSummary {
     pub skipped_frames: Vec<u32>,
     /// Crashes of stages with `restart = "on-failure"`, each with the frames it lost.
     pub restarts: Vec<RestartRecord>,
+    /// On a run across hosts (`--host`): this host's bridge report, `DIR/bridge-<host>.json`
+    /// (the other hosts' clock offsets with their uncertainty, what crossed per stream).
+    pub bridge: Option<crate::bridge::BridgeReport>,
 }
 
 /// How a run ended.
@@ -377,6 +380,12 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
     summary.leftover_files_removed = removed;
     summary.replayed = replayed;
     summary.dead_runs_removed = dead_runs_removed;
+    if let Some(host) = &opts.host {
+        let path = opts.out.join(format!("bridge-{host}.json"));
+        summary.bridge = std::fs::read_to_string(&path)
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok());
+    }
     std::fs::write(opts.out.join("run.json"), serde_json::to_string_pretty(&summary)?)?;
     match failure {
         None => Ok(summary),
@@ -1378,6 +1387,7 @@ impl<'a> Run<'a> {
             unusable_frames: std::mem::take(&mut self.unusable),
             skipped_frames: std::mem::take(&mut self.skipped),
             restarts: std::mem::take(&mut self.restarts),
+            bridge: None,
         };
         Ok((summary, failure))
     }
