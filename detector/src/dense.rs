@@ -108,6 +108,29 @@ fn fold_row(
     twin: &mut [f32],
 ) {
     for seg in blocks.start..=blocks.end {
+        if seg > blocks.start && seg < blocks.end && cw.is_multiple_of(2) {
+            // Inside the range every segment feeds two block columns: the same sums in the same
+            // order as below, without the per-pixel choices.
+            let x0 = seg * cw;
+            let (m0, m1, b0) = (&row.m0[x0..x0 + cw], &row.m1[x0..x0 + cw], &row.b0[x0..x0 + cw]);
+            let (fold_before, fold_this) = fold[(seg - 1) * stride..(seg + 1) * stride].split_at_mut(stride);
+            let (twin_before, twin_this) = twin[(seg - 1) * stride..(seg + 1) * stride].split_at_mut(stride);
+            let (w_first, w_second) = wx.split_at(cw);
+            let pairs = m0
+                .chunks_exact(2)
+                .zip(m1.chunks_exact(2))
+                .zip(b0.chunks_exact(2))
+                .zip(w_first.chunks_exact(2).zip(w_second.chunks_exact(2)));
+            for (((m0, m1), b0), (w_first, w_second)) in pairs {
+                let (o, m) = (2 * b0[0] as usize, (m0[0], m1[0]));
+                add4(fold_this, o, m, w_first[0]);
+                add4(fold_before, o, m, w_second[0]);
+                let (o, m) = (2 * b0[1] as usize, (m0[1], m1[1]));
+                add4(twin_this, o, m, w_first[1]);
+                add4(twin_before, o, m, w_second[1]);
+            }
+            continue;
+        }
         let x0 = seg * cw;
         let (m0, m1, b0) = (&row.m0[x0..x0 + cw], &row.m1[x0..x0 + cw], &row.b0[x0..x0 + cw]);
         let (mut fold_first, mut fold_second) = halves(&mut *fold, seg, &blocks, stride);

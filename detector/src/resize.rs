@@ -94,16 +94,8 @@ pub fn resize_bilinear_rows(
     let hpass = |y: usize, (c0, c1): (usize, usize), out: &mut Vec<u32>| {
         out.resize(line, 0);
         let r = &src.data[y * row..][..row];
-        let mix =
-            |a: u8, b: u8, w: u32| ((a as u32) << 8).wrapping_add((b as u32).wrapping_sub(a as u32).wrapping_mul(w));
         if cn == 3 {
-            for (o, &(x0, x1, wx)) in out[c0 * 3..c1 * 3].chunks_exact_mut(3).zip(&xs[c0..c1]) {
-                // x1 is x0 + 1, or x0 at the right edge (where the weight of the second is 0).
-                let (p, q) = (&r[x0 * 3..x0 * 3 + 3], &r[x1 * 3..x1 * 3 + 3]);
-                o[0] = mix(p[0], q[0], wx);
-                o[1] = mix(p[1], q[1], wx);
-                o[2] = mix(p[2], q[2], wx);
-            }
+            hpass_rgb(r, &xs[c0..c1], &mut out[c0 * 3..]);
         } else {
             for (x, &(x0, x1, wx)) in xs.iter().enumerate().take(c1).skip(c0) {
                 for c in 0..cn {
@@ -172,6 +164,64 @@ pub fn resize_bilinear_rows(
     (tables.top, tables.bottom) = (top, bottom);
 }
 
+/// `a 256 + (b - a) w` in wrapping u32 arithmetic: `a (256 - w) + b w`, one multiply.
+#[inline(always)]
+fn mix(a: u8, b: u8, w: u32) -> u32 {
+    ((a as u32) << 8).wrapping_add((b as u32).wrapping_sub(a as u32).wrapping_mul(w))
+}
+
+/// The horizontal pass of an RGB row: output pixel i (into `out[3 i..3 i + 3]`) mixes source
+/// pixels `xs[i].0` and `xs[i].1` with weight `xs[i].2`. `out` may run on past the last pixel
+/// (the SSE4.1 path writes one value beyond a pixel, which the next pixel overwrites; it stays
+/// scalar where that value would fall outside `out`).
+fn hpass_rgb(r: &[u8], xs: &[(usize, usize, u32)], out: &mut [u32]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("sse4.1") {
+        // SAFETY: SSE4.1 is available.
+        unsafe { hpass_rgb_sse41(r, xs, out) };
+        return;
+    }
+    for (o, &(x0, x1, wx)) in out.chunks_exact_mut(3).zip(xs) {
+        rgb_pixel(r, x0, x1, wx, o);
+    }
+}
+
+/// One output pixel of [`hpass_rgb`], scalar.
+#[inline(always)]
+fn rgb_pixel(r: &[u8], x0: usize, x1: usize, wx: u32, o: &mut [u32]) {
+    // x1 is x0 + 1, or x0 at the right edge (where the weight of the second is 0).
+    let (p, q) = (&r[x0 * 3..x0 * 3 + 3], &r[x1 * 3..x1 * 3 + 3]);
+    o[0] = mix(p[0], q[0], wx);
+    o[1] = mix(p[1], q[1], wx);
+    o[2] = mix(p[2], q[2], wx);
+}
+
+/// [`hpass_rgb`] with SSE4.1: the two neighbouring source pixels are one 8-byte load, widened
+/// to 32-bit lanes; the same integer arithmetic as [`mix`], so the same values.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "sse4.1")]
+unsafe fn hpass_rgb_sse41(r: &[u8], xs: &[(usize, usize, u32)], out: &mut [u32]) {
+    use std::arch::x86_64::*;
+    for (i, &(x0, x1, wx)) in xs.iter().enumerate() {
+        if x1 == x0 + 1 && x0 * 3 + 8 <= r.len() && i * 3 + 4 <= out.len() {
+            // SAFETY: bytes x0 * 3 .. x0 * 3 + 8 lie in `r` and values 3 i .. 3 i + 4 in `out`
+            // (both checked just above); unaligned loads and stores.
+            unsafe {
+                let v = _mm_loadl_epi64(r.as_ptr().add(x0 * 3).cast());
+                let p = _mm_cvtepu8_epi32(v);
+                let q = _mm_cvtepu8_epi32(_mm_srli_si128::<3>(v));
+                let mixed = _mm_add_epi32(
+                    _mm_slli_epi32::<8>(p),
+                    _mm_mullo_epi32(_mm_sub_epi32(q, p), _mm_set1_epi32(wx as i32)),
+                );
+                _mm_storeu_si128(out.as_mut_ptr().add(i * 3).cast(), mixed);
+            }
+        } else {
+            rgb_pixel(r, x0, x1, wx, &mut out[i * 3..i * 3 + 3]);
+        }
+    }
+}
+
 /// The vertical step of the resize: `(top (256 - wy) + bottom wy + 2^15) >> 16`, compiled for
 /// AVX2 and SSE4.1 (32-bit multiplies) and chosen at run time.
 #[multiversion::multiversion(targets("x86_64+avx2", "x86_64+sse4.1"))]
@@ -185,6 +235,42 @@ fn blend_rows(dst: &mut [u8], top: &[u32], bottom: &[u32], wy: u32) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_sse41_horizontal_pass_equals_the_scalar_one_to_the_bit() {
+        if !std::is_x86_feature_detected!("sse4.1") {
+            return;
+        }
+        let mut state = 11u32;
+        let mut next = || {
+            state = state.wrapping_mul(1_103_515_245).wrapping_add(12345);
+            state >> 8
+        };
+        for width in [1usize, 2, 3, 5, 17, 64] {
+            let row: Vec<u8> = (0..width * 3).map(|_| next() as u8).collect();
+            // Every source pixel with its right neighbour, the right edge (x1 = x0), any weight.
+            let xs: Vec<(usize, usize, u32)> = (0..3 * width)
+                .map(|_| {
+                    let x0 = next() as usize % width;
+                    (x0, (x0 + 1).min(width - 1), next() % 257)
+                })
+                .collect();
+            for spare in [0, 1, 3] {
+                let mut fast = vec![7u32; xs.len() * 3 + spare];
+                let mut slow = fast.clone();
+                // SAFETY: SSE4.1 is available (checked above).
+                unsafe { hpass_rgb_sse41(&row, &xs, &mut fast) };
+                for (o, &(x0, x1, w)) in slow.chunks_exact_mut(3).zip(&xs) {
+                    rgb_pixel(&row, x0, x1, w, o);
+                }
+                assert_eq!(
+                    fast[..xs.len() * 3],
+                    slow[..xs.len() * 3],
+                    "width {width}, spare {spare}"
+                );
+            }
+        }
+    }
 
     /// OpenCV's INTER_LINEAR as one 2x2 formula per output value (the reference the row-wise
     /// resize must equal).
