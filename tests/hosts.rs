@@ -5,7 +5,7 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use common::*;
@@ -46,24 +46,6 @@ fn host_command(pipeline: &Path, sequence: &Path, out: &Path, prefix: &str, host
     c
 }
 
-fn explain(o: &Output, out: &Path) -> String {
-    let logs = std::fs::read_dir(out.join("logs"))
-        .map(|d| {
-            d.flatten()
-                .map(|e| {
-                    format!(
-                        "{:?}: {}",
-                        e.path(),
-                        std::fs::read_to_string(e.path()).unwrap_or_default()
-                    )
-                })
-                .collect::<Vec<_>>()
-                .join("\n")
-        })
-        .unwrap_or_default();
-    format!("{}\n{logs}", String::from_utf8_lossy(&o.stderr))
-}
-
 #[test]
 fn two_hosts_over_zenoh_track_exactly_as_one_host_does() {
     let dir = tempfile::tempdir().unwrap();
@@ -75,7 +57,7 @@ fn two_hosts_over_zenoh_track_exactly_as_one_host_does() {
     let one = dir.path().join("one");
     let prefix = unique_prefix("onehost");
     let o = crowdtrack_run(&pipeline, &sequence, &one, &prefix);
-    assert!(o.status.success(), "{}", explain(&o, &one));
+    assert!(o.status.success(), "{}", run_failure(&o, &one));
     assert_clean(&prefix);
 
     let session = format!("t{}", std::process::id());
@@ -88,8 +70,8 @@ fn two_hosts_over_zenoh_track_exactly_as_one_host_does() {
         .output()
         .unwrap();
     let cams = cams.wait_with_output().unwrap();
-    assert!(fusion.status.success(), "fusion: {}", explain(&fusion, &fusion_out));
-    assert!(cams.status.success(), "cams: {}", explain(&cams, &cams_out));
+    assert!(fusion.status.success(), "fusion: {}", run_failure(&fusion, &fusion_out));
+    assert!(cams.status.success(), "cams: {}", run_failure(&cams, &cams_out));
     assert_clean(&cams_prefix);
     assert_clean(&fusion_prefix);
 

@@ -18,22 +18,7 @@ fn pipeline(name: &str) -> PathBuf {
 /// Runs `pipeline` over the twin in `dir`; returns the run's summary.
 fn run(pipeline: &Path, twin: &Path, out: &Path, prefix: &str) -> Value {
     let o = crowdtrack_run(pipeline, &twin.join("sequence.toml"), out, prefix);
-    assert!(
-        o.status.success(),
-        "{}\n{}",
-        String::from_utf8_lossy(&o.stderr),
-        std::fs::read_dir(out.join("logs"))
-            .map(|d| d
-                .flatten()
-                .map(|e| format!(
-                    "{:?}: {}",
-                    e.path(),
-                    std::fs::read_to_string(e.path()).unwrap_or_default()
-                ))
-                .collect::<Vec<_>>()
-                .join("\n"))
-            .unwrap_or_default()
-    );
+    assert!(o.status.success(), "{}", run_failure(&o, out));
     assert_eq!(leftovers(prefix), Vec::<PathBuf>::new(), "shared memory left behind");
     assert_eq!(
         processes_of(prefix),

@@ -297,21 +297,7 @@ fn the_opencv_stage_detects_as_opencv_does_and_runs_the_whole_method() {
     let prefix = unique_prefix("pyocv");
     let pipeline = repo().join("pipelines/multiview-opencv-detector.toml");
     let o = crowdtrack_run(&pipeline, &twin.join("sequence.toml"), &out, &prefix);
-    let logs = std::fs::read_dir(out.join("logs"))
-        .map(|d| {
-            d.flatten()
-                .map(|e| {
-                    format!(
-                        "{:?}: {}",
-                        e.path(),
-                        std::fs::read_to_string(e.path()).unwrap_or_default()
-                    )
-                })
-                .collect::<Vec<_>>()
-                .join("\n")
-        })
-        .unwrap_or_default();
-    assert!(o.status.success(), "{}\n{logs}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{}", run_failure(&o, &out));
     assert_clean(&prefix);
     let summary: Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(summary["latency"]["frames_dropped"], 0, "{summary}");

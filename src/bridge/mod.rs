@@ -21,8 +21,8 @@ use anyhow::{Context, anyhow, bail};
 use crowdtrack_shared::messages::{Plain, Stamps, bytes_of, copy_from_bytes, monotonic_ns};
 use crowdtrack_shared::transport::{
     AppearanceStream, ConfidenceStream, DetectionsStream, FeedbackStream, Flow, Header, Inbox, Outbox, ParticlesStream,
-    RunPrefix, SEND_TIMEOUT, SamplesStream, Side, StageArgs, StageRuntime, Stream, StreamKind, TracksStream, Wake,
-    open_node,
+    RunPrefix, SEND_TIMEOUT, SamplesStream, Side, StageArgs, StageError, StageRuntime, Stream, StreamKind,
+    TracksStream, Wake, open_node,
 };
 use iceoryx2::prelude::*;
 use serde::Serialize;
@@ -134,8 +134,9 @@ where
             let start = monotonic_ns();
             let mut header = *msg.header();
             header.stream_mut().count = msg.records().len() as u32;
-            let payload = bytes_of(msg.records()).to_vec();
-            let att = attachment::<S>(&header, totals.messages);
+            // One copy out of shared memory; each reading host's put shares it.
+            let payload = zenoh::bytes::ZBytes::from(bytes_of(msg.records()).to_vec());
+            let att = zenoh::bytes::ZBytes::from(attachment::<S>(&header, totals.messages));
             for (to, publisher) in &self.publishers {
                 totals.bytes += (payload.len() + att.len()) as u64;
                 publisher
@@ -299,7 +300,6 @@ where
 fn receiving<S: Stream>(
     node: &Node<ipc::Service>,
     prefix: &RunPrefix,
-    side: Side,
     args: &InboundArgs,
     spec: &Incoming,
 ) -> anyhow::Result<Box<dyn Delivering>>
@@ -307,7 +307,7 @@ where
     S::Header: Plain,
     S::Record: Plain,
 {
-    let outbox = Outbox::<S>::open_side(node, prefix, spec.stream.view, side, 64, true, SEND_TIMEOUT)?;
+    let outbox = Outbox::<S>::open_side(node, prefix, spec.stream.view, args.side, 64, true, SEND_TIMEOUT)?;
     Ok(Box::new(Receiving::<S> {
         spec: spec.clone(),
         outbox,
@@ -333,6 +333,9 @@ struct Delivered {
     end_ns: u64,
 }
 
+/// The hosts that left the session (their liveliness token went), and since when.
+type Gone = Arc<std::sync::Mutex<BTreeMap<String, Instant>>>;
+
 /// What the receiving thread needs.
 struct InboundArgs {
     prefix: String,
@@ -353,20 +356,20 @@ fn inbound(
     samples: Receiver<(usize, zenoh::sample::Sample)>,
     report: std::sync::mpsc::Sender<Delivered>,
     ports_ready: std::sync::mpsc::Sender<()>,
-    gone: Arc<std::sync::Mutex<BTreeMap<String, bool>>>,
+    gone: Gone,
 ) -> anyhow::Result<Vec<StreamTotals>> {
     let prefix = RunPrefix::new(&args.prefix)?;
     let node = open_node(&prefix, &args.node_name)?;
     let mut ports = Vec::new();
     for spec in &args.incoming {
         let port = match spec.stream.kind {
-            StreamKind::Detections => receiving::<DetectionsStream>(&node, &prefix, args.side, &args, spec)?,
-            StreamKind::Confidence => receiving::<ConfidenceStream>(&node, &prefix, args.side, &args, spec)?,
-            StreamKind::Particles => receiving::<ParticlesStream>(&node, &prefix, args.side, &args, spec)?,
-            StreamKind::Feedback => receiving::<FeedbackStream>(&node, &prefix, args.side, &args, spec)?,
-            StreamKind::Appearance => receiving::<AppearanceStream>(&node, &prefix, args.side, &args, spec)?,
-            StreamKind::Samples => receiving::<SamplesStream>(&node, &prefix, args.side, &args, spec)?,
-            StreamKind::Tracks => receiving::<TracksStream>(&node, &prefix, args.side, &args, spec)?,
+            StreamKind::Detections => receiving::<DetectionsStream>(&node, &prefix, &args, spec)?,
+            StreamKind::Confidence => receiving::<ConfidenceStream>(&node, &prefix, &args, spec)?,
+            StreamKind::Particles => receiving::<ParticlesStream>(&node, &prefix, &args, spec)?,
+            StreamKind::Feedback => receiving::<FeedbackStream>(&node, &prefix, &args, spec)?,
+            StreamKind::Appearance => receiving::<AppearanceStream>(&node, &prefix, &args, spec)?,
+            StreamKind::Samples => receiving::<SamplesStream>(&node, &prefix, &args, spec)?,
+            StreamKind::Tracks => receiving::<TracksStream>(&node, &prefix, &args, spec)?,
             StreamKind::Frames | StreamKind::Timing => {
                 bail!(
                     "{}: frames stay on their camera's host; timing stays with its launcher",
@@ -380,9 +383,6 @@ fn inbound(
     // bridge reports ready only once these exist.
     let _ = ports_ready.send(());
     let mut ended = vec![false; ports.len()];
-    // When a host leaves, what it sent before may still be queued: it is published first, and
-    // the host is reported a second later if its streams have not ended by then.
-    let mut gone_since: BTreeMap<String, Instant> = BTreeMap::new();
     while !ended.iter().all(|e| *e) {
         match samples.recv_timeout(Duration::from_millis(100)) {
             Ok((i, sample)) => match ports[i].deliver(&sample)? {
@@ -400,12 +400,9 @@ fn inbound(
             Err(RecvTimeoutError::Timeout) => {}
             Err(RecvTimeoutError::Disconnected) => bail!("the Zenoh session closed"),
         }
-        for (host, left) in gone.lock().expect("not poisoned").iter() {
-            if *left {
-                gone_since.entry(host.clone()).or_insert_with(Instant::now);
-            }
-        }
-        for (host, since) in &gone_since {
+        // When a host leaves, what it sent before may still be queued: it is published first,
+        // and the host is reported a second later if its streams have not ended by then.
+        for (host, since) in gone.lock().expect("not poisoned").iter() {
             if since.elapsed() < Duration::from_secs(1) {
                 continue;
             }
@@ -483,7 +480,7 @@ pub fn run(args: BridgeArgs) -> anyhow::Result<()> {
         .declare_token(alive_key(&args.session, &args.host))
         .wait()
         .map_err(|e| anyhow!("cannot declare this host's liveliness token: {e}"))?;
-    let gone: Arc<std::sync::Mutex<BTreeMap<String, bool>>> = Arc::default();
+    let gone = Gone::default();
     let mut watchers = Vec::new();
     // The hosts this one receives from: their clocks are measured, their leaving watched.
     let peers: std::collections::BTreeSet<String> = args.receive.iter().map(|r| r.from.clone()).collect();
@@ -495,8 +492,12 @@ pub fn run(args: BridgeArgs) -> anyhow::Result<()> {
                 .liveliness()
                 .declare_subscriber(key.clone())
                 .callback(move |sample| {
-                    let left = sample.kind() == zenoh::sample::SampleKind::Delete;
-                    gone.lock().expect("not poisoned").insert(host.clone(), left);
+                    let mut gone = gone.lock().expect("not poisoned");
+                    if sample.kind() == zenoh::sample::SampleKind::Delete {
+                        gone.entry(host.clone()).or_insert_with(Instant::now);
+                    } else {
+                        gone.remove(&host);
+                    }
                 })
                 .wait()
                 .map_err(|e| anyhow!("{key}: cannot watch the host: {e}"))?,
@@ -602,18 +603,17 @@ pub fn run(args: BridgeArgs) -> anyhow::Result<()> {
     rt.ready()?;
     let mut out_ended = vec![false; outgoing.len()];
     let mut handled = 0u64;
-    let report_delivered =
-        |rt: &StageRuntime, handled: &mut u64| -> Result<(), crowdtrack_shared::transport::StageError> {
-            while let Ok(d) = delivered.try_recv() {
-                rt.edge(d.stream.kind, d.stream.view, d.frame, d.sent_ns, d.start_ns)?;
-                rt.work(d.frame, d.start_ns, d.end_ns)?;
-                *handled += 1;
-            }
-            Ok(())
-        };
+    let report_delivered = |rt: &StageRuntime, handled: &mut u64| -> Result<(), StageError> {
+        while let Ok(d) = delivered.try_recv() {
+            rt.edge(d.stream.kind, d.stream.view, d.frame, d.sent_ns, d.start_ns)?;
+            rt.work(d.frame, d.start_ns, d.end_ns)?;
+            *handled += 1;
+        }
+        Ok(())
+    };
     let outcome = rt.run(&listeners, |wake| {
         for (i, o) in outgoing.iter().enumerate() {
-            if o.pump(&rt).map_err(crowdtrack_shared::transport::StageError::stage)? {
+            if o.pump(&rt).map_err(StageError::stage)? {
                 out_ended[i] = true;
             }
         }
@@ -622,8 +622,8 @@ pub fn run(args: BridgeArgs) -> anyhow::Result<()> {
                 if *ended {
                     continue;
                 }
-                if let Some(to) = o.unmatched().map_err(crowdtrack_shared::transport::StageError::stage)? {
-                    return Err(crowdtrack_shared::transport::StageError::stage(format!(
+                if let Some(to) = o.unmatched().map_err(StageError::stage)? {
+                    return Err(StageError::stage(format!(
                         "host {to} left the session (its launcher or bridge died, or the network to it failed) before the end of {}, which it reads",
                         out.stream
                     )));
@@ -636,8 +636,8 @@ pub fn run(args: BridgeArgs) -> anyhow::Result<()> {
             report_delivered(&rt, &mut handled)?;
             match result {
                 Ok(Ok(totals)) => received = totals,
-                Ok(Err(e)) => return Err(crowdtrack_shared::transport::StageError::stage(format!("{e:#}"))),
-                Err(_) => return Err(crowdtrack_shared::transport::StageError::stage("the receiving thread panicked")),
+                Ok(Err(e)) => return Err(StageError::stage(format!("{e:#}"))),
+                Err(_) => return Err(StageError::stage("the receiving thread panicked")),
             }
         }
         Ok(if receiver.is_none() && out_ended.iter().all(|e| *e) {

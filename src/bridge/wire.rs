@@ -66,6 +66,12 @@ pub struct Outgoing {
     pub to: Vec<String>,
 }
 
+impl fmt::Display for Outgoing {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}@{}", self.stream, self.to.join("+"))
+    }
+}
+
 impl FromStr for Outgoing {
     type Err = anyhow::Error;
 
@@ -93,6 +99,12 @@ pub struct Incoming {
     pub stream: StreamRef,
     pub from: String,
     pub subscribers: usize,
+}
+
+impl fmt::Display for Incoming {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}@{}={}", self.stream, self.from, self.subscribers)
+    }
 }
 
 impl FromStr for Incoming {
@@ -219,6 +231,7 @@ mod tests {
             assert!(e.contains(says), "{bad}: {e}");
         }
         let o: Outgoing = "particles/1@fusion+other".parse().unwrap();
+        assert_eq!(o.to_string(), "particles/1@fusion+other");
         assert_eq!(
             (o.stream.to_string(), o.to),
             ("particles/1".into(), vec!["fusion".into(), "other".into()])
@@ -227,6 +240,7 @@ mod tests {
             assert!(bad.parse::<Outgoing>().is_err(), "{bad}");
         }
         let i: Incoming = "particles/1@cams=2".parse().unwrap();
+        assert_eq!(i.to_string(), "particles/1@cams=2");
         assert_eq!(
             (i.stream.to_string(), i.from.as_str(), i.subscribers),
             ("particles/1".into(), "cams", 2)

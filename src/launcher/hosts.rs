@@ -23,6 +23,54 @@ pub struct HostPlan {
     pub receive: Vec<Incoming>,
 }
 
+impl HostPlan {
+    /// One line for the launcher's log: this host's views and what crosses.
+    pub fn describe(&self, views: &[String]) -> String {
+        let or_nothing = |items: Vec<String>| {
+            if items.is_empty() {
+                "nothing".to_string()
+            } else {
+                items.join(", ")
+            }
+        };
+        format!(
+            "host {}: views {}; sends {}; receives {}",
+            self.host,
+            views
+                .iter()
+                .zip(&self.local_views)
+                .filter(|(_, l)| **l)
+                .map(|(v, _)| v.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+            or_nothing(
+                self.send
+                    .iter()
+                    .map(|o| format!("{} to {}", o.stream, o.to.join(", ")))
+                    .collect()
+            ),
+            or_nothing(
+                self.receive
+                    .iter()
+                    .map(|i| format!("{} from {}", i.stream, i.from))
+                    .collect()
+            )
+        )
+    }
+}
+
+/// The session of a run across hosts when `--session` is not given: the pipeline file's name,
+/// made a valid key chunk.
+pub fn default_session(pipeline: &std::path::Path) -> String {
+    pipeline
+        .file_stem()
+        .map(|s| {
+            s.to_string_lossy()
+                .replace(|c: char| !c.is_ascii_alphanumeric() && c != '-', "_")
+        })
+        .unwrap_or_else(|| "crowdtrack".into())
+}
+
 /// The streams a stage instance of `kinds` touches: per-view kinds for its view, or for every
 /// view when the stage is not per view.
 fn refs(kinds: &[StreamKind], view: Option<usize>, views: usize) -> Vec<StreamRef> {
@@ -55,6 +103,7 @@ fn launcher_reads(kind: StreamKind) -> bool {
 /// `host`'s share of `pipeline` over `views`, and the pipeline it runs: the stages placed
 /// there, plus a `bridge` stage (`crowdtrack bridge`) when streams cross to other hosts.
 pub fn plan(pipeline: &Pipeline, views: &[String], host: &str, session: &str) -> anyhow::Result<(Pipeline, HostPlan)> {
+    crate::bridge::check_chunk(session).context("--session")?;
     let file = pipeline.path.display();
     if pipeline.hosts.is_empty() {
         bail!("--host {host}: {file} has no [hosts] table");
@@ -117,13 +166,10 @@ pub fn plan(pipeline: &Pipeline, views: &[String], host: &str, session: &str) ->
         }
     }
     // Readers per stream: (host, stage) pairs, each stage instance once.
-    let mut readers: BTreeMap<StreamRef, Vec<(String, String)>> = BTreeMap::new();
+    let mut readers: BTreeMap<StreamRef, BTreeSet<(String, String)>> = BTreeMap::new();
     for (s, view, h) in &instances {
         for r in refs(&s.inputs, *view, views.len()) {
-            let list = readers.entry(r).or_default();
-            if !list.iter().any(|(lh, ls)| lh == h && ls == &s.name) {
-                list.push((h.clone(), s.name.clone()));
-            }
+            readers.entry(r).or_default().insert((h.clone(), s.name.clone()));
         }
     }
     let mut send = Vec::new();
@@ -173,11 +219,9 @@ pub fn plan(pipeline: &Pipeline, views: &[String], host: &str, session: &str) ->
             });
         }
     }
-    send.sort_by_key(|o| o.stream);
     let mut local = pipeline.clone();
     local.stages.retain(|s| s.per_view || s.host.as_deref() == Some(host));
     if !send.is_empty() || !receive.is_empty() {
-        let list = |items: Vec<String>| items.join(",");
         // Each pair of hosts is joined once: the later name connects to the earlier.
         let connect: Vec<String> = pipeline
             .hosts
@@ -193,22 +237,11 @@ pub fn plan(pipeline: &Pipeline, views: &[String], host: &str, session: &str) ->
         );
         for (flag, items) in [
             ("--connect", connect),
-            (
-                "--send",
-                send.iter()
-                    .map(|o| format!("{}@{}", o.stream, o.to.join("+")))
-                    .collect(),
-            ),
-            (
-                "--receive",
-                receive
-                    .iter()
-                    .map(|i| format!("{}@{}={}", i.stream, i.from, i.subscribers))
-                    .collect(),
-            ),
+            ("--send", send.iter().map(|o| o.to_string()).collect()),
+            ("--receive", receive.iter().map(|i| i.to_string()).collect()),
         ] {
             if !items.is_empty() {
-                command.push_str(&format!(" {flag} {}", list(items)));
+                command.push_str(&format!(" {flag} {}", items.join(",")));
             }
         }
         local.stages.push(StageSpec {
@@ -291,11 +324,7 @@ outputs = ["tracks", "feedback"]
         let p = Pipeline::parse(TWO_HOSTS, Path::new("p.toml")).unwrap();
         let (cams, share) = plan(&p, &views(), "cams", "s1").unwrap();
         assert_eq!(share.local_views, vec![true, true, false]);
-        let names: Vec<String> = share
-            .send
-            .iter()
-            .map(|o| format!("{}@{}", o.stream, o.to.join("+")))
-            .collect();
+        let names: Vec<String> = share.send.iter().map(|o| o.to_string()).collect();
         assert_eq!(
             names,
             [
@@ -305,11 +334,7 @@ outputs = ["tracks", "feedback"]
                 "appearance/1@fusion"
             ]
         );
-        let got: Vec<String> = share
-            .receive
-            .iter()
-            .map(|i| format!("{}@{}={}", i.stream, i.from, i.subscribers))
-            .collect();
+        let got: Vec<String> = share.receive.iter().map(|i| i.to_string()).collect();
         assert_eq!(got, ["feedback/0@fusion=1", "feedback/1@fusion=1"]);
         let stages: Vec<&str> = cams.stages.iter().map(|s| s.name.as_str()).collect();
         assert_eq!(stages, ["detector", "tracker", "bridge"]);
@@ -327,11 +352,7 @@ outputs = ["tracks", "feedback"]
 
         let (fusion, share) = plan(&p, &views(), "fusion", "s1").unwrap();
         assert_eq!(share.local_views, vec![false, false, true]);
-        let names: Vec<String> = share
-            .send
-            .iter()
-            .map(|o| format!("{}@{}", o.stream, o.to.join("+")))
-            .collect();
+        let names: Vec<String> = share.send.iter().map(|o| o.to_string()).collect();
         assert_eq!(names, ["feedback/0@cams", "feedback/1@cams"]);
         assert_eq!(share.receive.len(), 4);
         assert!(share.receive.iter().all(|i| i.from == "cams" && i.subscribers == 1));

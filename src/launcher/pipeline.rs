@@ -319,6 +319,15 @@ impl Pipeline {
                     ));
                 }
             }
+            if !raw.hosts.is_empty() && s.inputs.is_empty() {
+                return Err(invalid(
+                    format!("stage[{i}].inputs"),
+                    format!(
+                        "a run across hosts needs each stage's `inputs` and `outputs` (to know which streams cross): `{}` declares no inputs",
+                        s.name
+                    ),
+                ));
+            }
             match (&s.host, raw.hosts.is_empty(), s.per_view) {
                 (Some(h), false, false) if raw.hosts.contains_key(h) => {}
                 (Some(h), false, false) => {
@@ -377,19 +386,6 @@ impl Pipeline {
                 endpoint: h.endpoint.trim().to_string(),
                 views: h.views.clone(),
             });
-        }
-        if !hosts.is_empty() {
-            for (i, s) in raw.stage.iter().enumerate() {
-                if s.inputs.is_empty() {
-                    return Err(invalid(
-                        format!("stage[{i}].inputs"),
-                        format!(
-                            "a run across hosts needs each stage's `inputs` and `outputs` (to know which streams cross): `{}` declares no inputs",
-                            s.name
-                        ),
-                    ));
-                }
-            }
         }
         let stream_kinds = |names: &[String]| -> Vec<StreamKind> {
             names

@@ -194,60 +194,22 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunSummary> {
     if let Some(req) = &opts.shadow {
         add_shadow(&mut pipeline, req)?;
     }
-    let host_plan = match &opts.host {
+    let local_views: Vec<bool> = match &opts.host {
         Some(host) => {
             if opts.shadow.is_some() || !opts.record.is_empty() || opts.replay.is_some() {
                 bail!("--host: --shadow, --record and --replay work on runs on one host only (not yet across hosts)");
             }
-            let session = match &opts.session {
-                Some(s) => s.clone(),
-                None => opts
-                    .pipeline
-                    .file_stem()
-                    .map(|s| {
-                        s.to_string_lossy()
-                            .replace(|c: char| !c.is_ascii_alphanumeric() && c != '-', "_")
-                    })
-                    .unwrap_or_else(|| "crowdtrack".into()),
-            };
-            crate::bridge::check_chunk(&session).context("--session")?;
+            let session = opts
+                .session
+                .clone()
+                .unwrap_or_else(|| super::hosts::default_session(&opts.pipeline));
             let (local, plan) = super::hosts::plan(&pipeline, &views, host, &session)?;
-            eprintln!(
-                "host {host}: views {}; sends {}; receives {}",
-                views
-                    .iter()
-                    .zip(&plan.local_views)
-                    .filter(|(_, l)| **l)
-                    .map(|(v, _)| v.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                if plan.send.is_empty() {
-                    "nothing".into()
-                } else {
-                    plan.send
-                        .iter()
-                        .map(|o| format!("{} to {}", o.stream, o.to.join(", ")))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                },
-                if plan.receive.is_empty() {
-                    "nothing".into()
-                } else {
-                    plan.receive
-                        .iter()
-                        .map(|i| format!("{} from {}", i.stream, i.from))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                }
-            );
+            eprintln!("{}", plan.describe(&views));
             pipeline = local;
-            Some(plan)
+            plan.local_views
         }
-        None => None,
+        None => vec![true; views.len()],
     };
-    let local_views: Vec<bool> = host_plan
-        .as_ref()
-        .map_or_else(|| vec![true; views.len()], |p| p.local_views.clone());
     let prefix = match &opts.prefix {
         Some(p) => RunPrefix::new(p)?,
         None => RunPrefix::unique(),

@@ -48,6 +48,25 @@ pub fn crowdtrack_run_with(pipeline: &Path, sequence: &Path, out: &Path, prefix:
     crowdtrack(&args)
 }
 
+/// A failed run explained: its standard error, then every stage's log under `out/logs`.
+pub fn run_failure(o: &Output, out: &Path) -> String {
+    let logs = std::fs::read_dir(out.join("logs"))
+        .map(|d| {
+            d.flatten()
+                .map(|e| {
+                    format!(
+                        "{:?}: {}",
+                        e.path(),
+                        std::fs::read_to_string(e.path()).unwrap_or_default()
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join("\n")
+        })
+        .unwrap_or_default();
+    format!("{}\n{logs}", String::from_utf8_lossy(&o.stderr))
+}
+
 /// A prefix no other test or run uses.
 pub fn unique_prefix(test: &str) -> String {
     static N: AtomicUsize = AtomicUsize::new(0);
