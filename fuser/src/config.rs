@@ -93,6 +93,10 @@ pub struct FuserConfig {
     pub end_frames: u32,
     /// An ended pedestrian is remembered this many frames: a track starting where it could
     /// have walked to (the lost gate keeps growing, up to `return_gate_m`) gets its id back.
+    /// With re-identification on, only pedestrians whose signature is too thin to judge
+    /// (under `reid_min_observations`) return by position; the others are left to
+    /// [`reid`](Self::reid), because near an edge where many leave and come back the nearest
+    /// lost pedestrian is as often someone else.
     pub return_frames: u32,
     pub return_gate_m: f64,
     /// Unsupported pedestrians are still reported (at their predicted position) for this many
@@ -187,7 +191,7 @@ impl Default for FuserConfig {
             reid_window_frames: 60,
             reid_memory_frames: 1000,
             reid_similarity: 0.98,
-            reid_margin: 0.03,
+            reid_margin: 0.01,
             reid_min_observations: 8,
             reid_speed_m: 0.3,
             signature_horizon: 50,

@@ -828,6 +828,7 @@ impl Fuser {
                     .iter()
                     .enumerate()
                     .filter(|(_, q)| frame.saturating_sub(q.frame) <= self.config.return_frames)
+                    .filter(|(_, q)| !self.config.reid || q.appearance.observations < self.config.reid_min_observations)
                     .filter_map(|(i, q)| {
                         let lost_for = frame - q.frame.min(frame) + q.unsupported;
                         let gate = self.config.lost_gate_m(lost_for, self.config.return_gate_m);

@@ -667,3 +667,70 @@ fn a_person_back_long_after_leaving_is_recognised_by_their_colours_and_a_strange
         assert_eq!(totals.returns, 0, "too far and too late for the distance-based return");
     }
 }
+
+#[test]
+fn a_person_back_where_someone_else_left_is_judged_by_colours_not_taken_for_them() {
+    // Two people leave side by side; one comes back soon, where the other was last seen. By
+    // position alone the nearest lost pedestrian is the other one.
+    for reid in [true, false] {
+        let config = FuserConfig {
+            reid,
+            ..FuserConfig::default()
+        };
+        let gap = config.end_frames + 10;
+        assert!(gap < config.return_frames);
+        let (mut f, views) = fuser_over(3, config);
+        let back = 31 + gap;
+        let people = |frame: u32| {
+            let x = -3.0 + 0.05 * frame.min(30) as f64;
+            if frame <= 30 {
+                vec![(0u32, GroundPoint::new(x, 1.0)), (1, GroundPoint::new(x, 2.5))]
+            } else if frame >= back {
+                vec![(0, GroundPoint::new(x + 0.05 * (frame - back) as f64, 2.6))]
+            } else {
+                Vec::new()
+            }
+        };
+        let (mut ids, mut last) = (Vec::new(), None);
+        for frame in 1..=back + 30 {
+            let mut particles = scene(&views, &people(frame), 2.0, frame as u64, false);
+            for p in particles.iter_mut().flatten() {
+                if frame >= back {
+                    p.track_id += 50;
+                }
+            }
+            let sigs = signatures_of(&particles, |id| match id % 100 {
+                0 | 50 => (5, 10),
+                _ => (30, 50),
+            });
+            let input: Vec<ViewParticles> = particles
+                .iter()
+                .zip(&sigs)
+                .map(|(p, s)| ViewParticles {
+                    particles: p,
+                    per_tracker: 50,
+                    signatures: s,
+                })
+                .collect();
+            let out = f.step(frame, &input, FrameSamples::NONE);
+            let id_near = |x: f64, y: f64| out.tracks.iter().find(|t| (t.x - x).hypot(t.y - y) < 0.5).map(|t| t.id);
+            if frame == 30 {
+                ids = vec![id_near(-1.5, 1.0), id_near(-1.5, 2.5)];
+            }
+            if frame == back + 30 {
+                last = id_near(0.0, 2.6);
+            }
+        }
+        let (own, other) = (ids[0].expect("person 0 seen"), ids[1].expect("person 1 seen"));
+        let last = last.expect("seen after coming back");
+        let totals = f.totals().totals;
+        if reid {
+            assert_eq!(last, own, "{totals:?}");
+            assert_eq!((totals.returns, totals.reidentified), (0, 1), "{totals:?}");
+        } else {
+            // Without colours the position is all there is.
+            assert_eq!(last, other, "{totals:?}");
+            assert_eq!(totals.returns, 1, "{totals:?}");
+        }
+    }
+}
