@@ -94,9 +94,10 @@ pub struct FuserConfig {
     /// An ended pedestrian is remembered this many frames: a track starting where it could
     /// have walked to (the lost gate keeps growing, up to `return_gate_m`) gets its id back.
     /// With re-identification on, only pedestrians whose signature is too thin to judge
-    /// (under `reid_min_observations`) return by position; the others are left to
-    /// [`reid`](Self::reid), because near an edge where many leave and come back the nearest
-    /// lost pedestrian is as often someone else.
+    /// (under `reid_min_observations`) or that never moved from their birth point (static
+    /// clutter) return by position; the others are left to [`reid`](Self::reid), because near
+    /// an edge where many leave and come back the nearest lost pedestrian is more often than
+    /// not someone else.
     pub return_frames: u32,
     pub return_gate_m: f64,
     /// Unsupported pedestrians are still reported (at their predicted position) for this many
@@ -134,7 +135,8 @@ pub struct FuserConfig {
     pub reid_similarity: f64,
     /// ... and better by this margin than any other of them ...
     pub reid_margin: f64,
-    /// ... both signatures averaged over at least this many observations ...
+    /// ... both signatures averaged over at least this many observations (one per supporting
+    /// view track per frame; an ended pedestrian with this many no longer returns by position) ...
     pub reid_min_observations: u32,
     /// ... and that was born where the ended one could have walked to (the return gate plus
     /// this many metres per frame unseen), takes its id: a person who left and came back.
@@ -318,10 +320,15 @@ impl FuserConfig {
             ("static_frames", self.static_frames),
             ("reid_window_frames", self.reid_window_frames),
             ("reid_memory_frames", self.reid_memory_frames),
-            ("reid_min_observations", self.reid_min_observations),
         ] {
             check(v <= 10_000, field, v, "must be at most 10000 frames")?;
         }
+        check(
+            (1..=10_000).contains(&self.reid_min_observations),
+            "reid_min_observations",
+            self.reid_min_observations,
+            "must be 1 to 10000 observations",
+        )?;
         check(
             self.report_unsupported <= self.end_frames,
             "report_unsupported",
@@ -405,6 +412,8 @@ mod tests {
         assert!(e.to_string().starts_with("f.toml:3:"), "{e}");
         let e = FuserConfig::from_toml("keep_gate_m = 0.5", "f.toml").unwrap_err();
         assert!(e.to_string().contains("at least link_gate_m"), "{e}");
+        let e = FuserConfig::from_toml("reid_min_observations = 0", "f.toml").unwrap_err();
+        assert!(e.to_string().contains("reid_min_observations = 0"), "{e}");
         let e = FuserConfig::from_toml("unknown = 1", "f.toml").unwrap_err();
         assert!(e.to_string().contains("unknown field"), "{e}");
         let c = FuserConfig::from_toml("correspondence = \"annotations\"\ndelta = 0.0", "f.toml").unwrap();

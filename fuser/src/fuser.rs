@@ -77,7 +77,7 @@ pub struct FrameStats {
     pub outside_area: u64,
     pub births: u64,
     /// Pedestrians that ended and came back with their id (a track appeared where one had
-    /// been lost not long before).
+    /// been lost not long before; with re-identification on, only those it cannot judge).
     pub returns: u64,
     /// Young pedestrians recognised by their colour signature as one that had ended, who took
     /// that one's id (see [`FuserConfig::reid`]).
@@ -828,7 +828,9 @@ impl Fuser {
                     .iter()
                     .enumerate()
                     .filter(|(_, q)| frame.saturating_sub(q.frame) <= self.config.return_frames)
-                    .filter(|(_, q)| !self.config.reid || q.appearance.observations < self.config.reid_min_observations)
+                    .filter(|(_, q)| {
+                        !self.config.reid || !q.moved || q.appearance.observations < self.config.reid_min_observations
+                    })
                     .filter_map(|(i, q)| {
                         let lost_for = frame - q.frame.min(frame) + q.unsupported;
                         let gate = self.config.lost_gate_m(lost_for, self.config.return_gate_m);

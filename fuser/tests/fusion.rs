@@ -603,6 +603,19 @@ fn signatures_of(particles: &[Vec<Particle>], look: impl Fn(u32) -> (usize, usiz
         .collect()
 }
 
+/// The fuser's input: each view's particles (50 per tracker) with its tracks' signatures.
+fn with_signatures<'a>(particles: &'a [Vec<Particle>], sigs: &'a [Vec<Appearance>]) -> Vec<ViewParticles<'a>> {
+    particles
+        .iter()
+        .zip(sigs)
+        .map(|(p, s)| ViewParticles {
+            particles: p,
+            per_tracker: 50,
+            signatures: s,
+        })
+        .collect()
+}
+
 #[test]
 fn a_person_back_long_after_leaving_is_recognised_by_their_colours_and_a_stranger_is_not() {
     for (returning_look, recognised) in [((5, 10), true), ((40, 20), false)] {
@@ -634,16 +647,7 @@ fn a_person_back_long_after_leaving_is_recognised_by_their_colours_and_a_strange
                 50 => returning_look,
                 _ => (30, 50),
             });
-            let input: Vec<ViewParticles> = particles
-                .iter()
-                .zip(&sigs)
-                .map(|(p, s)| ViewParticles {
-                    particles: p,
-                    per_tracker: 50,
-                    signatures: s,
-                })
-                .collect();
-            let out = f.step(frame, &input, FrameSamples::NONE);
+            let out = f.step(frame, &with_signatures(&particles, &sigs), FrameSamples::NONE);
             let id_near = |x: f64, y: f64| out.tracks.iter().find(|t| (t.x - x).hypot(t.y - y) < 0.5).map(|t| t.id);
             if frame == 30 {
                 first = id_near(-1.5, 1.0);
@@ -670,8 +674,9 @@ fn a_person_back_long_after_leaving_is_recognised_by_their_colours_and_a_strange
 
 #[test]
 fn a_person_back_where_someone_else_left_is_judged_by_colours_not_taken_for_them() {
-    // Two people leave side by side; one comes back soon, where the other was last seen. By
-    // position alone the nearest lost pedestrian is the other one.
+    // Two people walk 3 m side by side (farther than static clutter stays) and leave; one comes
+    // back soon, where the other was last seen. By position alone the nearest lost pedestrian
+    // is the other one.
     for reid in [true, false] {
         let config = FuserConfig {
             reid,
@@ -682,11 +687,11 @@ fn a_person_back_where_someone_else_left_is_judged_by_colours_not_taken_for_them
         let (mut f, views) = fuser_over(3, config);
         let back = 31 + gap;
         let people = |frame: u32| {
-            let x = -3.0 + 0.05 * frame.min(30) as f64;
+            let x = -3.0 + 0.1 * frame.min(30) as f64;
             if frame <= 30 {
                 vec![(0u32, GroundPoint::new(x, 1.0)), (1, GroundPoint::new(x, 2.5))]
             } else if frame >= back {
-                vec![(0, GroundPoint::new(x + 0.05 * (frame - back) as f64, 2.6))]
+                vec![(0, GroundPoint::new(x + 0.1 * (frame - back) as f64, 2.6))]
             } else {
                 Vec::new()
             }
@@ -703,22 +708,13 @@ fn a_person_back_where_someone_else_left_is_judged_by_colours_not_taken_for_them
                 0 | 50 => (5, 10),
                 _ => (30, 50),
             });
-            let input: Vec<ViewParticles> = particles
-                .iter()
-                .zip(&sigs)
-                .map(|(p, s)| ViewParticles {
-                    particles: p,
-                    per_tracker: 50,
-                    signatures: s,
-                })
-                .collect();
-            let out = f.step(frame, &input, FrameSamples::NONE);
+            let out = f.step(frame, &with_signatures(&particles, &sigs), FrameSamples::NONE);
             let id_near = |x: f64, y: f64| out.tracks.iter().find(|t| (t.x - x).hypot(t.y - y) < 0.5).map(|t| t.id);
             if frame == 30 {
-                ids = vec![id_near(-1.5, 1.0), id_near(-1.5, 2.5)];
+                ids = vec![id_near(0.0, 1.0), id_near(0.0, 2.5)];
             }
             if frame == back + 30 {
-                last = id_near(0.0, 2.6);
+                last = id_near(3.0, 2.6);
             }
         }
         let (own, other) = (ids[0].expect("person 0 seen"), ids[1].expect("person 1 seen"));
@@ -733,4 +729,33 @@ fn a_person_back_where_someone_else_left_is_judged_by_colours_not_taken_for_them
             assert_eq!(totals.returns, 1, "{totals:?}");
         }
     }
+}
+
+#[test]
+fn something_that_never_moved_comes_back_by_position_even_with_colours() {
+    // A post the detectors fire on drops out for longer than end_frames and comes back where it
+    // was: by position it is the same thing, whatever its colours say (it keeps its birth, so
+    // the static-clutter rule goes on judging it).
+    let config = FuserConfig::default();
+    let gap = config.end_frames + 10;
+    let (mut f, views) = fuser_over(3, config);
+    let post = GroundPoint::new(-2.0, -2.0);
+    let mut ids = Vec::new();
+    for frame in 1..=60 + gap {
+        let hidden = (41..41 + gap).contains(&frame);
+        let people = if hidden { Vec::new() } else { vec![(0u32, post)] };
+        let mut particles = scene(&views, &people, 2.0, frame as u64, false);
+        for p in particles.iter_mut().flatten() {
+            if frame >= 41 + gap {
+                p.track_id += 50;
+            }
+        }
+        let sigs = signatures_of(&particles, |_| (5, 10));
+        f.step(frame, &with_signatures(&particles, &sigs), FrameSamples::NONE);
+        ids.extend(f.pedestrians().iter().map(|p| p.id));
+    }
+    ids.dedup();
+    let totals = f.totals().totals;
+    assert_eq!(ids.len(), 1, "{ids:?} {totals:?}");
+    assert_eq!((totals.returns, totals.reidentified), (1, 0), "{totals:?}");
 }
