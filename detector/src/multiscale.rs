@@ -11,7 +11,7 @@ use crate::confidence::{ConfidenceMap, ConfidenceParams, confidence};
 use crate::dense::DenseScratch;
 use crate::hog::{BlockGrid, Hog, ImageView, UNSCORED};
 use crate::plan::{DetectionPlan, LevelPlan, block_rows};
-use crate::resize::{ResizeTables, resize_bilinear_rows};
+use crate::resize::{ResizePart, ResizeTables, repeated_rows, resize_bilinear_rows};
 
 /// A detection: box in image pixels (top-left, size) and its SVM score.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -96,6 +96,8 @@ pub struct Workspace {
     hits: Vec<Detection>,
     /// Levels to compute: scale, and the index of its plan level when planned.
     bands: Vec<(f64, Option<usize>)>,
+    /// Per row of the frame, whether it repeats the row above (for every level's resize).
+    repeated: Vec<bool>,
 }
 
 /// What one pyramid level found: its hits and, when asked for, its confidence map.
@@ -195,7 +197,8 @@ pub fn detect_planned(
         ws.levels.push(Mutex::default());
     }
     let map_params = map.as_ref().map(|(_, p)| *p);
-    let (workers, levels) = (&ws.workers, &ws.levels);
+    repeated_rows(img, &mut ws.repeated);
+    let (workers, levels, repeated) = (&ws.workers, &ws.levels, ws.repeated.as_slice());
     scales
         .par_iter()
         .enumerate()
@@ -213,6 +216,7 @@ pub fn detect_planned(
             detect_level(
                 hog,
                 img,
+                repeated,
                 *scale,
                 rows.and_then(|i| plan.map(|p| &p.levels[i])),
                 params,
@@ -275,6 +279,7 @@ pub fn non_maximum_suppression(rects: &[Detection], nms: &Nms, out: &mut Vec<Det
 fn detect_level(
     hog: &Hog,
     img: &ImageView,
+    repeated: &[bool],
     scale: f64,
     planned: Option<&LevelPlan>,
     params: &MultiScaleParams,
@@ -302,7 +307,12 @@ fn detect_level(
     } else {
         // Only the pixels the planned blocks read.
         let pixels = planned.map(|l| l.pixels.as_slice());
-        resize_bilinear_rows(img, w, h, 0..h, pixels, &mut s.level, &mut s.tables);
+        let part = ResizePart {
+            rows: 0..h,
+            columns: pixels,
+            repeated: Some(repeated),
+        };
+        resize_bilinear_rows(img, w, h, part, &mut s.level, &mut s.tables);
         ImageView {
             width: w,
             height: h,

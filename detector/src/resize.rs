@@ -25,7 +25,39 @@ pub struct ResizeTables {
 
 /// [`resize_bilinear`] with reusable tables (no allocation once warm).
 pub fn resize_bilinear_with(src: &ImageView, dw: usize, dh: usize, out: &mut Vec<u8>, tables: &mut ResizeTables) {
-    resize_bilinear_rows(src, dw, dh, 0..dh, None, out, tables);
+    resize_bilinear_rows(src, dw, dh, ResizePart::all(dh), out, tables);
+}
+
+/// Which part of a resize to compute, and what is known of the source.
+#[derive(Clone, Debug)]
+pub struct ResizePart<'a> {
+    /// Output rows.
+    pub rows: Range<usize>,
+    /// When given, in output row y only the columns `columns[y]`.
+    pub columns: Option<&'a [Range<usize>]>,
+    /// When given, [`repeated_rows`] of this same source: `repeated[y]` says whether source row
+    /// y equals row y - 1. The pyramid's levels all resize one source image, so this is found
+    /// once per frame instead of once per level. Otherwise each row asked is compared here.
+    pub repeated: Option<&'a [bool]>,
+}
+
+impl ResizePart<'static> {
+    /// Every pixel of a `dh`-row output.
+    pub fn all(dh: usize) -> Self {
+        ResizePart {
+            rows: 0..dh,
+            columns: None,
+            repeated: None,
+        }
+    }
+}
+
+/// Per source row, whether it equals the row above it (an image upscaled by pixel duplication,
+/// as the detector's --upscale makes, has every other row repeated), into `out`.
+pub fn repeated_rows(src: &ImageView, out: &mut Vec<bool>) {
+    let row = src.width * src.channels;
+    out.clear();
+    out.extend((0..src.height).map(|y| y > 0 && src.data[y * row..][..row] == src.data[(y - 1) * row..][..row]));
 }
 
 /// A horizontally interpolated source row held for the next output row: which row, and which
@@ -47,20 +79,27 @@ impl Held {
     }
 }
 
-/// [`resize_bilinear_with`] for output rows `rows` only and, when `columns` is given, in output
-/// row y only the columns `columns[y]` (`out` has the whole image's size; other pixels are left
-/// as they were): each pixel is exactly what the full resize gives it. Compiled for AVX2
-/// and SSE4.1 and chosen at run time.
+/// [`resize_bilinear_with`] for the [`ResizePart`] `part` only (`out` has the whole image's size;
+/// other pixels are left as they were): each pixel is exactly what the full resize gives it.
+/// Compiled for AVX2 and SSE4.1 and chosen at run time.
 #[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
 pub fn resize_bilinear_rows(
     src: &ImageView,
     dw: usize,
     dh: usize,
-    rows: Range<usize>,
-    columns: Option<&[Range<usize>]>,
+    part: ResizePart,
     out: &mut Vec<u8>,
     tables: &mut ResizeTables,
 ) {
+    let ResizePart {
+        rows,
+        columns,
+        repeated,
+    } = part;
+    debug_assert!(
+        repeated.is_none_or(|r| r.len() == src.height),
+        "repeated rows of another image"
+    );
     let cn = src.channels;
     out.resize(dw * dh * cn, 0);
     // (first index, second index, weight of the second in 1/256).
@@ -129,11 +168,11 @@ pub fn resize_bilinear_rows(
         if let Some(&(_, a)) = answers.iter().find(|(q, _)| *q == y) {
             return a;
         }
-        let a = if y > 0 && src.data[y * row..][..row] == src.data[(y - 1) * row..][..row] {
-            y - 1
-        } else {
-            y
+        let same = match repeated {
+            Some(r) => y > 0 && r[y],
+            None => y > 0 && src.data[y * row..][..row] == src.data[(y - 1) * row..][..row],
         };
+        let a = if same { y - 1 } else { y };
         answers = [answers[1], (y, a)];
         a
     };
@@ -324,10 +363,31 @@ mod tests {
                 channels: 3,
                 data,
             };
+            let mut repeated = Vec::new();
+            repeated_rows(&src, &mut repeated);
+            assert_eq!(repeated.iter().filter(|r| **r).count(), sh - h, "{sw}x{sh}");
             for (dw, dh) in [(sw * 20 / 21, sh * 20 / 21), (sw * 2 / 3, sh * 2 / 3), (sw / 2, sh / 2)] {
                 let mut ours = Vec::new();
                 resize_bilinear(&src, dw, dh, &mut ours);
                 assert_eq!(ours, resize_reference(&src, dw, dh), "{sw}x{sh} -> {dw}x{dh}");
+                // The same with the repeated rows found beforehand.
+                let mut known = Vec::new();
+                let part = ResizePart {
+                    repeated: Some(&repeated),
+                    ..ResizePart::all(dh)
+                };
+                resize_bilinear_rows(&src, dw, dh, part, &mut known, &mut ResizeTables::default());
+                assert_eq!(known, ours, "{sw}x{sh} -> {dw}x{dh}, repeated rows given");
+                // The flags are what it goes by: saying every row repeats the first gives
+                // another image.
+                let wrong: Vec<bool> = (0..sh).map(|y| y > 0).collect();
+                let part = ResizePart {
+                    repeated: Some(&wrong),
+                    ..ResizePart::all(dh)
+                };
+                let mut told = Vec::new();
+                resize_bilinear_rows(&src, dw, dh, part, &mut told, &mut ResizeTables::default());
+                assert_ne!(told, ours, "{sw}x{sh} -> {dw}x{dh}: the flags were not read");
             }
         }
     }
@@ -361,8 +421,11 @@ mod tests {
             &src,
             dw,
             dh,
-            rows.clone(),
-            Some(&columns),
+            ResizePart {
+                rows: rows.clone(),
+                columns: Some(&columns),
+                repeated: None,
+            },
             &mut part,
             &mut ResizeTables::default(),
         );
