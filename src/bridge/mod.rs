@@ -20,10 +20,10 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, anyhow, bail};
 use crowdtrack_shared::messages::{Plain, Stamps, bytes_of, copy_from_bytes, monotonic_ns};
 use crowdtrack_shared::transport::{
-    AppearanceStream, ConfidenceStream, DetectionsStream, FeedbackStream, Flow, Header, Inbox, Outbox, ParticlesStream,
-    RunPrefix, SEND_TIMEOUT, SamplesStream, Side, StageArgs, StageError, StageRuntime, Stream, StreamKind,
-    TracksStream, Wake, open_node,
+    Flow, Header, Inbox, Outbox, RunPrefix, SEND_TIMEOUT, Side, StageArgs, StageError, StageRuntime, Stream, Wake,
+    open_node,
 };
+use crowdtrack_shared::with_record_stream;
 use iceoryx2::prelude::*;
 use serde::Serialize;
 use zenoh::Wait;
@@ -362,21 +362,14 @@ fn inbound(
     let node = open_node(&prefix, &args.node_name)?;
     let mut ports = Vec::new();
     for spec in &args.incoming {
-        let port = match spec.stream.kind {
-            StreamKind::Detections => receiving::<DetectionsStream>(&node, &prefix, &args, spec)?,
-            StreamKind::Confidence => receiving::<ConfidenceStream>(&node, &prefix, &args, spec)?,
-            StreamKind::Particles => receiving::<ParticlesStream>(&node, &prefix, &args, spec)?,
-            StreamKind::Feedback => receiving::<FeedbackStream>(&node, &prefix, &args, spec)?,
-            StreamKind::Appearance => receiving::<AppearanceStream>(&node, &prefix, &args, spec)?,
-            StreamKind::Samples => receiving::<SamplesStream>(&node, &prefix, &args, spec)?,
-            StreamKind::Tracks => receiving::<TracksStream>(&node, &prefix, &args, spec)?,
-            StreamKind::Frames | StreamKind::Timing => {
-                bail!(
-                    "{}: frames stay on their camera's host; timing stays with its launcher",
-                    spec.stream
-                )
-            }
-        };
+        let port = with_record_stream!(
+            spec.stream.kind,
+            receiving(&node, &prefix, &args, spec),
+            bail!(
+                "{}: frames stay on their camera's host; timing stays with its launcher",
+                spec.stream
+            )
+        )?;
         ports.push(port);
     }
     // Local stages decide whether to wait for a stream by whether it has a publisher: the
@@ -523,21 +516,14 @@ pub fn run(args: BridgeArgs) -> anyhow::Result<()> {
     drop(queue);
     let mut outgoing = Vec::new();
     for out in &args.send {
-        outgoing.push(match out.stream.kind {
-            StreamKind::Detections => sender::<DetectionsStream>(&rt, &session, &args, out)?,
-            StreamKind::Confidence => sender::<ConfidenceStream>(&rt, &session, &args, out)?,
-            StreamKind::Particles => sender::<ParticlesStream>(&rt, &session, &args, out)?,
-            StreamKind::Feedback => sender::<FeedbackStream>(&rt, &session, &args, out)?,
-            StreamKind::Appearance => sender::<AppearanceStream>(&rt, &session, &args, out)?,
-            StreamKind::Samples => sender::<SamplesStream>(&rt, &session, &args, out)?,
-            StreamKind::Tracks => sender::<TracksStream>(&rt, &session, &args, out)?,
-            StreamKind::Frames | StreamKind::Timing => {
-                bail!(
-                    "--send {}: frames stay on their camera's host; timing stays with its launcher",
-                    out.stream
-                )
-            }
-        });
+        outgoing.push(with_record_stream!(
+            out.stream.kind,
+            sender(&rt, &session, &args, out),
+            bail!(
+                "--send {}: frames stay on their camera's host; timing stays with its launcher",
+                out.stream
+            )
+        )?);
     }
     let mut clocks = BTreeMap::new();
     for host in &peers {

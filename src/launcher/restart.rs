@@ -7,10 +7,8 @@ use std::time::Duration;
 use anyhow::Context;
 use crowdtrack_shared::messages::Stamps;
 use crowdtrack_shared::transport::Header as _;
-use crowdtrack_shared::transport::{
-    AppearanceStream, ConfidenceStream, DetectionsStream, FeedbackStream, Outbox, ParticlesStream, RunPrefix,
-    SamplesStream, Side, Stream, StreamKind, TracksStream,
-};
+use crowdtrack_shared::transport::{Outbox, RunPrefix, Side, Stream, StreamKind};
+use crowdtrack_shared::with_record_stream;
 use iceoryx2::prelude::*;
 use serde::Serialize;
 
@@ -77,15 +75,10 @@ pub fn open_stand_in(
             node, prefix, view, side, 1, true, timeout,
         )?))
     }
-    let opened = match kind {
-        StreamKind::Detections => open::<DetectionsStream>(node, prefix, view, side, timeout),
-        StreamKind::Confidence => open::<ConfidenceStream>(node, prefix, view, side, timeout),
-        StreamKind::Particles => open::<ParticlesStream>(node, prefix, view, side, timeout),
-        StreamKind::Appearance => open::<AppearanceStream>(node, prefix, view, side, timeout),
-        StreamKind::Feedback => open::<FeedbackStream>(node, prefix, view, side, timeout),
-        StreamKind::Samples => open::<SamplesStream>(node, prefix, view, side, timeout),
-        StreamKind::Tracks => open::<TracksStream>(node, prefix, view, side, timeout),
-        StreamKind::Frames | StreamKind::Timing => anyhow::bail!("{} is not a stage's output", kind.name()),
-    };
+    let opened = with_record_stream!(
+        kind,
+        open(node, prefix, view, side, timeout),
+        anyhow::bail!("{} is not a stage's output", kind.name())
+    );
     opened.with_context(|| format!("standing in on `{}`", kind.name()))
 }

@@ -18,6 +18,7 @@ use crowdtrack_shared::transport::{
     TimingStream, TracksStream, TransportPlan, open_node, remove_dead_run, remove_node_of, remove_run_files,
     restrict_run_files, scan_runs,
 };
+use crowdtrack_shared::with_record_stream;
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
 use serde::Serialize;
@@ -513,17 +514,12 @@ fn create_services(
             for view in each {
                 let bytes = view.map_or(0, |v| sizes[v as usize].0 as usize * sizes[v as usize].1 as usize * 3);
                 let settings = ServiceSettings::of(kind, &plan_for(bytes));
-                let create = match kind {
-                    StreamKind::Detections => StreamServices::create_side::<DetectionsStream>,
-                    StreamKind::Confidence => StreamServices::create_side::<ConfidenceStream>,
-                    StreamKind::Particles => StreamServices::create_side::<ParticlesStream>,
-                    StreamKind::Feedback => StreamServices::create_side::<FeedbackStream>,
-                    StreamKind::Appearance => StreamServices::create_side::<AppearanceStream>,
-                    StreamKind::Samples => StreamServices::create_side::<SamplesStream>,
-                    StreamKind::Tracks => StreamServices::create_side::<TracksStream>,
-                    StreamKind::Frames | StreamKind::Timing => continue,
-                };
-                services.push(create(node, prefix, view, Side::Shadow, &settings)?);
+                let created = with_record_stream!(
+                    kind,
+                    StreamServices::create_side(node, prefix, view, Side::Shadow, &settings),
+                    continue
+                );
+                services.push(created?);
             }
         }
     }

@@ -10,9 +10,9 @@ use anyhow::Context;
 use crowdtrack_shared::messages::{FLAG_END_OF_STREAM, Plain, Stamps, StreamHeader, copy_from_bytes, monotonic_ns};
 use crowdtrack_shared::recording::{Recording, file_name};
 use crowdtrack_shared::transport::{
-    AppearanceStream, ConfidenceStream, DetectionsStream, FeedbackStream, Flow, FramesStream, Header, Outbox,
-    ParticlesStream, SamplesStream, StageArgs, StageError, StageRuntime, Stream, StreamKind, TracksStream,
+    Flow, FramesStream, Header, Outbox, StageArgs, StageError, StageRuntime, Stream, StreamKind,
 };
+use crowdtrack_shared::with_record_stream;
 
 use crate::launcher::recording::{RecordingIndex, layout_of};
 
@@ -149,16 +149,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
         let path = args.recording.join(file_name(kind.name(), stream_view));
         let port_view = if kind.per_view() { view } else { None };
-        players.push(match kind {
-            StreamKind::Detections => player::<DetectionsStream>(&rt, port_view, &path)?,
-            StreamKind::Confidence => player::<ConfidenceStream>(&rt, port_view, &path)?,
-            StreamKind::Particles => player::<ParticlesStream>(&rt, port_view, &path)?,
-            StreamKind::Feedback => player::<FeedbackStream>(&rt, port_view, &path)?,
-            StreamKind::Appearance => player::<AppearanceStream>(&rt, port_view, &path)?,
-            StreamKind::Samples => player::<SamplesStream>(&rt, port_view, &path)?,
-            StreamKind::Tracks => player::<TracksStream>(&rt, port_view, &path)?,
-            StreamKind::Frames | StreamKind::Timing => anyhow::bail!("--streams: {name} cannot be replayed by a stage"),
-        });
+        players.push(with_record_stream!(
+            kind,
+            player(&rt, port_view, &path),
+            anyhow::bail!("--streams: {name} cannot be replayed by a stage")
+        )?);
     }
     // The clock: this view's frames, or the first view's for stages not per view.
     let frames = rt.inbox::<FramesStream>(Some(view.unwrap_or(0)))?;

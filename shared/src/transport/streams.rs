@@ -156,6 +156,28 @@ pub trait Stream: 'static {
     type Header: Header;
 }
 
+/// Calls the generic function `$f::<S>(args)` with `S` the stream type of a stage's record
+/// stream `$kind` (detections, confidence, particles, feedback, appearance, samples, tracks),
+/// and evaluates `$other` for frames and timing: one match from a stream kind to its type for
+/// every place that opens, bridges, records or replays streams by kind.
+#[macro_export]
+macro_rules! with_record_stream {
+    ($kind:expr, $($f:ident)::+ ($($arg:expr),* $(,)?), $other:expr) => {{
+        use $crate::transport::StreamKind as K;
+        use $crate::transport as t;
+        match $kind {
+            K::Detections => $($f)::+::<t::DetectionsStream>($($arg),*),
+            K::Confidence => $($f)::+::<t::ConfidenceStream>($($arg),*),
+            K::Particles => $($f)::+::<t::ParticlesStream>($($arg),*),
+            K::Feedback => $($f)::+::<t::FeedbackStream>($($arg),*),
+            K::Appearance => $($f)::+::<t::AppearanceStream>($($arg),*),
+            K::Samples => $($f)::+::<t::SamplesStream>($($arg),*),
+            K::Tracks => $($f)::+::<t::TracksStream>($($arg),*),
+            K::Frames | K::Timing => $other,
+        }
+    }};
+}
+
 macro_rules! stream {
     ($name:ident, $kind:ident, $record:ty, $header:ty, $doc:literal) => {
         #[doc = $doc]
