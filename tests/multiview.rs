@@ -36,12 +36,16 @@ fn crowdtrack_json(args: &[&str]) -> Value {
 }
 
 fn ground_scores(twin: &Path, out: &Path) -> Value {
+    scores_of(twin, &out.join("tracks.csv"))
+}
+
+fn scores_of(twin: &Path, tracks: &Path) -> Value {
     crowdtrack_json(&[
         "eval",
         "--gt",
         twin.join("ground_truth.csv").to_str().unwrap(),
         "--hyp",
-        out.join("tracks.csv").to_str().unwrap(),
+        tracks.to_str().unwrap(),
         "--dist",
         "1",
         "--json",
@@ -87,6 +91,34 @@ fn the_whole_method_tracks_a_three_view_twin_and_the_simulator_changes_the_track
         fuser["frames_with_samples"].as_u64().unwrap() >= (FRAMES - 10) as u64,
         "{fuser}"
     );
+    // The revised tracks: every frame of the live tracks written (the run is shorter than the
+    // lag, so all of them at the end), the births written from the frames their tracks
+    // waited, so fewer misses than live.
+    let revision = &fuser["revision"];
+    assert_eq!(revision["lag_frames"], 63, "{fuser}");
+    assert!(revision["backfilled_rows"].as_u64().unwrap() > 0, "{fuser}");
+    let frames_of = |path: &Path| -> std::collections::BTreeSet<u32> {
+        std::fs::read_to_string(path)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().parse().unwrap())
+            .collect()
+    };
+    let (live, written) = (
+        frames_of(&out.join("tracks.csv")),
+        frames_of(&out.join("revised_tracks.csv")),
+    );
+    assert!(
+        live.len() > 20 && live.is_subset(&written),
+        "live {live:?}, revised {written:?}"
+    );
+    let revised = scores_of(&twin_dir, &out.join("revised_tracks.csv"));
+    assert!(
+        revised["num_misses"].as_u64().unwrap() < scores["num_misses"].as_u64().unwrap(),
+        "revised {revised}, live {scores}"
+    );
+    assert!(revised["mota"].as_f64().unwrap() > 0.4, "{revised}");
     for view in VIEWS {
         let fused = std::fs::read_to_string(out.join("views").join(view).join("fused.txt")).unwrap();
         assert!(

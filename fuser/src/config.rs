@@ -143,6 +143,28 @@ pub struct FuserConfig {
     pub reid_speed_m: f64,
     /// Signatures are averaged over about this many observations (later ones weigh 1 / this).
     pub signature_horizon: u32,
+    /// Automatic correspondence: the revised tracks (see [`crate::revision`]) are written this
+    /// many frames late, so that identity decisions taken within that time correct the frames
+    /// before them (0: written as fused, unrevised). The live tracks are not delayed. 63: the
+    /// re-identification window plus `backfill_frames`, so a re-identification renames every
+    /// row its young pedestrian was written with.
+    pub report_lag_frames: u32,
+    /// A pedestrian born (or back) is written this many frames before, at its first position:
+    /// its view tracks were there, waiting `birth_frames` to be confirmed.
+    pub backfill_frames: u32,
+    /// Gaps of at most this many frames in a pedestrian's rows are filled by linear
+    /// interpolation, inside the area (a pedestrian nobody supported for a moment, or withheld
+    /// as a ghost for a moment, is not reported meanwhile).
+    pub fill_gap_frames: u32,
+    /// A pedestrian merged into another is withdrawn from the last `duplicate_frames` frames
+    /// before the merge wherever it stood within `duplicate_gate_m` of that one: two reports
+    /// of one person.
+    pub duplicate_frames: u32,
+    pub duplicate_gate_m: f64,
+    /// A pedestrian that ends (or merges away) with fewer rows than this (backfilled and
+    /// interpolated ones included), all of them still held back, is withdrawn: a fragment too
+    /// short to be a person's track.
+    pub min_track_frames: u32,
     /// Velocity from the fused history: v = s v + (1 - s) (G_t - G_t-1), metres per frame.
     pub velocity_smoothing: f64,
     /// Boxes drawn for fused positions in views where no track is linked: a person this tall
@@ -197,6 +219,12 @@ impl Default for FuserConfig {
             reid_min_observations: 8,
             reid_speed_m: 0.3,
             signature_horizon: 50,
+            report_lag_frames: 63,
+            backfill_frames: 3,
+            fill_gap_frames: 5,
+            duplicate_frames: 10,
+            duplicate_gate_m: 1.0,
+            min_track_frames: 15,
             velocity_smoothing: 0.5,
             person_height_m: 1.75,
             box_aspect: 0.4,
@@ -304,6 +332,12 @@ impl FuserConfig {
             "must be in [0, 100] metres",
         )?;
         check(
+            self.duplicate_gate_m.is_finite() && (0.0..=100.0).contains(&self.duplicate_gate_m),
+            "duplicate_gate_m",
+            self.duplicate_gate_m,
+            "must be in [0, 100] metres",
+        )?;
+        check(
             self.merge_gate_m.is_finite() && (0.0..=100.0).contains(&self.merge_gate_m),
             "merge_gate_m",
             self.merge_gate_m,
@@ -320,6 +354,11 @@ impl FuserConfig {
             ("static_frames", self.static_frames),
             ("reid_window_frames", self.reid_window_frames),
             ("reid_memory_frames", self.reid_memory_frames),
+            ("report_lag_frames", self.report_lag_frames),
+            ("backfill_frames", self.backfill_frames),
+            ("fill_gap_frames", self.fill_gap_frames),
+            ("duplicate_frames", self.duplicate_frames),
+            ("min_track_frames", self.min_track_frames),
         ] {
             check(v <= 10_000, field, v, "must be at most 10000 frames")?;
         }
@@ -414,6 +453,10 @@ mod tests {
         assert!(e.to_string().contains("at least link_gate_m"), "{e}");
         let e = FuserConfig::from_toml("reid_min_observations = 0", "f.toml").unwrap_err();
         assert!(e.to_string().contains("reid_min_observations = 0"), "{e}");
+        let e = FuserConfig::from_toml("duplicate_gate_m = -1.0", "f.toml").unwrap_err();
+        assert!(e.to_string().contains("duplicate_gate_m = -1"), "{e}");
+        let e = FuserConfig::from_toml("report_lag_frames = 20000", "f.toml").unwrap_err();
+        assert!(e.to_string().contains("report_lag_frames = 20000"), "{e}");
         let e = FuserConfig::from_toml("unknown = 1", "f.toml").unwrap_err();
         assert!(e.to_string().contains("unknown field"), "{e}");
         let c = FuserConfig::from_toml("correspondence = \"annotations\"\ndelta = 0.0", "f.toml").unwrap();

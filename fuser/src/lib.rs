@@ -9,7 +9,8 @@
 //! - [`simulation`]: Eq. 11, the simulation term from the simulator's samples;
 //! - [`estimate`]: Eqs. 12 and 13, the final weights and the weighted mean G;
 //! - [`identity`]: global pedestrians and the links from view tracks to them;
-//! - [`fuser`]: the frame loop, the feedback of G to every view's trackers, fused boxes per view.
+//! - [`fuser`]: the frame loop, the feedback of G to every view's trackers, fused boxes per view;
+//! - [`revision`]: the tracks held back a few seconds so that later identity decisions correct them.
 //!
 //! No inter-process communication here: the `fuser` binary's stage connects it to a pipeline.
 
@@ -18,6 +19,7 @@ pub mod estimate;
 pub mod fuser;
 pub mod identity;
 pub mod intersection;
+pub mod revision;
 pub mod simulation;
 pub mod synthetic;
 pub mod view;
@@ -26,3 +28,4 @@ pub use config::{Correspondence, FuserConfig};
 pub use fuser::{
     EventKind, FrameOutput, FrameSamples, FrameStats, Fuser, IdentityEvent, Link, RunStats, ViewBox, ViewParticles,
 };
+pub use revision::{RevisedFrame, Revision, RevisionStats};

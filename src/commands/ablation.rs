@@ -14,7 +14,9 @@ use crowdtrack_shared::geometry::TsaiCamera;
 use crowdtrack_shared::sequence::SequenceManifest;
 use serde::Serialize;
 
-use super::demo::{GroundScores, MULTIVIEW_PIPELINE, check_stage_binaries, ground_scores, run_pipeline, twin};
+use super::demo::{
+    GroundScores, MULTIVIEW_PIPELINE, check_stage_binaries, final_tracks, ground_scores, run_pipeline, twin,
+};
 use crate::pictures::{ChartSeries, draw_ablation_chart};
 
 pub const EXAMPLES: &str = "\
@@ -23,8 +25,8 @@ Examples:
   crowdtrack ablation --seeds 2 --frames 200 --variants orca,none --out runs/ablation-short
   crowdtrack ablation --seeds 5 --no-paper-protocol --json
 
-Per seed s, DIR/seed-s/twin/ holds the twin, DIR/seed-s/<run>/ each run (tracks.csv, per-view
-fused boxes, latency.json, logs), DIR/seed-s/detector-cache/ the detections every run of that
+Per seed s, DIR/seed-s/twin/ holds the twin, DIR/seed-s/<run>/ each run (revised_tracks.csv,
+the tracks scored; tracks.csv, the live ones; per-view fused boxes, latency.json, logs), DIR/seed-s/detector-cache/ the detections every run of that
 twin shares (the detector runs once per seed). DIR/results.json has every score, DIR/ablation.png
 the chart. A twin already rendered in DIR and the detection cache are reused (the cache is keyed
 by the frames' pixels and the detector's settings); every pipeline runs again.";
@@ -116,7 +118,10 @@ struct RunResult {
     dir: PathBuf,
     frames_per_s: f64,
     frames_dropped: u64,
+    /// Scores of the final (revised) tracks ...
     ground: GroundScores,
+    /// ... and of the live ones.
+    live: GroundScores,
     #[serde(skip_serializing_if = "Option::is_none")]
     paper: Option<PaperScores>,
 }
@@ -137,6 +142,9 @@ struct Summary {
     mota: Spread,
     idf1: Spread,
     identity_switches: Spread,
+    /// The same of the live tracks (before the fuser's revision).
+    live_mota: Spread,
+    live_idf1: Spread,
     #[serde(skip_serializing_if = "Option::is_none")]
     paper_mota: Option<Spread>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -279,8 +287,10 @@ pub fn run(args: &AblationArgs) -> anyhow::Result<()> {
             let prefix = args.prefix.as_ref().map(|p| format!("{p}_{}", runs.len()));
             let (fps, dropped) = run_once(&pipeline_text(variant, &cache, paper)?, &manifest_path, &dir, prefix)
                 .with_context(|| format!("seed {seed}, run {name}"))?;
-            let tracks = dir.join("tracks.csv");
-            let ground = GroundScores::of(&ground_scores(&twin_dir.join("ground_truth.csv"), &tracks)?);
+            let truth = twin_dir.join("ground_truth.csv");
+            let tracks = final_tracks(&dir);
+            let ground = GroundScores::of(&ground_scores(&truth, &tracks)?);
+            let live = GroundScores::of(&ground_scores(&truth, &dir.join("tracks.csv"))?);
             let paper_scores = if paper {
                 Some(paper_scores(&manifest, &tracks)?)
             } else {
@@ -294,6 +304,7 @@ pub fn run(args: &AblationArgs) -> anyhow::Result<()> {
                 frames_per_s: fps,
                 frames_dropped: dropped,
                 ground,
+                live,
                 paper: paper_scores,
             });
             bar.inc(1);
@@ -318,6 +329,8 @@ pub fn run(args: &AblationArgs) -> anyhow::Result<()> {
                 mota: pick(&|r| r.ground.mota),
                 idf1: pick(&|r| r.ground.idf1),
                 identity_switches: pick(&|r| r.ground.identity_switches as f64),
+                live_mota: pick(&|r| r.live.mota),
+                live_idf1: pick(&|r| r.live.idf1),
                 paper_mota: (!papers.is_empty())
                     .then(|| Spread::of(&papers.iter().map(|p| p.mota).collect::<Vec<_>>())),
                 paper_motp: (!papers.is_empty())
@@ -388,9 +401,15 @@ fn print_tables(results: &Results, out: &Path) {
         results.frames
     );
     let mut t = table(
-        ["automatic correspondence", "MOTA (1 m)", "IDF1", "identity switches"]
-            .map(String::from)
-            .to_vec(),
+        [
+            "automatic correspondence",
+            "MOTA (1 m)",
+            "IDF1",
+            "identity switches",
+            "live MOTA / IDF1",
+        ]
+        .map(String::from)
+        .to_vec(),
     );
     for s in results.summary.iter().filter(|s| s.protocol == "automatic") {
         t.add_row(vec![
@@ -398,9 +417,13 @@ fn print_tables(results: &Results, out: &Path) {
             s.mota.percent(),
             s.idf1.percent(),
             format!("{:.0} ± {:.0}", s.identity_switches.mean, s.identity_switches.std),
+            format!("{} / {}", s.live_mota.percent(), s.live_idf1.percent()),
         ]);
     }
     println!("{t}");
+    println!(
+        "Scored: the fuser's revised tracks (identity decisions applied to the frames before them, written report_lag_frames late); live: the tracks as fused, frame by frame."
+    );
     let paper: Vec<&Summary> = results.summary.iter().filter(|s| s.protocol == "paper").collect();
     let with = paper.iter().find(|s| s.variant == Variant::Orca);
     let without = paper.iter().find(|s| s.variant == Variant::None);

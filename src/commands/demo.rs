@@ -22,8 +22,9 @@ Examples:
   crowdtrack demo --frames 436 --seed 2 --out runs/demo-full
   crowdtrack demo --pipeline pipelines/multiview-vision-only.toml --out runs/demo-vision-only
 
-Writes DIR/twin/ (the rendered sequence and its truth), DIR/run/ (tracks.csv, per-view fused
-boxes, latency.json, trace.json, logs), DIR/pictures/<view>/<frame>.png (each view's frames with
+Writes DIR/twin/ (the rendered sequence and its truth), DIR/run/ (revised_tracks.csv, the
+tracks scored and drawn; tracks.csv, the live tracks; per-view fused boxes, latency.json,
+trace.json, logs), DIR/pictures/<view>/<frame>.png (each view's frames with
 the fused tracks: box, id, trail), DIR/pictures/birdseye.png (ground tracks over the truth),
 DIR/pictures/overview.png (both at the middle frame) and DIR/demo.json (the scores). The stage
 binaries must sit beside crowdtrack: build with `cargo build --release --workspace`.";
@@ -95,9 +96,24 @@ struct DemoSummary {
     frames: u32,
     frames_per_s: f64,
     frames_dropped: u64,
-    /// CLEAR-MOT within 1 m on the ground and IDF1, against the twin's truth.
+    /// CLEAR-MOT within 1 m on the ground and IDF1, against the twin's truth, of the final
+    /// tracks (revised by the fuser when it wrote them) ...
     ground: GroundScores,
+    /// ... and of the live tracks, when those are not the same file.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    live: Option<GroundScores>,
     pictures: Option<PathBuf>,
+}
+
+/// A run's final tracks: the fuser's revised tracks when it wrote them (later identity
+/// decisions applied), else the live tracks the launcher collected.
+pub fn final_tracks(run_dir: &Path) -> PathBuf {
+    let revised = run_dir.join("revised_tracks.csv");
+    if revised.is_file() {
+        revised
+    } else {
+        run_dir.join("tracks.csv")
+    }
 }
 
 /// Fails, naming what to build, unless every stage binary sits beside this executable.
@@ -146,6 +162,12 @@ pub fn run_pipeline(
     quiet: bool,
 ) -> anyhow::Result<crate::launcher::RunSummary> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    // A folder used before may hold an earlier run's revised tracks, which this run's pipeline
+    // need not write: they must not be scored as this run's.
+    let stale = out.join("revised_tracks.csv");
+    if stale.exists() {
+        std::fs::remove_file(&stale).with_context(|| format!("removing {}", stale.display()))?;
+    }
     let pipeline = match pipeline {
         Some(p) => p.to_path_buf(),
         None => {
@@ -196,7 +218,15 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         args.prefix.clone(),
         args.json,
     )?;
-    let metrics = ground_scores(&twin_dir.join("ground_truth.csv"), &run_dir.join("tracks.csv"))?;
+    let truth = twin_dir.join("ground_truth.csv");
+    let tracks = final_tracks(&run_dir);
+    let metrics = ground_scores(&truth, &tracks)?;
+    let live_tracks = run_dir.join("tracks.csv");
+    let live = if tracks != live_tracks {
+        Some(GroundScores::of(&ground_scores(&truth, &live_tracks)?))
+    } else {
+        None
+    };
     let pictures = if args.no_pictures {
         None
     } else {
@@ -212,6 +242,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         frames_per_s: summary.latency.frames_per_s,
         frames_dropped: summary.latency.frames_dropped,
         ground,
+        live,
         pictures,
     };
     std::fs::write(args.out.join("demo.json"), serde_json::to_string_pretty(&demo)?)
@@ -229,7 +260,10 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         summary.latency.frames_per_s,
         summary.latency.frames_dropped
     );
-    println!("ground plane, matched within 1 m, against the twin's truth:");
+    println!(
+        "ground plane, matched within 1 m, against the twin's truth ({}):",
+        tracks.display()
+    );
     println!(
         "{}",
         two_columns(&[
@@ -247,6 +281,14 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             ),
         ])
     );
+    if let Some(l) = &demo.live {
+        println!(
+            "live tracks (tracks.csv, before the fuser's revision): MOTA {}, IDF1 {}, {} identity switches",
+            percent(l.mota),
+            percent(l.idf1),
+            l.identity_switches
+        );
+    }
     if let Some(dir) = &demo.pictures {
         println!(
             "pictures: {} (overview), {} (ground plane), {}/<view>/<frame>.png",
@@ -294,7 +336,7 @@ pub fn draw_pictures(manifest_path: &Path, run_dir: &Path, out: &Path, quiet: bo
             eprintln!("pictures: {} frames of {} drawn", written.len(), view.name);
         }
     }
-    let (tracks, _) = read_tracks(run_dir.join("tracks.csv")).context("the run's tracks")?;
+    let (tracks, _) = read_tracks(final_tracks(run_dir)).context("the run's tracks")?;
     let truth = match &manifest.ground_truth {
         Some(p) => Some(read_tracks(p).with_context(|| format!("reading {}", p.display()))?.0),
         None => None,

@@ -1,10 +1,11 @@
 //! `fuser bench`: time per frame of the fuser on one core, with generated views of a walking
-//! crowd: every person seen by every view, N particles per tracker, 2N samples per person.
+//! crowd: every person seen by every view, N particles per tracker, 2N samples per person; and
+//! apart, the revision of the written tracks (held back `report_lag_frames`).
 
 use std::time::Instant;
 
 use fuser::synthetic::{cameras, crowd_frame, rng};
-use fuser::{FrameSamples, Fuser, ViewParticles};
+use fuser::{FrameSamples, Fuser, Revision, ViewParticles};
 
 use super::ConfigArgs;
 
@@ -44,6 +45,8 @@ struct Report {
     ms_per_frame_p50: f64,
     ms_per_frame_p99: f64,
     ms_per_frame_max: f64,
+    /// The revision of the written tracks, per frame (not in the times above).
+    revision_ms_per_frame_mean: f64,
 }
 
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
@@ -59,7 +62,9 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     anyhow::ensure!((1..=10_000).contains(&args.particles), "--particles must be 1 to 10000");
     anyhow::ensure!((1..=100_000).contains(&args.frames), "--frames must be 1 to 100000");
     let config = args.config.config()?;
+    let mut revision = Revision::new(&config, args.views);
     let mut fuser = Fuser::new(config, cameras(args.views));
+    let (mut revision_s, mut written) = (0.0f64, 0u64);
     let mut r = rng(7);
     let (mut particles, mut samples) = (vec![Vec::new(); args.views], Vec::new());
     let mut times = Vec::with_capacity(args.frames as usize);
@@ -94,7 +99,15 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         times.push(start.elapsed().as_secs_f64() * 1e3);
         reported += out.stats.reported;
         by_axes += out.stats.by_axes;
+        let start = Instant::now();
+        revision.push(f, out, |w| written += w.tracks.len() as u64);
+        revision_s += start.elapsed().as_secs_f64();
     }
+    revision.finish(|w| written += w.tracks.len() as u64);
+    anyhow::ensure!(
+        written > 0 || reported == 0,
+        "the revision wrote no rows of {reported} reported"
+    );
     let mut sorted = times.clone();
     sorted.sort_by(f64::total_cmp);
     let q = |p: f64| sorted[((sorted.len() - 1) as f64 * p).round() as usize];
@@ -110,6 +123,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         ms_per_frame_p50: q(0.5),
         ms_per_frame_p99: q(0.99),
         ms_per_frame_max: q(1.0),
+        revision_ms_per_frame_mean: revision_s * 1e3 / args.frames as f64,
     };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -124,6 +138,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             "p50 ms",
             "p99 ms",
             "max ms",
+            "revision ms",
         ]);
         t.add_row([
             format!("{} x {} x {}", args.views, args.pedestrians, args.particles),
@@ -133,6 +148,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             format!("{:.3}", report.ms_per_frame_p50),
             format!("{:.3}", report.ms_per_frame_p99),
             format!("{:.3}", report.ms_per_frame_max),
+            format!("{:.3}", report.revision_ms_per_frame_mean),
         ]);
         println!("{t}");
         println!(

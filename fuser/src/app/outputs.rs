@@ -1,13 +1,15 @@
-//! The fuser stage's files (`--out DIR`): each view's fused boxes (MOTChallenge), the links
-//! from view tracks to pedestrians and the identity events, written frame by frame; write
-//! errors are kept and reported at the end, naming the file.
+//! The fuser stage's files (`--out DIR`): the revised tracks and each view's fused boxes
+//! (MOTChallenge), written as the revision releases them, and the links from view tracks to
+//! pedestrians and the identity events, written live; write errors are kept and reported at
+//! the end, naming the file.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use fuser::FrameOutput;
+use crowdtrack_shared::annotations::GROUND_CSV_HEADER;
+use fuser::{FrameOutput, RevisedFrame};
 
 /// One output file.
 struct Sink {
@@ -32,14 +34,15 @@ impl Sink {
 pub struct Outputs {
     names: Vec<String>,
     fused: Vec<Sink>,
+    tracks: Sink,
     links: Sink,
     events: Sink,
     error: Option<(std::io::Error, PathBuf)>,
 }
 
 impl Outputs {
-    /// Creates DIR/views/<view>/fused.txt for every view, DIR/links.csv and
-    /// DIR/identity_events.csv.
+    /// Creates DIR/views/<view>/fused.txt for every view, DIR/revised_tracks.csv,
+    /// DIR/links.csv and DIR/identity_events.csv.
     pub fn create(dir: &Path, names: &[String]) -> anyhow::Result<Outputs> {
         Ok(Outputs {
             names: names.to_vec(),
@@ -47,6 +50,7 @@ impl Outputs {
                 .iter()
                 .map(|v| Sink::create(dir.join("views").join(v).join("fused.txt"), None))
                 .collect::<anyhow::Result<_>>()?,
+            tracks: Sink::create(dir.join("revised_tracks.csv"), Some(GROUND_CSV_HEADER))?,
             links: Sink::create(dir.join("links.csv"), Some("frame,pedestrian,view,track"))?,
             events: Sink::create(
                 dir.join("identity_events.csv"),
@@ -56,9 +60,13 @@ impl Outputs {
         })
     }
 
-    /// Writes `frame`'s boxes, links and events.
-    pub fn write(&mut self, frame: u32, out: &FrameOutput) {
-        let names = &self.names;
+    /// Writes a revised frame's tracks and boxes.
+    pub fn write_revised(&mut self, out: &RevisedFrame) {
+        let frame = out.frame;
+        for t in &out.tracks {
+            let line = writeln!(self.tracks.file, "{frame},{},{},{}", t.id, t.x, t.y);
+            keep(&mut self.error, line, &self.tracks.path);
+        }
         for (v, sink) in self.fused.iter_mut().enumerate() {
             for b in &out.boxes[v] {
                 // Tracks and boxes come in pedestrian order, by id.
@@ -75,6 +83,11 @@ impl Outputs {
                 keep(&mut self.error, line, &sink.path);
             }
         }
+    }
+
+    /// Writes `frame`'s links and identity events (as they happened, not revised).
+    pub fn write_live(&mut self, frame: u32, out: &FrameOutput) {
+        let names = &self.names;
         for l in &out.links {
             let line = writeln!(
                 self.links.file,
@@ -100,7 +113,11 @@ impl Outputs {
 
     /// Flushes every file; the first write error, naming its file.
     pub fn finish(mut self) -> anyhow::Result<()> {
-        for sink in self.fused.iter_mut().chain([&mut self.links, &mut self.events]) {
+        for sink in self
+            .fused
+            .iter_mut()
+            .chain([&mut self.tracks, &mut self.links, &mut self.events])
+        {
             let flushed = sink.file.flush();
             keep(&mut self.error, flushed, &sink.path);
         }

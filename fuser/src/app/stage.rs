@@ -12,7 +12,7 @@ use crowdtrack_shared::sequence::SequenceManifest;
 use crowdtrack_shared::transport::{
     FeedbackStream, Flow, FusionFrame, FusionInputs, Outbox, StageArgs, StageRuntime, TracksStream,
 };
-use fuser::{FrameSamples, Fuser, ViewParticles};
+use fuser::{FrameSamples, Fuser, Revision, ViewParticles};
 
 use super::ConfigArgs;
 use super::outputs::Outputs;
@@ -23,8 +23,11 @@ Example (in a pipeline file):
   command = \"{bin_dir}/fuser stage {common} --out {out} --delta 0     # without the simulator\"
   command = \"{bin_dir}/fuser stage {common} --out {out} --correspondence annotations\"
 
-With --out DIR it writes DIR/views/<view>/fused.txt (MOTChallenge: the fused tracks' boxes in
-that view, frame,id,x,y,w,h,1,wx,wy,0 with wx, wy in metres), DIR/links.csv (frame,
+With --out DIR it writes DIR/revised_tracks.csv (frame,id,x,y in metres: the fused tracks as
+revised report_lag_frames later, when later identity decisions have corrected them; the live
+tracks the launcher writes to DIR/tracks.csv are not revised), DIR/views/<view>/fused.txt
+(MOTChallenge: the revised tracks' boxes in that view, frame,id,x,y,w,h,1,wx,wy,0 with wx, wy
+in metres), DIR/links.csv (frame,
 pedestrian, view, track: which view track supported which pedestrian), DIR/identity_events.csv
 (frame, event, pedestrian, view, track, other: births, links, breaks, merges and ends) and
 DIR/fuser.json (settings and
@@ -55,6 +58,8 @@ struct Summary<'a> {
     frames_with_samples: u64,
     #[serde(flatten)]
     stats: &'a fuser::RunStats,
+    /// What the revision of the written tracks changed.
+    revision: &'a fuser::RevisionStats,
 }
 
 pub fn run(args: &StageCli) -> anyhow::Result<()> {
@@ -79,6 +84,7 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let nviews = cameras.len();
+    let mut revision = Revision::new(&config, nviews);
     let mut fuser = Fuser::new(config, cameras);
     let mut outputs = args.out.as_ref().map(|dir| Outputs::create(dir, names)).transpose()?;
     let inputs = FusionInputs::open(&rt, names)?;
@@ -133,7 +139,8 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
             }
             rt.work(*frame, start, monotonic_ns())?;
             if let Some(o) = outputs.as_mut() {
-                o.write(*frame, out);
+                o.write_live(*frame, out);
+                revision.push(*frame, out, |f| o.write_revised(f));
             }
             handled += 1;
             last_frame = *frame;
@@ -161,8 +168,11 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
         totals.totals.merges,
         totals.totals.relinks
     );
-    if let Some(o) = outputs
-        && let Err(e) = o.finish()
+    if let Some(mut o) = outputs
+        && let Err(e) = {
+            revision.finish(|f| o.write_revised(f));
+            o.finish()
+        }
     {
         rt.fail();
         return Err(e);
@@ -177,6 +187,7 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
             correspondence: c.correspondence,
             frames_with_samples: with_samples,
             stats: &totals,
+            revision: revision.stats(),
         };
         let path = dir.join("fuser.json");
         std::fs::write(&path, serde_json::to_string_pretty(&summary)?)
