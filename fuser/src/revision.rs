@@ -112,6 +112,14 @@ pub struct RevisionStats {
     pub withdrawn_rows: u64,
 }
 
+/// The frames of an id's first and last rows (its rows were written iff the first is older
+/// than every held frame).
+#[derive(Clone, Copy, Debug)]
+struct RowSpan {
+    first: u32,
+    last: u32,
+}
+
 /// The revision's state: the frames held back and what is known of each id.
 pub struct Revision {
     lag: u32,
@@ -126,10 +134,8 @@ pub struct Revision {
     held: VecDeque<RevisedFrame>,
     /// Frames already written, kept for their buffers.
     spare: Vec<RevisedFrame>,
-    /// Per id: rows already written.
-    written: HashMap<u32, u32>,
-    /// Per id: the last frame with a row.
-    last_row: HashMap<u32, u32>,
+    /// Per id: the frames of its first and last rows.
+    rows: HashMap<u32, RowSpan>,
     /// Boxes of one id per view, and of two frames (interpolation), reused.
     boxes: Vec<Option<BBox>>,
     later_boxes: Vec<Option<BBox>>,
@@ -155,8 +161,7 @@ impl Revision {
             views,
             held: VecDeque::new(),
             spare: Vec::new(),
-            written: HashMap::new(),
-            last_row: HashMap::new(),
+            rows: HashMap::new(),
             boxes: Vec::new(),
             later_boxes: Vec::new(),
             stats: RevisionStats {
@@ -217,9 +222,6 @@ impl Revision {
 
     fn write_oldest(&mut self, emit: &mut impl FnMut(&RevisedFrame)) {
         let f = self.held.pop_front().expect("a held frame");
-        for t in &f.tracks {
-            *self.written.entry(t.id).or_default() += 1;
-        }
         emit(&f);
         self.spare.push(f);
     }
@@ -234,12 +236,10 @@ impl Revision {
                 None => {}
             }
         }
-        if let Some(n) = self.written.remove(&young) {
-            *self.written.entry(old).or_default() += n;
-        }
-        if let Some(last) = self.last_row.remove(&young) {
-            let l = self.last_row.entry(old).or_insert(last);
-            *l = (*l).max(last);
+        if let Some(y) = self.rows.remove(&young) {
+            let o = self.rows.entry(old).or_insert(y);
+            o.first = o.first.min(y.first);
+            o.last = o.last.max(y.last);
         }
     }
 
@@ -250,10 +250,15 @@ impl Revision {
         let frame = self.held[newest].frame;
         for i in 0..self.held[newest].tracks.len() {
             let t = self.held[newest].tracks[i];
-            let last = self.last_row.insert(t.id, frame);
-            let Some(last) = last.filter(|&l| frame - l > 1 && frame - l <= self.fill_gap + 1) else {
+            let span = self.rows.entry(t.id).or_insert(RowSpan {
+                first: frame,
+                last: frame,
+            });
+            // A new id's last row is this frame: no gap.
+            let last = std::mem::replace(&mut span.last, frame);
+            if frame - last <= 1 || frame - last > self.fill_gap + 1 {
                 continue;
-            };
+            }
             let Some(from) = self.held.iter().position(|f| f.frame == last) else {
                 continue;
             };
@@ -307,6 +312,11 @@ impl Revision {
             }
             if self.held[k].insert(still, self.boxes.iter().copied()) {
                 self.stats.backfilled_rows += 1;
+                let span = self.rows.entry(id).or_insert(RowSpan {
+                    first: frame,
+                    last: frame,
+                });
+                span.first = span.first.min(self.held[k].frame);
             }
         }
     }
@@ -330,7 +340,8 @@ impl Revision {
 
     /// `id` ended: withdrawn if none of its rows was written and fewer than `min_track` are held.
     fn withdraw_if_short(&mut self, id: u32) {
-        if self.written.get(&id).is_some_and(|&n| n > 0) {
+        let oldest_held = self.held.front().expect("the newest frame").frame;
+        if self.rows.get(&id).is_some_and(|r| r.first < oldest_held) {
             return;
         }
         let held = self.held.iter().filter(|f| f.track(id).is_some()).count() as u32;
@@ -340,7 +351,7 @@ impl Revision {
         for f in &mut self.held {
             f.remove(id);
         }
-        self.last_row.remove(&id);
+        self.rows.remove(&id);
         self.stats.withdrawn_pedestrians += 1;
         self.stats.withdrawn_rows += held as u64;
     }

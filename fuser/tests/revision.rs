@@ -3,7 +3,9 @@
 
 use crowdtrack_shared::geometry::BBox;
 use crowdtrack_shared::messages::Track;
-use fuser::{Correspondence, EventKind, FrameOutput, FuserConfig, IdentityEvent, RevisedFrame, Revision, ViewBox};
+use fuser::{
+    Correspondence, EventKind, FrameOutput, FuserConfig, IdentityEvent, RevisedFrame, Revision, RevisionStats, ViewBox,
+};
 
 /// One view; a pedestrian `id` at (x, y) has a box at x pixels.
 fn output(rows: &[(u32, f64, f64)], events: &[(EventKind, u32, Option<u32>)]) -> FrameOutput {
@@ -59,6 +61,11 @@ fn only(f: impl FnOnce(&mut FuserConfig)) -> FuserConfig {
 
 /// Pushes frames 1, 2, ... and returns what was written, and when (the frame being pushed).
 fn revise(config: &FuserConfig, frames: &[FrameOutput]) -> Vec<(u32, RevisedFrame)> {
+    revise_counted(config, frames).0
+}
+
+/// [`revise`], and what the revision counted.
+fn revise_counted(config: &FuserConfig, frames: &[FrameOutput]) -> (Vec<(u32, RevisedFrame)>, RevisionStats) {
     let mut r = Revision::new(config, 1);
     let mut written = Vec::new();
     for (i, out) in frames.iter().enumerate() {
@@ -66,7 +73,7 @@ fn revise(config: &FuserConfig, frames: &[FrameOutput]) -> Vec<(u32, RevisedFram
         r.push(now, out, |f| written.push((now, f.clone())));
     }
     r.finish(|f| written.push((u32::MAX, f.clone())));
-    written
+    (written, *r.stats())
 }
 
 fn ids(f: &RevisedFrame) -> Vec<u32> {
@@ -308,11 +315,7 @@ fn the_statistics_count_what_changed() {
         c.duplicate_gate_m = 1.0;
         c.min_track_frames = 15;
     });
-    let mut r = Revision::new(&c, 1);
-    for (i, out) in frames.iter().enumerate() {
-        r.push(i as u32 + 1, out, |_| {});
-    }
-    let s = *r.stats();
+    let (_, s) = revise_counted(&c, &frames);
     assert_eq!(
         (
             s.backfilled_rows,
@@ -389,17 +392,12 @@ fn a_row_renamed_onto_one_the_old_id_already_has_is_dropped_and_counted() {
         output(&[(3, 0.3, 0.0)], &[(EventKind::Reidentify, 3, Some(7))]),
     ];
     let c = only(|c| c.backfill_frames = 3);
-    let mut r = Revision::new(&c, 1);
-    let mut written = Vec::new();
-    for (i, out) in frames.iter().enumerate() {
-        r.push(i as u32 + 1, out, |f| written.push(f.clone()));
-    }
-    r.finish(|f| written.push(f.clone()));
-    for f in &written {
+    let (written, stats) = revise_counted(&c, &frames);
+    for (_, f) in &written {
         assert_eq!(ids(f), [3], "frame {}", f.frame);
         assert_eq!(box_ids(f), [3], "frame {}", f.frame);
     }
-    assert_eq!(written[0].tracks[0].x, 0.0, "3's own row kept");
-    assert_eq!(written[2].tracks[0].x, 0.3, "7's backfilled row renamed");
-    assert_eq!((r.stats().renamed_rows, r.stats().rename_collisions), (3, 2));
+    assert_eq!(written[0].1.tracks[0].x, 0.0, "3's own row kept");
+    assert_eq!(written[2].1.tracks[0].x, 0.3, "7's backfilled row renamed");
+    assert_eq!((stats.renamed_rows, stats.rename_collisions), (3, 2));
 }

@@ -8,7 +8,8 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use crowdtrack_shared::annotations::GROUND_CSV_HEADER;
+use crowdtrack_shared::annotations::{GROUND_CSV_HEADER, write_ground_row};
+use crowdtrack_shared::geometry::GroundPoint;
 use fuser::{FrameOutput, RevisedFrame};
 
 /// One output file.
@@ -64,7 +65,7 @@ impl Outputs {
     pub fn write_revised(&mut self, out: &RevisedFrame) {
         let frame = out.frame;
         for t in &out.tracks {
-            let line = writeln!(self.tracks.file, "{frame},{},{},{}", t.id, t.x, t.y);
+            let line = write_ground_row(&mut self.tracks.file, frame, t.id.into(), GroundPoint::new(t.x, t.y));
             keep(&mut self.error, line, &self.tracks.path);
         }
         for (v, sink) in self.fused.iter_mut().enumerate() {

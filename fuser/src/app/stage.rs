@@ -168,14 +168,12 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
         totals.totals.merges,
         totals.totals.relinks
     );
-    if let Some(mut o) = outputs
-        && let Err(e) = {
-            revision.finish(|f| o.write_revised(f));
-            o.finish()
+    if let Some(mut o) = outputs {
+        revision.finish(|f| o.write_revised(f));
+        if let Err(e) = o.finish() {
+            rt.fail();
+            return Err(e);
         }
-    {
-        rt.fail();
-        return Err(e);
     }
     if let Some(dir) = &args.out {
         let c = fuser.config();

@@ -59,11 +59,16 @@ pub fn write_ground_csv(mut out: impl Write, rows: &[TrackRow]) -> std::io::Resu
     let mut skipped = 0;
     for r in rows {
         match r.ground {
-            Some(g) => writeln!(out, "{},{},{},{}", r.frame, r.id, g.x, g.y)?,
+            Some(g) => write_ground_row(&mut out, r.frame, r.id, g)?,
             None => skipped += 1,
         }
     }
     Ok(skipped)
+}
+
+/// One `frame,id,x,y` line, as [`write_ground_csv`] writes them (for writers that stream rows).
+pub fn write_ground_row(mut out: impl Write, frame: u32, id: i64, at: GroundPoint) -> std::io::Result<()> {
+    writeln!(out, "{frame},{id},{},{}", at.x, at.y)
 }
 
 #[cfg(test)]

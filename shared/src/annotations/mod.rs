@@ -15,7 +15,7 @@ mod table;
 use std::path::Path;
 
 pub use error::AnnotationError;
-pub use ground_csv::{GROUND_CSV_HEADER, read_ground_csv, write_ground_csv};
+pub use ground_csv::{GROUND_CSV_HEADER, read_ground_csv, write_ground_csv, write_ground_row};
 pub use ground_truth::{GroundAgreement, GroundDrops, compare_ground, feet_on_ground, feet_on_ground_counted};
 pub use mot_csv::{read_mot_csv, write_mot_csv};
 pub use pets_xml::read_pets_xml;
