@@ -40,8 +40,12 @@ const LANES: usize = 8;
 
 /// [`l2_hys`] of [`LANES`] blocks at once, block k in lane k (element i at `i * LANES + k`):
 /// each lane's sums in the same order as `l2_hys`, so the results are identical; compiled for
-/// AVX2 and SSE4.1 and chosen at run time.
-#[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+/// AVX-512, AVX2 and SSE4.1 and chosen at run time.
+#[multiversion(targets(
+    "x86_64+avx512f+avx512bw+avx512vl+avx512dq+avx2+fma",
+    "x86_64+avx2+fma",
+    "x86_64+sse4.1"
+))]
 fn l2_hys_lanes(tile: &mut [f32], thresh: f32) {
     let len = (tile.len() / LANES) as f32;
     let mut sum = [0.0f32; LANES];
@@ -66,8 +70,12 @@ fn l2_hys_lanes(tile: &mut [f32], thresh: f32) {
     }
 }
 
-/// `out = a + b`, then `a` and `b` zeroed; compiled for AVX2 and SSE4.1 and chosen at run time.
-#[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+/// `out = a + b`, then `a` and `b` zeroed; compiled for AVX-512, AVX2 and SSE4.1 and chosen at run time.
+#[multiversion(targets(
+    "x86_64+avx512f+avx512bw+avx512vl+avx512dq+avx2+fma",
+    "x86_64+avx2+fma",
+    "x86_64+sse4.1"
+))]
 fn merge_and_clear(out: &mut [f32], a: &mut [f32], b: &mut [f32]) {
     for ((out, a), b) in out.iter_mut().zip(a.iter_mut()).zip(b.iter_mut()) {
         *out = *a + *b;
@@ -75,8 +83,12 @@ fn merge_and_clear(out: &mut [f32], a: &mut [f32], b: &mut [f32]) {
     }
 }
 
-/// `y += a * x`, compiled for AVX2 and SSE4.1 and chosen at run time.
-#[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+/// `y += a * x`, compiled for AVX-512, AVX2 and SSE4.1 and chosen at run time.
+#[multiversion(targets(
+    "x86_64+avx512f+avx512bw+avx512vl+avx512dq+avx2+fma",
+    "x86_64+avx2+fma",
+    "x86_64+sse4.1"
+))]
 fn axpy(y: &mut [f32], a: f32, x: &[f32]) {
     for (y, x) in y.iter_mut().zip(x) {
         *y += a * *x;
@@ -95,9 +107,13 @@ struct Row<'a> {
 /// the extra bin; `stride` floats per block column), for block columns `blocks` only. Each cell-wide segment of the row is the
 /// first half of one block column and the second half of the one before. Even and odd pixels go
 /// to two copies (`fold`, `twin`), which halves the chains of read-modify-writes to one bin
-/// (neighbours often share one). Compiled for AVX2 and SSE4.1
+/// (neighbours often share one). Compiled for AVX-512, AVX2 and SSE4.1
 /// and chosen at run time.
-#[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+#[multiversion(targets(
+    "x86_64+avx512f+avx512bw+avx512vl+avx512dq+avx2+fma",
+    "x86_64+avx2+fma",
+    "x86_64+sse4.1"
+))]
 fn fold_row(
     row: Row,
     wx: &[[f32; 2]],

@@ -52,7 +52,7 @@ pub struct Hog {
 }
 
 /// The coefficients of OpenCV's `atan_f32` polynomial (c, c^3, c^5, c^7), in degrees.
-const ATAN_POLY: [f32; 4] = {
+pub(crate) const ATAN_POLY: [f32; 4] = {
     const RAD2DEG: f32 = (180.0 / std::f64::consts::PI) as f32;
     [
         0.999_787_841_279_480_7_f64 as f32 * RAD2DEG,
@@ -113,13 +113,17 @@ pub(crate) struct GradientRow<'a> {
 
 /// The gradient of columns `columns` of one row (see [`Hog::gradient_row`]): the rows are
 /// `channels` planes of `plane` floats each; every slice is cut to the columns first so that the
-/// loops carry no bounds checks and vectorise, compiled for AVX2 and SSE4.1 and chosen at run
+/// loops carry no bounds checks and vectorise, compiled for AVX-512, AVX2 and SSE4.1 and chosen at run
 /// time. Colour: the channel of largest magnitude, ties to the first looked at. OpenCV 4.14's
 /// SIMD path (columns below 4 * floor(width / 4), width `out.m0.len()`: the image's in the
 /// reference path, the columns blocks use in the streaming one, the same boundary since cells
 /// are a multiple of 4 wide) looks at blue, green,
 /// red; its scalar tail at red, green, blue. Our pixels are RGB.
-#[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+#[multiversion(targets(
+    "x86_64+avx512f+avx512bw+avx512vl+avx512dq+avx2+fma",
+    "x86_64+avx2+fma",
+    "x86_64+sse4.1"
+))]
 fn gradient_row_kernel(
     rows: [&[f32]; 3],
     channels: usize,
@@ -152,10 +156,17 @@ fn gradient_row_kernel(
     let simd_cols = (row_len / 4 * 4).saturating_sub(a).min(w);
     let mut start = 0;
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: AVX2 is present (checked above); the kernel reads and writes only below
-        // `simd_cols / 8 * 8 <= w`, within every slice (all of length w).
-        start = unsafe { avx2::gradients_rgb(planes, angle_scale, nbins, &mut out, simd_cols) };
+    {
+        if crate::avx512::available() {
+            // SAFETY: the CPU has what the kernel needs (checked above); it reads and writes
+            // only below `simd_cols / 16 * 16 <= w`, within every slice (all of length w).
+            start = unsafe { crate::avx512::gradients_rgb(planes, angle_scale, nbins, &mut out, 0, simd_cols) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: AVX2 is present (checked above); the kernel reads and writes only below
+            // `simd_cols / 8 * 8 <= w`, within every slice (all of length w).
+            start = unsafe { avx2::gradients_rgb(planes, angle_scale, nbins, &mut out, start, simd_cols) };
+        }
     }
     gradient_rgb_scalar(planes, angle_scale, nbins, out, start, simd_cols);
 }
@@ -207,13 +218,13 @@ fn gradient_rgb_scalar(
 /// The colour gradient kernel with AVX2 intrinsics, 8 pixels at a time: the same IEEE operations
 /// in the same order as the scalar code (no fused multiply-adds), so the results are identical.
 #[cfg(target_arch = "x86_64")]
-mod avx2 {
+pub(crate) mod avx2 {
     use std::arch::x86_64::*;
 
     /// [`super::score_windows`] with fused multiply-adds, 16 floats per step in two
     /// accumulators (OpenCV's own SIMD dot products use FMA where the CPU has it).
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn score_windows_fma(
+    pub(crate) unsafe fn score_windows_fma(
         hist: &[f32],
         svm: &[f32],
         shape: &super::ScoreShape,
@@ -255,11 +266,12 @@ mod avx2 {
     /// Gradients of pixels `0..simd_cols / 8 * 8` (blue-first channel order, OpenCV's SIMD
     /// columns; `simd_cols` at most the slices' length); returns the first pixel not done.
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn gradients_rgb(
+    pub(crate) unsafe fn gradients_rgb(
         planes: [[&[f32]; 4]; 3],
         angle_scale: f32,
         nbins: f32,
         out: &mut super::GradientRow,
+        start: usize,
         simd_cols: usize,
     ) -> usize {
         let (m0, m1, b0, b1) = (&mut *out.m0, &mut *out.m1, &mut *out.b0, &mut *out.b1);
@@ -271,8 +283,8 @@ mod avx2 {
         let (d90, d180, d360) = (_mm256_set1_ps(90.0), _mm256_set1_ps(180.0), _mm256_set1_ps(360.0));
         let nb = _mm256_set1_ps(nbins);
         let sign = _mm256_set1_ps(-0.0);
-        let end = simd_cols.min(m0.len()) / 8 * 8;
-        let mut x = 0;
+        let end = start.max(simd_cols.min(m0.len()) / 8 * 8);
+        let mut x = start;
         while x < end {
             // SAFETY (all loads and stores): x + 8 <= end <= the length of every slice.
             unsafe {
@@ -379,9 +391,13 @@ impl GammaRows {
 }
 
 /// Plane indices `fill` of source row `src` of `img` as gamma-corrected planes padded by `pad`
-/// (reflect-101; plane index i is padded column i - 1). Compiled for AVX2 and SSE4.1 and chosen at
+/// (reflect-101; plane index i is padded column i - 1). Compiled for AVX-512, AVX2 and SSE4.1 and chosen at
 /// run time.
-#[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+#[multiversion(targets(
+    "x86_64+avx512f+avx512bw+avx512vl+avx512dq+avx2+fma",
+    "x86_64+avx2+fma",
+    "x86_64+sse4.1"
+))]
 fn fill_planes(hog: &Hog, img: &ImageView, src: usize, pad: usize, fill: Range<usize>, out: &mut [f32]) {
     let (w, cn) = (img.width, img.channels);
     let n = w + 2 * pad + 2;
@@ -430,7 +446,11 @@ pub(crate) struct ScoreShape {
 }
 
 /// The columns of window row `r` to score: `row_columns[r]` (clamped), or all `cols`.
-fn kept_columns(row_columns: Option<&[std::ops::Range<usize>]>, r: usize, cols: usize) -> std::ops::Range<usize> {
+pub(crate) fn kept_columns(
+    row_columns: Option<&[std::ops::Range<usize>]>,
+    r: usize,
+    cols: usize,
+) -> std::ops::Range<usize> {
     match row_columns {
         Some(rc) => rc.get(r).map_or(0..0, |c| c.start.min(cols)..c.end.min(cols)),
         None => 0..cols,
@@ -441,9 +461,13 @@ fn kept_columns(row_columns: Option<&[std::ops::Range<usize>]>, r: usize, cols: 
 pub const UNSCORED: f32 = f32::NEG_INFINITY;
 
 /// Every window's score, `w . descriptor + bias`, row-major (windows outside `row_columns`, when
-/// given, keep [`UNSCORED`]); compiled for AVX2 and SSE4.1 and chosen once per level (the dot
+/// given, keep [`UNSCORED`]); compiled for AVX-512, AVX2 and SSE4.1 and chosen once per level (the dot
 /// products inline into it).
-#[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+#[multiversion(targets(
+    "x86_64+avx512f+avx512bw+avx512vl+avx512dq+avx2+fma",
+    "x86_64+avx2+fma",
+    "x86_64+sse4.1"
+))]
 fn score_windows(
     hist: &[f32],
     svm: &[f32],
@@ -452,10 +476,17 @@ fn score_windows(
     scores: &mut [f32],
 ) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-        // SAFETY: AVX2 and FMA are present (checked above).
-        unsafe { avx2::score_windows_fma(hist, svm, shape, row_columns, scores) };
-        return;
+    {
+        if crate::avx512::available() {
+            // SAFETY: the CPU has what the kernel needs (checked above).
+            unsafe { crate::avx512::score_windows(hist, svm, shape, row_columns, scores) };
+            return;
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: AVX2 and FMA are present (checked above).
+            unsafe { avx2::score_windows_fma(hist, svm, shape, row_columns, scores) };
+            return;
+        }
     }
     let bias = svm[svm.len() - 1];
     let column = shape.column;

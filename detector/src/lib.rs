@@ -1,6 +1,8 @@
 //! detector: a HOG people detector (Dalal-Triggs descriptor, linear SVM) compatible with
 //! OpenCV's `HOGDescriptor`. [`model`] reads and writes OpenCV's model files.
 
+#[cfg(target_arch = "x86_64")]
+mod avx512;
 pub mod confidence;
 pub mod dense;
 pub mod hog;

@@ -156,17 +156,37 @@ pub fn detect_planned(
     img: &ImageView,
     params: &MultiScaleParams,
     plan: Option<&DetectionPlan>,
+    map: Option<(&mut ConfidenceMap, ConfidenceParams)>,
+    ws: &mut Workspace,
+    out: &mut Vec<Detection>,
+) {
+    detect_upscaled(hog, img, 1, params, plan, map, ws, out);
+}
+
+/// [`detect_planned`] on `img` upscaled `upscale` times by pixel duplication (as OpenCV users
+/// do with INTER_NEAREST to find small people), without making that image: every level reads
+/// `img` as if it were. Boxes, the confidence map and the plan are in the upscaled image's
+/// pixels, and all equal what [`detect_planned`] gives on the upscaled image.
+#[allow(clippy::too_many_arguments)]
+pub fn detect_upscaled(
+    hog: &Hog,
+    img: &ImageView,
+    upscale: usize,
+    params: &MultiScaleParams,
+    plan: Option<&DetectionPlan>,
     mut map: Option<(&mut ConfidenceMap, ConfidenceParams)>,
     ws: &mut Workspace,
     out: &mut Vec<Detection>,
 ) {
     out.clear();
     ws.bands.clear();
+    let k = upscale.max(1);
+    let (width, height) = (img.width * k, img.height * k);
     match plan {
         Some(p) => {
             assert_eq!(
                 (p.width, p.height),
-                (img.width, img.height),
+                (width, height),
                 "the plan is for another image size"
             );
             assert_eq!(
@@ -183,7 +203,7 @@ pub fn detect_planned(
             );
         }
         None => ws.bands.extend(
-            level_scales(hog, img.width, img.height, params.scale0)
+            level_scales(hog, width, height, params.scale0)
                 .into_iter()
                 .map(|s| (s, None)),
         ),
@@ -210,12 +230,12 @@ pub fn detect_planned(
             let level = &mut *level;
             level.hits.clear();
             let map = map_params.map(|p| {
-                level.map.reset(img.width, img.height, p.cell_px);
+                level.map.reset(width, height, p.cell_px);
                 (&mut level.map, p)
             });
             detect_level(
                 hog,
-                img,
+                (img, k),
                 repeated,
                 *scale,
                 rows.and_then(|i| plan.map(|p| &p.levels[i])),
@@ -227,7 +247,7 @@ pub fn detect_planned(
         });
     ws.hits.clear();
     if let Some((m, p)) = map.as_mut() {
-        m.reset(img.width, img.height, p.cell_px);
+        m.reset(width, height, p.cell_px);
     }
     for level in &ws.levels[..scales.len()] {
         let level = level.lock().unwrap_or_else(|e| e.into_inner());
@@ -274,11 +294,12 @@ pub fn non_maximum_suppression(rects: &[Detection], nms: &Nms, out: &mut Vec<Det
     }
 }
 
-/// The hits of one pyramid level (of the windows `planned` keeps, or all), in image coordinates.
+/// The hits of one pyramid level (of the windows `planned` keeps, or all) of `img` upscaled `k`
+/// times, in the upscaled image's coordinates.
 #[allow(clippy::too_many_arguments)]
 fn detect_level(
     hog: &Hog,
-    img: &ImageView,
+    (img, k): (&ImageView, usize),
     repeated: &[bool],
     scale: f64,
     planned: Option<&LevelPlan>,
@@ -289,8 +310,8 @@ fn detect_level(
 ) {
     let (ww, wh) = (hog.model().win_size.0 as usize, hog.model().win_size.1 as usize);
     let (w, h) = (
-        cv_round(img.width as f64 / scale) as usize,
-        cv_round(img.height as f64 / scale) as usize,
+        cv_round((img.width * k) as f64 / scale) as usize,
+        cv_round((img.height * k) as f64 / scale) as usize,
     );
     if w < ww || h < wh {
         return;
@@ -302,7 +323,7 @@ fn detect_level(
         block_rows(hog, params.win_stride, &window_rows)
     };
     let block_columns = planned.map(|l| l.block_columns.as_slice());
-    let level = if (w, h) == (img.width, img.height) {
+    let level = if k == 1 && (w, h) == (img.width, img.height) {
         *img
     } else {
         // Only the pixels the planned blocks read.
@@ -311,6 +332,7 @@ fn detect_level(
             rows: 0..h,
             columns: pixels,
             repeated: Some(repeated),
+            upscale: k,
         };
         resize_bilinear_rows(img, w, h, part, &mut s.level, &mut s.tables);
         ImageView {

@@ -39,6 +39,10 @@ pub struct ResizePart<'a> {
     /// y equals row y - 1. The pyramid's levels all resize one source image, so this is found
     /// once per frame instead of once per level. Otherwise each row asked is compared here.
     pub repeated: Option<&'a [bool]>,
+    /// The source stands for itself with every pixel repeated this many times across and down
+    /// (the detector's `--upscale`, by pixel duplication): the resize reads `src` as that larger
+    /// image, without it being made. 1: `src` as it is.
+    pub upscale: usize,
 }
 
 impl ResizePart<'static> {
@@ -48,6 +52,7 @@ impl ResizePart<'static> {
             rows: 0..dh,
             columns: None,
             repeated: None,
+            upscale: 1,
         }
     }
 }
@@ -81,8 +86,12 @@ impl Held {
 
 /// [`resize_bilinear_with`] for the [`ResizePart`] `part` only (`out` has the whole image's size;
 /// other pixels are left as they were): each pixel is exactly what the full resize gives it.
-/// Compiled for AVX2 and SSE4.1 and chosen at run time.
-#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+/// Compiled for AVX-512, AVX2 and SSE4.1 and chosen at run time.
+#[multiversion::multiversion(targets(
+    "x86_64+avx512f+avx512bw+avx512vl+avx512dq+avx2+fma",
+    "x86_64+avx2+fma",
+    "x86_64+sse4.1"
+))]
 pub fn resize_bilinear_rows(
     src: &ImageView,
     dw: usize,
@@ -95,7 +104,9 @@ pub fn resize_bilinear_rows(
         rows,
         columns,
         repeated,
+        upscale,
     } = part;
+    let k = upscale.max(1);
     debug_assert!(
         repeated.is_none_or(|r| r.len() == src.height),
         "repeated rows of another image"
@@ -121,8 +132,24 @@ pub fn resize_bilinear_rows(
             (i, i + 1, (frac * 256.0).round() as u32)
         }));
     };
-    table(src.width, dw, &mut tables.xs);
-    table(src.height, dh, &mut tables.ys);
+    table(src.width * k, dw, &mut tables.xs);
+    table(src.height * k, dh, &mut tables.ys);
+    if k > 1 {
+        // Pixel i of the repeated image is pixel i / k of `src`. Two taps on one pixel mix it
+        // with itself, which weight 0 does too; horizontally that keeps the second tap the next
+        // pixel, so the vector passes take it.
+        for t in &mut tables.xs {
+            let (i0, i1) = (t.0 / k, t.1 / k);
+            *t = if i0 == i1 {
+                (i0, (i0 + 1).min(src.width - 1), 0)
+            } else {
+                (i0, i1, t.2)
+            };
+        }
+        for t in &mut tables.ys {
+            *t = (t.0 / k, t.1 / k, t.2);
+        }
+    }
     let (xs, ys) = (&tables.xs, &tables.ys);
     let row = src.width * cn;
     let line = dw * cn;
@@ -262,8 +289,8 @@ unsafe fn hpass_rgb_sse41(r: &[u8], xs: &[(usize, usize, u32)], out: &mut [u32])
 }
 
 /// The vertical step of the resize: `(top (256 - wy) + bottom wy + 2^15) >> 16`, compiled for
-/// AVX2 and SSE4.1 (32-bit multiplies) and chosen at run time.
-#[multiversion::multiversion(targets("x86_64+avx2", "x86_64+sse4.1"))]
+/// AVX-512, AVX2 and SSE4.1 (32-bit multiplies) and chosen at run time.
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512bw+avx512vl+avx2", "x86_64+avx2", "x86_64+sse4.1"))]
 fn blend_rows(dst: &mut [u8], top: &[u32], bottom: &[u32], wy: u32) {
     let (cy0, cy1) = (256 - wy, wy);
     for ((d, &t), &b) in dst.iter_mut().zip(top).zip(bottom) {
@@ -393,6 +420,55 @@ mod tests {
     }
 
     #[test]
+    fn resizing_as_if_upscaled_equals_resizing_the_upscaled_image() {
+        // Odd sizes, and factors 2 and 3, to every size the pyramid asks of a 2x or 3x frame:
+        // the upscaled image itself, larger than the source, smaller than it.
+        let (w, h) = (23usize, 17usize);
+        let small: Vec<u8> = (0..w * h * 3).map(|i| ((i * 37 + i / 7 * 11) % 256) as u8).collect();
+        let src = ImageView {
+            width: w,
+            height: h,
+            channels: 3,
+            data: &small,
+        };
+        let mut repeated = Vec::new();
+        repeated_rows(&src, &mut repeated);
+        for k in [2usize, 3] {
+            let big: Vec<u8> = (0..k * k * w * h)
+                .flat_map(|p| {
+                    let (x, y) = (p % (k * w) / k, p / (k * w) / k);
+                    small[(y * w + x) * 3..][..3].to_vec()
+                })
+                .collect();
+            let big = ImageView {
+                width: k * w,
+                height: k * h,
+                channels: 3,
+                data: &big,
+            };
+            let (bw, bh) = (k * w, k * h);
+            for (dw, dh) in [
+                (bw, bh),
+                (bw * 20 / 21, bh * 20 / 21),
+                (bw * 2 / 3, bh * 2 / 3),
+                (w - 1, h + 1),
+                (bw / 5, bh / 5),
+            ] {
+                let mut made = Vec::new();
+                resize_bilinear(&big, dw, dh, &mut made);
+                let mut virtual_ = Vec::new();
+                let part = ResizePart {
+                    repeated: Some(&repeated),
+                    upscale: k,
+                    ..ResizePart::all(dh)
+                };
+                resize_bilinear_rows(&src, dw, dh, part, &mut virtual_, &mut ResizeTables::default());
+                assert_eq!(virtual_, made, "{k}x -> {dw}x{dh}");
+            }
+        }
+    }
+
+    #[test]
     fn resizing_some_columns_of_some_rows_equals_the_full_resize_there() {
         let (w, h) = (41usize, 29usize);
         let data: Vec<u8> = (0..w * h * 3).map(|i| ((i * 53 + i / 5 * 7) % 256) as u8).collect();
@@ -425,6 +501,7 @@ mod tests {
                 rows: rows.clone(),
                 columns: Some(&columns),
                 repeated: None,
+                upscale: 1,
             },
             &mut part,
             &mut ResizeTables::default(),

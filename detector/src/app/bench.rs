@@ -1,13 +1,13 @@
 //! `detector bench`: frames per second of detection on real frames, per upscale and threads;
 //! with `--calibration`, the full pyramid and the calibration-aware plan side by side.
-//! Frames are decoded (and upscaled) before timing; each frame is detected `--repeat` times
-//! and the median per frame is kept. `scripts/bench-detector.sh` runs OpenCV beside it.
+//! Frames are decoded before timing (the upscale is read in place by the detector, so it is
+//! timed); each frame is detected `--repeat` times and the median per frame is kept. `scripts/bench-detector.sh` runs OpenCV beside it.
 
 use std::path::PathBuf;
 use std::time::Instant;
 
 use detector::hog::ImageView;
-use detector::multiscale::{Detection, Workspace, detect_planned};
+use detector::multiscale::{Detection, Workspace, detect_upscaled};
 use serde::Serialize;
 
 use super::frames::{self, Rgb};
@@ -69,15 +69,8 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let modes = if args.plan.calibration.is_some() { 2 } else { 1 };
     let progress = indicatif::ProgressBar::new((modes * args.upscale.len() * args.threads.len() * count) as u64);
     for &k in &args.upscale {
-        let images: Vec<Rgb> = decoded
-            .iter()
-            .map(|f| {
-                let mut big = Rgb::default();
-                frames::upscale_into(&f.data, f.width, f.height, k, &mut big);
-                big
-            })
-            .collect();
-        let size = (images[0].width, images[0].height);
+        let images = &decoded;
+        let size = (images[0].width * k, images[0].height * k);
         let plan = args.plan.plan(&hog, &params, size, k)?;
         let full_windows = detector::plan::pyramid_windows(&hog, size.0, size.1, &params);
         let mut settings = vec![("full", None)];
@@ -88,7 +81,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             let pool = pool(threads)?;
             let (mut ws, mut found) = (Workspace::default(), Vec::<Detection>::new());
             let (mut total_ms, mut boxes) = (0.0, 0usize);
-            for img in &images {
+            for img in images {
                 let view = ImageView {
                     width: img.width,
                     height: img.height,
@@ -98,7 +91,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                 let mut times: Vec<f64> = (0..args.repeat.max(1))
                     .map(|_| {
                         let t = Instant::now();
-                        pool.install(|| detect_planned(&hog, &view, &params, *planned, None, &mut ws, &mut found));
+                        pool.install(|| detect_upscaled(&hog, &view, k, &params, *planned, None, &mut ws, &mut found));
                         t.elapsed().as_secs_f64() * 1e3
                     })
                     .collect();
@@ -111,8 +104,8 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             rows.push(BenchRow {
                 mode,
                 windows: planned.map_or(full_windows, |p| p.windows()),
-                width: images[0].width,
-                height: images[0].height,
+                width: size.0,
+                height: size.1,
                 upscale: k,
                 threads,
                 frames: images.len(),

@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::Context;
 use crowdtrack_shared::geometry::BBox;
 use detector::hog::ImageView;
-use detector::multiscale::{Detection, Workspace, detect_planned};
+use detector::multiscale::{Detection, Workspace, detect_upscaled};
 
 use super::frames::{self, Rgb};
 use super::options::{DetectorOptions, PlanCache, PlanOptions, pool};
@@ -76,7 +76,7 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
     };
     let pool = pool(args.threads)?;
     let progress = indicatif::ProgressBar::new(files.len() as u64);
-    let (mut ws, mut found, mut big) = (Workspace::default(), Vec::<Detection>::new(), Rgb::default());
+    let (mut ws, mut found) = (Workspace::default(), Vec::<Detection>::new());
     let (mut boxes, mut detect_s) = (0usize, 0.0f64);
     let k = args.upscale;
     let mut plans = PlanCache::default();
@@ -89,16 +89,15 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
             progress.inc(1);
             continue;
         }
-        frames::upscale_into(&frame.data, frame.width, frame.height, k, &mut big);
         let img = ImageView {
-            width: big.width,
-            height: big.height,
+            width: frame.width,
+            height: frame.height,
             channels: 3,
-            data: &big.data,
+            data: &frame.data,
         };
-        let (planned, _) = plans.for_size(&args.plan, &hog, &params, (img.width, img.height), k)?;
+        let (planned, _) = plans.for_size(&args.plan, &hog, &params, (img.width * k, img.height * k), k)?;
         let t = Instant::now();
-        pool.install(|| detect_planned(&hog, &img, &params, planned, None, &mut ws, &mut found));
+        pool.install(|| detect_upscaled(&hog, &img, k, &params, planned, None, &mut ws, &mut found));
         detect_s += t.elapsed().as_secs_f64();
         boxes += found.len();
         let s = 1.0 / k as f64;

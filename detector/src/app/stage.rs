@@ -1,7 +1,7 @@
 //! `detector stage`: the detection stage of the pipeline, one process per view. It reads each
-//! frame in place in shared memory (no copy unless `--upscale` asks for new pixels), runs
-//! multi-scale detection on a rayon pool, and publishes the frame's detections and confidence
-//! map. A bad frame (unknown pixel format, padded rows, a payload that does not match its
+//! frame in place in shared memory (no copy, even with `--upscale`: the pyramid reads the frame
+//! as if upscaled), runs multi-scale detection on a rayon pool, and publishes the frame's
+//! detections and confidence map. A bad frame (unknown pixel format, padded rows, a payload that does not match its
 //! header) is reported on stderr, counted as dropped, and answered with empty outputs so that
 //! downstream stages keep in step.
 //!
@@ -17,9 +17,8 @@ use crowdtrack_shared::transport::{
 };
 use detector::confidence::{ConfidenceMap, ConfidenceParams};
 use detector::hog::ImageView;
-use detector::multiscale::{Detection, Workspace, detect_planned};
+use detector::multiscale::{Detection, Workspace, detect_upscaled};
 
-use super::frames::{Rgb, upscale_into};
 use super::options::{DetectorOptions, PlanCache, PlanOptions, pool};
 
 #[derive(Debug, clap::Args)]
@@ -121,7 +120,6 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
     let detections = rt.outbox::<DetectionsStream>(Some(view), 64)?;
     let confidence = rt.outbox::<ConfidenceStream>(Some(view), 96 * 72)?;
     let (mut ws, mut found, mut map) = (Workspace::default(), Vec::<Detection>::new(), ConfidenceMap::default());
-    let mut big = Rgb::default();
     let (mut handled, mut bad, mut cached) = (0u64, 0u64, 0u64);
     let cache = match &cli.cache {
         Some(dir) => {
@@ -170,23 +168,15 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
             match check_frame(h.width, h.height, h.pixel_format, h.stride, pixels.len()) {
                 Ok(channels) => {
                     let (w, hh) = (h.width as usize, h.height as usize);
-                    let img = if cli.upscale == 1 || channels != 3 {
-                        ImageView {
-                            width: w,
-                            height: hh,
-                            channels,
-                            data: pixels,
-                        }
-                    } else {
-                        upscale_into(pixels, w, hh, cli.upscale, &mut big);
-                        ImageView {
-                            width: big.width,
-                            height: big.height,
-                            channels: 3,
-                            data: &big.data,
-                        }
+                    // Read in place, as if upscaled (the larger image is never made).
+                    let img = ImageView {
+                        width: w,
+                        height: hh,
+                        channels,
+                        data: pixels,
                     };
-                    let k = (img.width / w) as f32;
+                    let upscale = cli.upscale;
+                    let k = upscale as f32;
                     let key = super::cache::FramePixels {
                         pixels,
                         width: h.width,
@@ -199,7 +189,7 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
                         }
                         None => {
                             let (planned, fresh) = plans
-                                .for_size(&plan_options, &hog, &params, (img.width, img.height), cli.upscale)
+                                .for_size(&plan_options, &hog, &params, (w * upscale, hh * upscale), upscale)
                                 .map_err(|e| StageError::stage(format!("{e:#}")))?;
                             if let (Some(p), true) = (planned, fresh) {
                                 eprintln!(
@@ -210,9 +200,10 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
                                 );
                             }
                             pool.install(|| {
-                                detect_planned(
+                                detect_upscaled(
                                     &hog,
                                     &img,
+                                    upscale,
                                     &params,
                                     planned,
                                     Some((&mut map, map_params)),
