@@ -10,7 +10,8 @@ use crate::hog::{ATAN_POLY, GradientRow, ScoreShape, kept_columns};
 
 /// Whether this CPU runs the kernels of this module.
 pub(crate) fn available() -> bool {
-    is_x86_feature_detected!("avx512f")
+    is_x86_feature_detected!("avx2")
+        && is_x86_feature_detected!("avx512f")
         && is_x86_feature_detected!("avx512dq")
         && is_x86_feature_detected!("avx512bw")
         && is_x86_feature_detected!("avx512vl")
@@ -197,10 +198,11 @@ mod tests {
             step: (grid_rows * block, block),
             grid_column: grid_rows * block,
         };
-        // Row ranges that leave batches of 4, 3, 2 and 1 windows, and an empty row.
-        let kept = [0..11, 2..4, 5..5];
-        let (mut ours, mut theirs) = (vec![f32::NAN; 33], vec![f32::NAN; 33]);
-        for row_columns in [None, Some(&kept[..])] {
+        // Rows of batches of 4, 4 and 3 windows, then of 2, then of 1; and with a row empty.
+        let (some, empty) = ([0..11, 2..4, 5..6], [0..11, 2..4, 5..5]);
+        for row_columns in [None, Some(&some[..]), Some(&empty[..])] {
+            // Windows a row does not keep must keep what they held.
+            let (mut ours, mut theirs) = (vec![f32::NAN; 33], vec![f32::NAN; 33]);
             // SAFETY: available() above; AVX-512 implies AVX2 and FMA was checked with it.
             unsafe {
                 score_windows(&hist, &svm, &shape, row_columns, &mut ours);
@@ -211,8 +213,13 @@ mod tests {
                 theirs.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
                 "{row_columns:?}"
             );
+            let scored = ours.iter().filter(|v| v.is_finite()).count();
+            assert_eq!(
+                scored,
+                row_columns.map_or(33, |r| r.iter().map(|c| c.len()).sum()),
+                "{row_columns:?}"
+            );
         }
-        assert!(ours[..11].iter().all(|v| v.is_finite()));
     }
 
     #[test]

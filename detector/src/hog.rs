@@ -263,8 +263,9 @@ pub(crate) mod avx2 {
         }
     }
 
-    /// Gradients of pixels `0..simd_cols / 8 * 8` (blue-first channel order, OpenCV's SIMD
-    /// columns; `simd_cols` at most the slices' length); returns the first pixel not done.
+    /// Gradients of pixels `start..` in steps of 8 while below `simd_cols` (blue-first channel
+    /// order, OpenCV's SIMD columns; `simd_cols` at most the slices' length, `start` a multiple
+    /// of 8); returns the first pixel not done.
     #[target_feature(enable = "avx2")]
     pub(crate) unsafe fn gradients_rgb(
         planes: [[&[f32]; 4]; 3],

@@ -57,8 +57,8 @@ impl ResizePart<'static> {
     }
 }
 
-/// Per source row, whether it equals the row above it (an image upscaled by pixel duplication,
-/// as the detector's --upscale makes, has every other row repeated), into `out`.
+/// Per source row, whether it equals the row above it (an image upscaled by pixel duplication
+/// has every other row repeated), into `out`.
 pub fn repeated_rows(src: &ImageView, out: &mut Vec<bool>) {
     let row = src.width * src.channels;
     out.clear();
@@ -186,9 +186,10 @@ pub fn resize_bilinear_rows(
         hpass(y, cols, buf);
         *held = Held { row: y, columns: cols };
     };
-    // A source row equal to the one above it (an image upscaled by pixel duplication, as the
-    // detector's --upscale makes) stands for it: its horizontal pass is the same, so it is
-    // computed once, and an output row between two equal rows is that row's pass.
+    // A source row equal to the one above it (an image upscaled by pixel duplication; the
+    // detector's --upscale is read through `upscale` instead, which maps both taps to one row)
+    // stands for it: its horizontal pass is the same, so it is computed once, and an output row
+    // between two equal rows is that row's pass.
     // The last two answers are kept: consecutive output rows ask about the same source rows.
     let mut answers = [(usize::MAX, 0); 2];
     let mut same_as = |y: usize| {

@@ -1,7 +1,8 @@
 //! `detector bench`: frames per second of detection on real frames, per upscale and threads;
 //! with `--calibration`, the full pyramid and the calibration-aware plan side by side.
 //! Frames are decoded before timing (the upscale is read in place by the detector, so it is
-//! timed); each frame is detected `--repeat` times and the median per frame is kept. `scripts/bench-detector.sh` runs OpenCV beside it.
+//! timed, while `scripts/opencv/hog_bench.py` upscales before timing); each frame is detected
+//! `--repeat` times and the median per frame is kept. `scripts/bench-detector.sh` runs OpenCV beside it.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -56,6 +57,11 @@ pub struct BenchRow {
 }
 
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        args.upscale.iter().all(|k| (1..=8).contains(k)),
+        "--upscale {:?}: each must be 1 to 8",
+        args.upscale
+    );
     let hog = args.detector.hog()?;
     let params = args.detector.params();
     let files = frames::list(&args.frames)?;

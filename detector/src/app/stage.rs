@@ -182,7 +182,13 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
                         width: h.width,
                         height: h.height,
                     };
-                    match cache.as_ref().and_then(|c| c.load(frame, key)) {
+                    // An entry found at another scale is stale (grey frames were once detected at 1x
+                    // whatever --upscale said): detected again.
+                    match cache
+                        .as_ref()
+                        .and_then(|c| c.load(frame, key))
+                        .filter(|hit| hit.scale == k)
+                    {
                         Some(hit) => {
                             hit.restore(&mut found, &mut map);
                             cached += 1;
