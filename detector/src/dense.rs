@@ -453,23 +453,25 @@ impl Hog {
                 let computed = band_columns.of(r);
                 for first in computed.clone().step_by(LANES) {
                     let group = first..(first + LANES).min(computed.end);
-                    // Lane k of the tile holds block first + k, element i at i * LANES + k.
-                    for (k, b) in group.clone().enumerate() {
+                    // Lane k of the tile holds block first + k, element i at i * LANES + k
+                    // (`k % LANES`, k being below LANES, lets the compiler drop bounds checks).
+                    for (k, b) in group.clone().enumerate().map(|(k, b)| (k % LANES, b)) {
                         for cy in 0..2 {
                             let src = &slot[cy * line + b * stride..][..stride];
                             for cx in 0..2 {
                                 let cell = (cx * 2 + cy) * nbins;
-                                for j in 0..nbins {
-                                    s.tile[(cell + j) * LANES + k] = src[2 * j + cx];
+                                let cells = s.tile[cell * LANES..][..nbins * LANES].chunks_exact_mut(LANES);
+                                for (lanes, bin) in cells.zip(src.chunks_exact(2)) {
+                                    lanes[k] = bin[cx];
                                 }
                                 s.tile[cell * LANES + k] += src[2 * nbins + cx];
                             }
                         }
                     }
                     l2_hys_lanes(&mut s.tile, thresh);
-                    for (k, b) in group.enumerate() {
-                        for (i, v) in grid.block_mut(b, r).iter_mut().enumerate() {
-                            *v = s.tile[i * LANES + k];
+                    for (k, b) in group.enumerate().map(|(k, b)| (k % LANES, b)) {
+                        for (v, lanes) in grid.block_mut(b, r).iter_mut().zip(s.tile.chunks_exact(LANES)) {
+                            *v = lanes[k];
                         }
                     }
                 }
