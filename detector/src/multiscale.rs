@@ -235,7 +235,8 @@ pub fn detect_upscaled(
             });
             detect_level(
                 hog,
-                (img, k),
+                img,
+                k,
                 repeated,
                 *scale,
                 rows.and_then(|i| plan.map(|p| &p.levels[i])),
@@ -299,7 +300,8 @@ pub fn non_maximum_suppression(rects: &[Detection], nms: &Nms, out: &mut Vec<Det
 #[allow(clippy::too_many_arguments)]
 fn detect_level(
     hog: &Hog,
-    (img, k): (&ImageView, usize),
+    img: &ImageView,
+    k: usize,
     repeated: &[bool],
     scale: f64,
     planned: Option<&LevelPlan>,

@@ -372,18 +372,23 @@ mod tests {
         out
     }
 
+    /// An RGB image `w` x `h` with every pixel repeated `k` times across and down.
+    fn duplicated(rgb: &[u8], w: usize, h: usize, k: usize) -> Vec<u8> {
+        (0..k * k * w * h)
+            .flat_map(|p| {
+                let (x, y) = (p % (k * w) / k, p / (k * w) / k);
+                rgb[(y * w + x) * 3..][..3].to_vec()
+            })
+            .collect()
+    }
+
     #[test]
     fn resizing_an_image_with_repeated_rows_equals_the_two_by_two_formula() {
         // A 23x17 RGB image, and the same with every row and column doubled (--upscale 2), whose
         // repeated rows the resize passes horizontally only once.
         let (w, h) = (23usize, 17usize);
         let small: Vec<u8> = (0..w * h * 3).map(|i| ((i * 37 + i / 7 * 11) % 256) as u8).collect();
-        let doubled: Vec<u8> = (0..4 * w * h)
-            .flat_map(|p| {
-                let (x, y) = (p % (2 * w) / 2, p / (2 * w) / 2);
-                small[(y * w + x) * 3..][..3].to_vec()
-            })
-            .collect();
+        let doubled = duplicated(&small, w, h, 2);
         for (data, sw, sh) in [(&small, w, h), (&doubled, 2 * w, 2 * h)] {
             let src = ImageView {
                 width: sw,
@@ -435,12 +440,7 @@ mod tests {
         let mut repeated = Vec::new();
         repeated_rows(&src, &mut repeated);
         for k in [2usize, 3] {
-            let big: Vec<u8> = (0..k * k * w * h)
-                .flat_map(|p| {
-                    let (x, y) = (p % (k * w) / k, p / (k * w) / k);
-                    small[(y * w + x) * 3..][..3].to_vec()
-                })
-                .collect();
+            let big = duplicated(&small, w, h, k);
             let big = ImageView {
                 width: k * w,
                 height: k * h,

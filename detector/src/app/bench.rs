@@ -75,8 +75,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let modes = if args.plan.calibration.is_some() { 2 } else { 1 };
     let progress = indicatif::ProgressBar::new((modes * args.upscale.len() * args.threads.len() * count) as u64);
     for &k in &args.upscale {
-        let images = &decoded;
-        let size = (images[0].width * k, images[0].height * k);
+        let size = (decoded[0].width * k, decoded[0].height * k);
         let plan = args.plan.plan(&hog, &params, size, k)?;
         let full_windows = detector::plan::pyramid_windows(&hog, size.0, size.1, &params);
         let mut settings = vec![("full", None)];
@@ -87,7 +86,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             let pool = pool(threads)?;
             let (mut ws, mut found) = (Workspace::default(), Vec::<Detection>::new());
             let (mut total_ms, mut boxes) = (0.0, 0usize);
-            for img in images {
+            for img in &decoded {
                 let view = ImageView {
                     width: img.width,
                     height: img.height,
@@ -106,7 +105,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                 boxes += found.len();
                 progress.inc(1);
             }
-            let ms = total_ms / images.len() as f64;
+            let ms = total_ms / decoded.len() as f64;
             rows.push(BenchRow {
                 mode,
                 windows: planned.map_or(full_windows, |p| p.windows()),
@@ -114,10 +113,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                 height: size.1,
                 upscale: k,
                 threads,
-                frames: images.len(),
+                frames: decoded.len(),
                 ms_per_frame: ms,
                 fps: 1e3 / ms,
-                boxes_per_frame: boxes as f64 / images.len() as f64,
+                boxes_per_frame: boxes as f64 / decoded.len() as f64,
             });
         }
     }

@@ -175,8 +175,7 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
                         channels,
                         data: pixels,
                     };
-                    let upscale = cli.upscale;
-                    let k = upscale as f32;
+                    let (upscale, k) = (cli.upscale, cli.upscale as f32);
                     let key = super::cache::FramePixels {
                         pixels,
                         width: h.width,
