@@ -15,7 +15,7 @@ rounds="${3:-3}"
 for k in 1 2; do
     for t in 1 2; do
         for r in $(seq "$rounds"); do
-            target/release/detector bench --frames "$frames" --count "$count" --repeat "$repeat" --upscale "$k" --threads "$t" --calibration "$data/calibration/View_001.xml" --json > "$tmp/ours-$k-$t-$r.json"
+            "$release"/detector bench --frames "$frames" --count "$count" --repeat "$repeat" --upscale "$k" --threads "$t" --calibration "$data/calibration/View_001.xml" --json > "$tmp/ours-$k-$t-$r.json"
             scripts/opencv-python.sh scripts/opencv/hog_bench.py --frames "$frames" --count "$count" --repeat "$repeat" --upscale "$k" --threads "$t" > "$tmp/opencv-$k-$t-$r.json"
         done
     done

@@ -6,10 +6,10 @@
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 cache="${CROWDTRACK_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/crowdtrack}"
-shared="${CROWDTRACK_SHARED:-$root/../shared}"
+data="${CROWDTRACK_DATA:-$root/data}"
 venv="$cache/venv-motmetrics"
 if ! "$venv/bin/python" -c 'import motmetrics' 2>/dev/null; then
     python3 -m venv "$venv"
     "$venv/bin/pip" install --quiet motmetrics==1.4.0 numpy==1.26.4 scipy==1.17.1 pandas==3.0.6
 fi
-exec "$venv/bin/python" "$root/scripts/motmetrics/make_fixtures.py" --shared "$shared" --out "$root/shared/tests/fixtures/motmetrics" "$@"
+exec "$venv/bin/python" "$root/scripts/motmetrics/make_fixtures.py" --data "$data" --out "$root/shared/tests/fixtures/motmetrics" "$@"

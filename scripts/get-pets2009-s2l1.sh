@@ -3,25 +3,26 @@
 # frames plus a crowdtrack sequence manifest, cached outside the repository.
 #
 # The pixels come from Debian's opencv-doc package, whose vtest.avi is S2.L1 View_001; the
-# calibration and annotations are read from ../shared/data/pets2009 (never copied).
+# calibration and annotations are copies of the repository's data/pets2009 beside the frames, so
+# the cached sequence depends on no checkout (several clones may share the cache).
 # The video itself is kept as $CROWDTRACK_CACHE/vtest.avi (a manifest view may name it with
 # `video = ...`). The last line of output is the manifest's path, so callers can do
 #   manifest=$(scripts/get-pets2009-s2l1.sh | tail -n 1)
 #
 # Environment: CROWDTRACK_CACHE (default ${XDG_CACHE_HOME:-$HOME/.cache}/crowdtrack),
-#              CROWDTRACK_SHARED (default <repo>/../shared).
+#              CROWDTRACK_DATA (default <repo>/data).
 set -euo pipefail
 
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-shared=$(cd "${CROWDTRACK_SHARED:-$repo/../shared}" && pwd)
+data=$(cd "${CROWDTRACK_DATA:-$repo/data}" && pwd)
 cache=${CROWDTRACK_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/crowdtrack}
 out="$cache/pets2009-s2l1"
 manifest="$out/sequence.toml"
 frames=795
 avi_md5=d401fe2028f78dd585e2ade0a0d678c0
 deb_version=4.6.0+dfsg-12
-calibration="$shared/data/pets2009/calibration/View_001.xml"
-annotations="$shared/data/pets2009/annotations/PETS2009-S2L1.xml"
+calibration="$data/pets2009/calibration/View_001.xml"
+annotations="$data/pets2009/annotations/PETS2009-S2L1.xml"
 
 log() { echo "get-pets2009-s2l1: $*" >&2; }
 die() { log "error: $*"; exit 1; }
@@ -31,12 +32,15 @@ mkdir -p "$cache"
 exec 9>"$cache/.pets2009-s2l1.lock"
 flock 9
 
-[ -f "$calibration" ] || die "missing $calibration (is ../shared beside the repository?)"
-[ -f "$annotations" ] || die "missing $annotations"
+[ -f "$calibration" ] || die "missing $calibration (the repository's data/ folder; CROWDTRACK_DATA=${CROWDTRACK_DATA:-unset})"
+[ -f "$annotations" ] || die "missing $annotations (the repository's data/ folder; CROWDTRACK_DATA=${CROWDTRACK_DATA:-unset})"
 
 as_root() { if [ "$(id -u)" = 0 ]; then "$@"; else sudo "$@"; fi; }
 
 write_manifest() {
+  mkdir -p "$out"
+  cp "$calibration" "$out/View_001.xml.tmp" && mv "$out/View_001.xml.tmp" "$out/View_001.xml"
+  cp "$annotations" "$out/PETS2009-S2L1.xml.tmp" && mv "$out/PETS2009-S2L1.xml.tmp" "$out/PETS2009-S2L1.xml"
   cat >"$manifest.tmp" <<TOML
 # PETS 2009 S2.L1, View_001 only (the real pixels available here), written by
 # scripts/get-pets2009-s2l1.sh. Frames are numbered as in MOTChallenge: frame 1 is video frame 0
@@ -51,8 +55,8 @@ pedestrian_radius_m = 0.5
 name = "View_001"
 frames = "$out/View_001/img"
 pattern = "{frame:06}.jpg"
-calibration = "$calibration"
-annotations = "$annotations"
+calibration = "$out/View_001.xml"
+annotations = "$out/PETS2009-S2L1.xml"
 TOML
   mv "$manifest.tmp" "$manifest"
 }
@@ -61,7 +65,7 @@ count_frames() { find "$out/View_001/img" -name '*.jpg' 2>/dev/null | wc -l; }
 
 # The video stays in the cache too: manifests may name it directly (`video = ...`).
 if [ -f "$out/.complete" ] && [ "$(count_frames)" -eq "$frames" ] && [ -f "$cache/vtest.avi" ]; then
-  write_manifest   # paths may have moved (another checkout); the frames are reused
+  write_manifest   # the data may have changed in this checkout; the frames are reused
   log "cached frames in $out/View_001/img"
   echo "$manifest"
   exit 0

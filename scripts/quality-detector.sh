@@ -22,11 +22,11 @@ for p in sorted(src.glob("*.jpg"))[::every]:
 PY
 frames="$tmp/png"
 for k in 1 2; do
-    target/release/detector detect --frames "$frames" --upscale "$k" --json --out "$tmp/ours-$k.jsonl" 2>/dev/null
+    "$release"/detector detect --frames "$frames" --upscale "$k" --json --out "$tmp/ours-$k.jsonl" 2>/dev/null
     scripts/opencv-python.sh scripts/opencv/hog_detect.py --frames "$frames" --upscale "$k" --threads 2 --out "$tmp/opencv-$k.jsonl"
     for foot in 1.0 0.875; do
         for who in opencv ours; do
-            target/release/detector evaluate --detections "$tmp/$who-$k.jsonl" --annotations "$data/annotations/PETS2009-S2L1.xml" \
+            "$release"/detector evaluate --detections "$tmp/$who-$k.jsonl" --annotations "$data/annotations/PETS2009-S2L1.xml" \
                 --calibration "$data/calibration/View_001.xml" --dist 1.0 --foot "$foot" --json > "$tmp/q.json"
             python3 - "$who" "$k" "$foot" "$tmp/q.json" <<'PY'
 import json, sys

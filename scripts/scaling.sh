@@ -12,10 +12,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 frames="${1:-100}"
 dir="${2:-runs/scaling}"
-cal="$(cd ../shared/data/pets2009 && pwd)/calibration"
-gt="$(cd ../shared/data/pets2009 && pwd)/mot/PETS09-S2L2/gt/gt.txt"
+cal="$(pwd)/data/pets2009/calibration"
+gt="$(pwd)/data/pets2009/mot/PETS09-S2L2/gt/gt.txt"
 cargo build --release --workspace --locked -q
-bin=target/release/crowdtrack
+source scripts/lib/target-dir.sh
+bin="$release/crowdtrack"
 mkdir -p "$dir"
 views() { local n="$1" list=""; for v in $(seq 1 "$n"); do list="$list${list:+,}$cal/View_00$v.xml"; done; echo "$list"; }
 

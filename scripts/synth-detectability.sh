@@ -13,20 +13,21 @@ frames="${1:-436}"
 every="${2:-4}"
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
-data="$root/../shared/data/pets2009"
+source "$root/scripts/lib/target-dir.sh"
+data="$root/data/pets2009"
 cargo build --release -q --workspace
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 cal="$data/calibration/View_001.xml,$data/calibration/View_002.xml,$data/calibration/View_003.xml"
-target/release/crowdtrack synth --from-gt "$data/mot/PETS09-S2L2/gt/gt.txt" --calibrations "$cal" \
+"$release"/crowdtrack synth --from-gt "$data/mot/PETS09-S2L2/gt/gt.txt" --calibrations "$cal" \
     --frames "$frames" --seed 1 --out "$tmp/twin" --json > "$tmp/twin.json"
-target/release/crowdtrack synth --crowd 50 --area 20 --calibrations "$cal" --frames 300 --seed 2 \
+"$release"/crowdtrack synth --crowd 50 --area 20 --calibrations "$cal" --frames 300 --seed 2 \
     --out "$tmp/train" --json > /dev/null
 train_args=()
 for v in View_001 View_002 View_003; do
     train_args+=(--frames "$tmp/train/$v/img" --annotations "$tmp/train/$v/gt.txt")
 done
-target/release/detector train "${train_args[@]}" --every 4 --mine-every 4 --min-visibility 0.5 \
+"$release"/detector train "${train_args[@]}" --every 4 --mine-every 4 --min-visibility 0.5 \
     --out "$tmp/model.yml" > /dev/null 2>&1
 printf '%-9s %-8s %7s %6s %9s %7s | %-22s | %-22s\n' view model upscale frames detections people "image P / R (IoU 0.5)" "ground P / R (1 m)"
 for v in View_001 View_002 View_003; do
@@ -34,11 +35,11 @@ for v in View_001 View_002 View_003; do
     for model in default trained; do
         opt=()
         [ "$model" = trained ] && opt=(--model "$tmp/model.yml")
-        target/release/detector detect "${opt[@]}" --frames "$tmp/twin/$v/img" --upscale "$upscale" --every "$every" \
+        "$release"/detector detect "${opt[@]}" --frames "$tmp/twin/$v/img" --upscale "$upscale" --every "$every" \
             --nms 0.8 --nms-overlap min-area --json --out "$tmp/det.jsonl" 2>/dev/null
-        target/release/detector evaluate --detections "$tmp/det.jsonl" --annotations "$tmp/twin/$v/gt.txt" \
+        "$release"/detector evaluate --detections "$tmp/det.jsonl" --annotations "$tmp/twin/$v/gt.txt" \
             --iou 0.5 --min-visibility 0.5 --json > "$tmp/image.json"
-        target/release/detector evaluate --detections "$tmp/det.jsonl" --annotations "$tmp/twin/$v/gt.txt" \
+        "$release"/detector evaluate --detections "$tmp/det.jsonl" --annotations "$tmp/twin/$v/gt.txt" \
             --calibration "$tmp/twin/$v/calibration.xml" --foot 0.875 --min-visibility 0.5 --json > "$tmp/ground.json"
         python3 - "$v" "$model" "$upscale" "$tmp/image.json" "$tmp/ground.json" <<'PY'
 import json, sys

@@ -14,8 +14,9 @@ cargo test --workspace --locked "$@"
 # A run over two hosts (network namespaces on this machine) with the binaries the tests built;
 # exit 77 means the machine does not allow network namespaces, which the script says.
 two_hosts=0
-bin_dir=target/debug
-case " $* " in *" --release "*) bin_dir=target/release ;; esac
+source scripts/lib/target-dir.sh
+bin_dir="$(cargo_target_dir)/debug"
+case " $* " in *" --release "*) bin_dir="$release" ;; esac
 scripts/two-hosts.sh --bin-dir "$bin_dir" --frames 30 --out "${TMPDIR:-/tmp}/crowdtrack-two-hosts-$$" || two_hosts=$?
 case "$two_hosts" in
   0) ;;

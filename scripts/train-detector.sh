@@ -7,17 +7,17 @@
 set -euo pipefail
 source "$(dirname "$0")/lib/detector-setup.sh"
 model="${1:-$root/target/s2l1-trained.yml}"
-target/release/detector train --frames "$frames" --annotations "$data/annotations/PETS2009-S2L1.xml" \
+"$release"/detector train --frames "$frames" --annotations "$data/annotations/PETS2009-S2L1.xml" \
     --first 1 --last 400 --upscale 2 --out "$model"
 mkdir "$tmp/test"
 for f in $(seq 401 4 795); do cp "$frames/$(printf %06d "$f").jpg" "$tmp/test/"; done
-target/release/detector detect --frames "$tmp/test" --upscale 2 --json --out "$tmp/default.jsonl" 2>/dev/null
-target/release/detector detect --frames "$tmp/test" --upscale 2 --model "$model" --json --out "$tmp/trained.jsonl" 2>/dev/null
-target/release/detector detect --frames "$tmp/test" --upscale 2 --model "$model" --hit-threshold -0.3 --json --out "$tmp/trained-0.3.jsonl" 2>/dev/null
+"$release"/detector detect --frames "$tmp/test" --upscale 2 --json --out "$tmp/default.jsonl" 2>/dev/null
+"$release"/detector detect --frames "$tmp/test" --upscale 2 --model "$model" --json --out "$tmp/trained.jsonl" 2>/dev/null
+"$release"/detector detect --frames "$tmp/test" --upscale 2 --model "$model" --hit-threshold -0.3 --json --out "$tmp/trained-0.3.jsonl" 2>/dev/null
 scripts/opencv-python.sh scripts/opencv/hog_detect.py --frames "$tmp/test" --upscale 2 --threads 2 --model "$model" --out "$tmp/opencv-trained.jsonl"
 printf '%-26s %7s %10s %7s %9s %7s %9s\n' model frames detections people precision recall "dist (m)"
 for who in default trained trained-0.3 opencv-trained; do
-    target/release/detector evaluate --detections "$tmp/$who.jsonl" --annotations "$data/annotations/PETS2009-S2L1.xml" \
+    "$release"/detector evaluate --detections "$tmp/$who.jsonl" --annotations "$data/annotations/PETS2009-S2L1.xml" \
         --calibration "$data/calibration/View_001.xml" --dist 1.0 --foot 0.875 --json > "$tmp/q.json"
     python3 - "$who" "$tmp/q.json" <<'PY'
 import json, sys

@@ -12,12 +12,13 @@
 # allow network namespaces (needs root or CAP_NET_ADMIN, and iproute2).
 #
 #   scripts/two-hosts.sh [--frames N] [--bin-dir DIR] [--out DIR]
-#   (default: 60 frames, target/release, runs/two-hosts; build first with
+#   (default: 60 frames, cargo's release folder, runs/two-hosts; build first with
 #    cargo build --release --workspace)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 frames=60
-bin_dir="$root/target/release"
+source "$root/scripts/lib/target-dir.sh"
+bin_dir="$release"
 out="$root/runs/two-hosts"
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -62,11 +63,8 @@ command -v python3 >/dev/null 2>&1 || { say "skipped: the checks need python3"; 
 rm -rf "$out"
 mkdir -p "$out"
 pipeline="$root/pipelines/multiview-two-hosts.toml"
-shared="${CROWDTRACK_SHARED:-$root/../shared}"
-calibrations="$shared/data/pets2009/calibration/View_001.xml,$shared/data/pets2009/calibration/View_002.xml,$shared/data/pets2009/calibration/View_003.xml"
 say "rendering $frames frames of the S2.L2 twin (views 1-3, seed 1)"
-"$ct" synth --from-gt "$shared/data/pets2009/mot/PETS09-S2L2/gt/gt.txt" --calibrations "$calibrations" \
-  --frames "$frames" --seed 1 --out "$out/twin" --json >/dev/null
+"$ct" synth --s2l2-twin --frames "$frames" --seed 1 --out "$out/twin" --json >/dev/null
 sequence="$out/twin/sequence.toml"
 
 say "one host: every stage here"

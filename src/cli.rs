@@ -14,10 +14,10 @@ pub struct Cli {
 
 const EXAMPLES: &str = "\
 Examples:
-  crowdtrack eval --gt ../shared/data/motmetrics/TUD-Campus/gt.txt \\
-                  --hyp ../shared/data/motmetrics/TUD-Campus/test.txt --iou 0.5
-  crowdtrack ground-truth --annotations ../shared/data/pets2009/annotations/PETS2009-S2L2.xml \\
-                  --calibration ../shared/data/pets2009/calibration/View_001.xml --out s2l2-ground.csv";
+  crowdtrack eval --gt data/motmetrics/TUD-Campus/gt.txt \\
+                  --hyp data/motmetrics/TUD-Campus/test.txt --iou 0.5
+  crowdtrack ground-truth --annotations data/pets2009/annotations/PETS2009-S2L2.xml \\
+                  --calibration data/pets2009/calibration/View_001.xml --out s2l2-ground.csv";
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
@@ -66,6 +66,8 @@ pub enum Command {
 
 const RUN_EXAMPLES: &str = "\
 Examples:
+  # The whole method (built in) on a sequence of your own or a twin (crowdtrack synth --s2l2-twin)
+  crowdtrack run multiview --sequence twin/sequence.toml --out runs/multiview
   crowdtrack run pipelines/replay.toml --sequence ~/.cache/crowdtrack/pets2009-s2l1/sequence.toml --out runs/s2l1
   crowdtrack run pipelines/replay.toml --out runs/paced --fps 7 --json
   # A live camera at 25 frames/s: frames the pipeline cannot take in time are skipped, counted
@@ -88,7 +90,9 @@ stage fails, stalls or never becomes ready, and what arrived is still written (r
 
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// The pipeline file (TOML): sequence, views and the command line of each stage.
+    /// The pipeline file (TOML: sequence, views and the command line of each stage), or the
+    /// name of a built-in one: multiview, multiview-vision-only, multiview-constant-velocity,
+    /// pets2009-s2l1-single-view (pipelines/ has their files).
     pub pipeline: PathBuf,
     /// Output folder.
     #[arg(long, value_name = "DIR")]

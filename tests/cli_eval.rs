@@ -5,12 +5,7 @@ use std::process::{Command, Output};
 
 use serde_json::Value;
 
-fn shared_data(rel: &str) -> PathBuf {
-    let base = std::env::var_os("CROWDTRACK_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared"));
-    base.join("data").join(rel)
-}
+use crowdtrack_shared::data_paths::data_file;
 
 fn crowdtrack(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_crowdtrack"))
@@ -30,8 +25,8 @@ fn s(p: &std::path::Path) -> &str {
 
 #[test]
 fn eval_reports_py_motmetrics_figures_as_table_and_json() {
-    let gt = shared_data("motmetrics/TUD-Stadtmitte/gt.txt");
-    let hyp = shared_data("motmetrics/TUD-Stadtmitte/test.txt");
+    let gt = data_file("motmetrics/TUD-Stadtmitte/gt.txt").unwrap();
+    let hyp = data_file("motmetrics/TUD-Stadtmitte/test.txt").unwrap();
     let v = json_of(&crowdtrack(&[
         "eval",
         "--gt",
@@ -73,9 +68,9 @@ fn eval_reports_py_motmetrics_figures_as_table_and_json() {
 fn ground_truth_from_s2l2_boxes_matches_the_metres_and_evaluates_perfectly() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("s2l2-ground.csv");
-    let xml = shared_data("pets2009/annotations/PETS2009-S2L2.xml");
-    let cal = shared_data("pets2009/calibration/View_001.xml");
-    let gt = shared_data("pets2009/mot/PETS09-S2L2/gt/gt.txt");
+    let xml = data_file("pets2009/annotations/PETS2009-S2L2.xml").unwrap();
+    let cal = data_file("pets2009/calibration/View_001.xml").unwrap();
+    let gt = data_file("pets2009/mot/PETS09-S2L2/gt/gt.txt").unwrap();
     let v = json_of(&crowdtrack(&[
         "ground-truth",
         "--annotations",
@@ -144,7 +139,7 @@ fn bad_input_is_a_clear_error_naming_file_and_line() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.txt");
     std::fs::write(&bad, "1,1,10,10,5,5,1,-1,-1,-1\n2,1,10,ten,5,5,1,-1,-1,-1\n").unwrap();
-    let gt = shared_data("motmetrics/TUD-Campus/gt.txt");
+    let gt = data_file("motmetrics/TUD-Campus/gt.txt").unwrap();
     let out = crowdtrack(&["eval", "--gt", s(&gt), "--hyp", s(&bad), "--iou", "0.5"]);
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(!out.status.success());
@@ -184,7 +179,7 @@ fn layout_folder(root: &std::path::Path) {
     for name in ["TUD-Campus", "TUD-Stadtmitte"] {
         std::fs::create_dir_all(root.join("gt").join(name).join("gt")).unwrap();
         std::fs::copy(
-            shared_data(&format!("motmetrics/{name}/gt.txt")),
+            data_file(&format!("motmetrics/{name}/gt.txt")).unwrap(),
             root.join("gt").join(name).join("gt/gt.txt"),
         )
         .unwrap();
@@ -192,11 +187,11 @@ fn layout_folder(root: &std::path::Path) {
     let results = root.join("results");
     std::fs::create_dir_all(&results).unwrap();
     std::fs::copy(
-        shared_data("motmetrics/TUD-Campus/test.txt"),
+        data_file("motmetrics/TUD-Campus/test.txt").unwrap(),
         results.join("TUD-Campus.txt"),
     )
     .unwrap();
-    let text = std::fs::read_to_string(shared_data("motmetrics/TUD-Stadtmitte/test.txt")).unwrap();
+    let text = std::fs::read_to_string(data_file("motmetrics/TUD-Stadtmitte/test.txt").unwrap()).unwrap();
     std::fs::write(results.join("TUD-Stadtmitte.txt"), text.replace(',', " ")).unwrap();
     std::fs::write(results.join("eval-notes.txt"), "not a result\n").unwrap();
     std::fs::write(results.join("Extra.txt"), "1,1,10,10,20,40,1,-1,-1,-1\n").unwrap();
@@ -258,7 +253,7 @@ fn an_empty_ground_truth_is_an_error_and_an_empty_hypothesis_a_warning() {
     let dir = tempfile::tempdir().unwrap();
     let (empty, gt) = (
         dir.path().join("empty.txt"),
-        shared_data("motmetrics/TUD-Campus/gt.txt"),
+        data_file("motmetrics/TUD-Campus/gt.txt").unwrap(),
     );
     std::fs::write(&empty, "").unwrap();
     let out = crowdtrack(&["eval", "--gt", s(&empty), "--hyp", s(&gt), "--iou", "0.5"]);

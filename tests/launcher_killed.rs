@@ -90,10 +90,12 @@ fn a_killed_launchers_files_are_removed_by_cleanup_and_a_live_run_is_left_alone(
             );
         }
     }
+    let stages = processes_of_pids(&killed);
     child.kill().unwrap();
     child.wait().unwrap();
     // Its stages see the launcher gone and exit; iceoryx2's management segment stays.
     wait_gone(&killed);
+    wait_exited(&stages);
     assert!(!leftovers(&killed).is_empty(), "a killed launcher left nothing?");
     let rows = cleanup(&["--dry-run", "--min-idle", "0"]);
     assert_eq!(row(&rows, &killed).unwrap()["state"], "dead", "{rows:?}");
@@ -112,13 +114,34 @@ fn a_killed_launchers_files_are_removed_by_cleanup_and_a_live_run_is_left_alone(
     let all = unique_prefix("all");
     let mut child = start(&sequence, &dir.path().join("all"), &all, "4");
     wait_until_running(&all);
-    child.kill().unwrap();
-    for p in processes_of_pids(&all) {
+    // Frozen first, then killed: a stage that saw its launcher die before its own SIGKILL would
+    // exit cleanly and remove the dead nodes, leaving a nodeless run that only the minute rule
+    // removes (as it should, but that is not what this part tests).
+    // The launcher first, so it spawns no stage after the listing.
+    let mut pids = vec![child.id() as i32];
+    unsafe { libc::kill(pids[0], libc::SIGSTOP) };
+    loop {
+        let new: Vec<i32> = processes_of_pids(&all)
+            .into_iter()
+            .filter(|p| !pids.contains(p))
+            .collect();
+        if new.is_empty() {
+            break;
+        }
+        for &p in &new {
+            unsafe { libc::kill(p, libc::SIGSTOP) };
+        }
+        pids.extend(new);
+    }
+    for &p in &pids {
         unsafe { libc::kill(p, libc::SIGKILL) };
     }
     child.wait().unwrap();
     wait_gone(&all);
+    wait_exited(&pids);
     assert!(leftovers(&all).len() > 10, "{:?}", leftovers(&all));
+    let rows = cleanup(&["--dry-run", "--min-idle", "60"]);
+    assert_eq!(row(&rows, &all).unwrap()["state"], "dead", "{rows:?}");
     let o = crowdtrack(&[
         "run",
         PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -139,7 +162,8 @@ fn a_killed_launchers_files_are_removed_by_cleanup_and_a_live_run_is_left_alone(
             .unwrap()
             .iter()
             .any(|p| p == all.as_str()),
-        "{summary}"
+        "{summary}\n{}",
+        String::from_utf8_lossy(&o.stderr)
     );
     assert_clean(&all);
 
@@ -147,6 +171,26 @@ fn a_killed_launchers_files_are_removed_by_cleanup_and_a_live_run_is_left_alone(
     let status = live_child.wait().unwrap();
     assert!(status.success(), "the live run failed");
     assert_clean(&live);
+}
+
+/// Waits until every process of `pids` has finished exiting: gone or a zombie. Its command
+/// line empties earlier, while the kernel still unmaps its memory and before it releases its
+/// file locks (iceoryx2's node monitors), so until then its node still looks alive.
+fn wait_exited(pids: &[i32]) {
+    let start = Instant::now();
+    let running = |p: &i32| {
+        std::fs::read_to_string(format!("/proc/{p}/stat")).is_ok_and(|s| {
+            s.rsplit_once(')')
+                .is_some_and(|(_, rest)| !rest.trim_start().starts_with('Z'))
+        })
+    };
+    while pids.iter().any(running) {
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "processes never finished exiting"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
 }
 
 /// Pids of the processes whose command line mentions `prefix`.

@@ -189,6 +189,7 @@ fn the_demo_tracks_a_twin_it_renders_scores_it_and_draws_pictures() {
         "demo",
         "--frames",
         "12",
+        "--frame-pictures",
         "--out",
         out.to_str().unwrap(),
         "--prefix",
@@ -205,6 +206,18 @@ fn the_demo_tracks_a_twin_it_renders_scores_it_and_draws_pictures() {
             .flatten()
             .collect();
         assert_eq!(pictures.len(), 12, "{view}");
+        // A video per view too: ffmpeg is installed with the build's Debian packages.
+        let video = out.join("pictures").join(format!("{view}.mp4"));
+        let listed = demo["picture_files"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|f| f["path"] == video.to_str().unwrap());
+        assert!(
+            listed.is_some_and(|f| f["frames"] == 12 && f["bytes"].as_u64() > Some(1000)),
+            "{view}: {demo}"
+        );
+        assert!(video.is_file(), "{}", video.display());
     }
     // Boxes were drawn where the fuser put them: the drawn frame differs from the rendered one.
     let fused = std::fs::read_to_string(out.join("run/views/View_001/fused.txt")).unwrap();

@@ -467,7 +467,7 @@ fn the_hog_detector_stage_detects_on_real_frames_in_shared_memory() {
     // `detector detect --calibration` finds.
     let log = std::fs::read_to_string(out.join("logs/detector-View_001.log")).unwrap();
     assert!(log.contains("the plan scores"), "{log}");
-    let calibration = crowdtrack_shared::data_paths::shared_data("pets2009/calibration/View_001.xml");
+    let calibration = crowdtrack_shared::data_paths::data_file("pets2009/calibration/View_001.xml").unwrap();
     let direct = detect(&["--calibration".as_ref(), calibration.as_os_str()]);
     let (ours, direct) = (boxes(&staged), boxes(&direct));
     assert!(ours.len() >= 8, "people are visible in every frame: {ours:?}");
@@ -515,10 +515,10 @@ fn the_single_view_pipeline_tracks_real_s2l1_frames() {
     let o = run(&pipeline, &out, &prefix, &["--sequence", manifest.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_clean(&prefix);
-    let gt = read_pets_xml(shared_data("pets2009/annotations/PETS2009-S2L1.xml")).unwrap();
+    let gt = read_pets_xml(data_file("pets2009/annotations/PETS2009-S2L1.xml").unwrap()).unwrap();
     let gt = TrackTable::from_rows(gt.rows().iter().filter(|r| r.frame <= frames).cloned().collect());
     let camera =
-        crowdtrack_shared::geometry::TsaiCamera::from_xml_file(shared_data("pets2009/calibration/View_001.xml"))
+        crowdtrack_shared::geometry::TsaiCamera::from_xml_file(data_file("pets2009/calibration/View_001.xml").unwrap())
             .unwrap();
     let (gt_ground, _) = feet_on_ground(&gt, &camera);
     let tracks = read_ground_csv(out.join("tracks.csv")).unwrap();
@@ -564,7 +564,7 @@ fn the_frame_tracker_stage_starts_annotated_people_with_their_ids() {
     let o = run(&pipeline, &out, &prefix, &["--sequence", manifest.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_clean(&prefix);
-    let gt = read_pets_xml(shared_data("pets2009/annotations/PETS2009-S2L1.xml")).unwrap();
+    let gt = read_pets_xml(data_file("pets2009/annotations/PETS2009-S2L1.xml").unwrap()).unwrap();
     let tracks = read_mot_csv(out.join("View_001.txt")).unwrap();
     let ids = |rows: &[crowdtrack_shared::annotations::TrackRow]| {
         let mut v: Vec<i64> = rows.iter().map(|r| r.id).collect();

@@ -252,7 +252,7 @@ fn plain_opencv(frames: &Path, out: &Path) -> BTreeMap<u32, Vec<[f64; 5]>> {
             "--rgb",
         ])
         .arg("--model")
-        .arg(shared_data("opencv/hog_default_people.yml"))
+        .arg(data_file("opencv/hog_default_people.yml").unwrap())
         .arg("--out")
         .arg(out)
         .output()

@@ -24,7 +24,7 @@ fn the_s2l2_twin_has_frames_and_ground_truth_that_agree() {
     assert_eq!(m.last_frame, 8);
     let ground = read_ground_csv(m.ground_truth.as_ref().unwrap()).unwrap();
     // The twin stands where S2.L2's people stand (positions smoothed over 5 frames).
-    let real = read_mot_csv(shared_data("pets2009/mot/PETS09-S2L2/gt/gt.txt")).unwrap();
+    let real = read_mot_csv(data_file("pets2009/mot/PETS09-S2L2/gt/gt.txt").unwrap()).unwrap();
     for r in ground.rows() {
         let g = r.ground.unwrap();
         let same = real.frame(r.frame).iter().find(|q| q.id == r.id).unwrap();
@@ -102,13 +102,57 @@ fn a_simulated_crowd_is_seen_by_a_ring_of_generated_cameras() {
 }
 
 #[test]
+fn a_twin_at_every_third_frame_keeps_the_walks_and_their_speed() {
+    let dir = tempfile::tempdir().unwrap();
+    let synth = |step: &str, frames: &str, out: &Path| {
+        let o = crowdtrack(&[
+            "synth",
+            "--s2l2-twin",
+            "--frame-step",
+            step,
+            "--frames",
+            frames,
+            "--seed",
+            "3",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        SequenceManifest::load(out.join("sequence.toml")).unwrap()
+    };
+    let full = synth("1", "13", &dir.path().join("full"));
+    let third = synth("3", "13", &dir.path().join("third"));
+    // Frames 1, 4, 7, 10, 13 of the motion, renumbered 1-5, at a third of the rate.
+    assert_eq!((third.last_frame, third.fps), (5, 7.0 / 3.0));
+    let ground = |m: &SequenceManifest| read_ground_csv(m.ground_truth.as_ref().unwrap()).unwrap();
+    let (g1, g3) = (ground(&full), ground(&third));
+    assert!(!g3.rows().is_empty());
+    for n in 1..=5u32 {
+        let mut a: Vec<_> = g1.frame(3 * (n - 1) + 1).iter().map(|r| (r.id, r.ground)).collect();
+        let mut b: Vec<_> = g3.frame(n).iter().map(|r| (r.id, r.ground)).collect();
+        a.sort_by_key(|r| r.0);
+        b.sort_by_key(|r| r.0);
+        assert_eq!(a, b, "frame {n} of the subsampled twin");
+    }
+    let o = crowdtrack(&[
+        "synth",
+        "--s2l2-twin",
+        "--frame-step",
+        "0",
+        "--out",
+        dir.path().join("x").to_str().unwrap(),
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--frame-step 0: must be 1 to 1000"));
+}
+
+#[test]
 fn bad_arguments_are_clear_errors() {
     let dir = tempfile::tempdir().unwrap();
     // A camera looking somewhere else.
-    let text = std::fs::read_to_string(shared_data("pets2009/calibration/View_001.xml")).unwrap();
+    let text = std::fs::read_to_string(data_file("pets2009/calibration/View_001.xml").unwrap()).unwrap();
     let away = dir.path().join("away.xml");
     std::fs::write(&away, text.replace("tx=\"8.2873214225e+02\"", "tx=\"9.0e+07\"")).unwrap();
-    let gt = shared_data("pets2009/mot/PETS09-S2L2/gt/gt.txt");
+    let gt = data_file("pets2009/mot/PETS09-S2L2/gt/gt.txt").unwrap();
     let out = dir.path().join("o");
     let o = crowdtrack(&[
         "synth",
@@ -252,8 +296,8 @@ fn pets_xml_boxes_are_placed_on_the_ground_through_a_calibration() {
     // S2.L2's XML boxes through View_001's calibration give the same crowd as gt.txt's metres.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("xml");
-    let xml = shared_data("pets2009/annotations/PETS2009-S2L2.xml");
-    let v1 = shared_data("pets2009/calibration/View_001.xml");
+    let xml = data_file("pets2009/annotations/PETS2009-S2L2.xml").unwrap();
+    let v1 = data_file("pets2009/calibration/View_001.xml").unwrap();
     let o = crowdtrack(&[
         "synth",
         "--from-gt",
@@ -268,7 +312,7 @@ fn pets_xml_boxes_are_placed_on_the_ground_through_a_calibration() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let ground = read_ground_csv(out.join("ground_truth.csv")).unwrap();
-    let metres = read_mot_csv(shared_data("pets2009/mot/PETS09-S2L2/gt/gt.txt")).unwrap();
+    let metres = read_mot_csv(data_file("pets2009/mot/PETS09-S2L2/gt/gt.txt").unwrap()).unwrap();
     let mut n = 0;
     for r in ground.rows() {
         if let Some(m) = metres.frame(r.frame).iter().find(|q| q.id == r.id) {
@@ -413,7 +457,7 @@ fn views_of_different_sizes_are_rendered_and_tracked_by_the_whole_method() {
     // size changed; the principal point and focal length kept), views 1 and 3 at 768x576.
     let dir = tempfile::tempdir().unwrap();
     let small = dir.path().join("View_002_640x480.xml");
-    let xml = std::fs::read_to_string(shared_data("pets2009/calibration/View_002.xml")).unwrap();
+    let xml = std::fs::read_to_string(data_file("pets2009/calibration/View_002.xml").unwrap()).unwrap();
     assert!(xml.contains(r#"width="768" height="576""#));
     std::fs::write(
         &small,
@@ -421,9 +465,9 @@ fn views_of_different_sizes_are_rendered_and_tracked_by_the_whole_method() {
     )
     .unwrap();
     let cams = [
-        shared_data("pets2009/calibration/View_001.xml"),
+        data_file("pets2009/calibration/View_001.xml").unwrap(),
         small,
-        shared_data("pets2009/calibration/View_003.xml"),
+        data_file("pets2009/calibration/View_003.xml").unwrap(),
     ]
     .map(|p| p.display().to_string())
     .join(",");

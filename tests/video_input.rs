@@ -61,9 +61,15 @@ fn scores(dir: &Path, tracks: &Path, last: u32) -> Value {
     let o = crowdtrack(&[
         "ground-truth",
         "--annotations",
-        shared_data("pets2009/annotations/PETS2009-S2L1.xml").to_str().unwrap(),
+        data_file("pets2009/annotations/PETS2009-S2L1.xml")
+            .unwrap()
+            .to_str()
+            .unwrap(),
         "--calibration",
-        shared_data("pets2009/calibration/View_001.xml").to_str().unwrap(),
+        data_file("pets2009/calibration/View_001.xml")
+            .unwrap()
+            .to_str()
+            .unwrap(),
         "--out",
         truth.to_str().unwrap(),
     ]);

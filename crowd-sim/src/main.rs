@@ -10,7 +10,7 @@ use clap::{Parser, Subcommand};
     name = "crowd-sim",
     version,
     about,
-    after_help = "Examples:\n  crowd-sim stage --model orca {common}            (in a pipeline file)\n  crowd-sim quality --tracks ../shared/data/pets2009/mot/PETS09-S2L2/gt/gt.txt --json\n  crowd-sim bench-sampling --pedestrians 50 --samples 200\n  crowd-sim bench --scenario circle --agents 1000 --steps 100 --threads 2 --json\n  crowd-sim scenario blocks --agents 100 --steps 500 --out blocks.csv"
+    after_help = "Examples:\n  crowd-sim stage --model orca {common}            (in a pipeline file)\n  crowd-sim quality --tracks data/pets2009/mot/PETS09-S2L2/gt/gt.txt --json\n  crowd-sim bench-sampling --pedestrians 50 --samples 200\n  crowd-sim bench --scenario circle --agents 1000 --steps 100 --threads 2 --json\n  crowd-sim scenario blocks --agents 100 --steps 500 --out blocks.csv"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -27,7 +27,7 @@ enum Command {
     /// Predictive quality of the models on ground-plane tracks (MOT15 gt.txt with metres, or
     /// frame,id,x,y CSV): coverage of the true next position and mean error.
     #[command(after_help = "Examples:
-  crowd-sim quality --tracks ../shared/data/pets2009/mot/PETS09-S2L2/gt/gt.txt
+  crowd-sim quality --tracks data/pets2009/mot/PETS09-S2L2/gt/gt.txt
   crowd-sim quality --tracks runs/demo/run/tracks.csv --fps 7 --samples 200 --seed 1 --json")]
     Quality(app::quality::QualityArgs),
     /// Times the sampler (desired velocities + one ORCA step per joint set) per frame.

@@ -5,7 +5,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use crowdtrack_shared::annotations::read_mot_csv;
-use crowdtrack_shared::data_paths::shared_data;
+use crowdtrack_shared::data_paths::data_file;
 use crowdtrack_shared::messages::{Stamps, TimingKind, Track};
 use crowdtrack_shared::transport::{
     Inbox, Outbox, RunPrefix, SamplesStream, ServiceSettings, StreamKind, StreamServices, TimingStream, TracksStream,
@@ -27,7 +27,7 @@ fn wait_for<T>(mut f: impl FnMut() -> Option<T>, what: &str) -> T {
 }
 
 fn run_stage(model: &str, samples: usize) {
-    let gt = read_mot_csv(shared_data("pets2009/mot/PETS09-S2L2/gt/gt.txt")).unwrap();
+    let gt = read_mot_csv(data_file("pets2009/mot/PETS09-S2L2/gt/gt.txt").unwrap()).unwrap();
     let prefix = RunPrefix::new(&format!("cttest_crowdsim_{model}_{}", std::process::id()).replace('-', "_")).unwrap();
     let node = open_node(&prefix, "test").unwrap();
     let plan = TransportPlan {

@@ -3,7 +3,7 @@
 //! and a whole multi-scale detection. `detector bench` measures real frames against OpenCV.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use crowdtrack_shared::data_paths::shared_data;
+use crowdtrack_shared::data_paths::data_file;
 use detector::hog::{BlockGrid, Gradients, Hog, ImageView};
 use detector::model::HogModel;
 
@@ -25,7 +25,7 @@ fn frame() -> Vec<u8> {
 }
 
 fn bench(c: &mut Criterion) {
-    let hog = Hog::new(HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap());
+    let hog = Hog::new(HogModel::load(data_file("opencv/hog_default_people.yml").unwrap()).unwrap());
     let data = frame();
     let img = ImageView {
         width: 768,

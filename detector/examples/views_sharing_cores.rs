@@ -9,7 +9,7 @@
 use std::time::Instant;
 
 use anyhow::Context;
-use crowdtrack_shared::data_paths::shared_data;
+use crowdtrack_shared::data_paths::data_file;
 use crowdtrack_shared::geometry::TsaiCamera;
 use crowdtrack_shared::sequence::SequenceManifest;
 use detector::hog::{Hog, ImageView};
@@ -59,7 +59,7 @@ fn main() -> anyhow::Result<()> {
     let count: usize = args.get(2).map_or(Ok(20), |s| s.parse())?;
     let rounds: usize = args.get(3).map_or(Ok(3), |s| s.parse())?;
     let manifest = SequenceManifest::load(manifest_path)?;
-    let hog = Hog::new(HogModel::load(shared_data("opencv/hog_default_people.yml"))?);
+    let hog = Hog::new(HogModel::load(data_file("opencv/hog_default_people.yml").unwrap())?);
     let params = MultiScaleParams {
         nms: Some(Nms {
             threshold: 0.8,

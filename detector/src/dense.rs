@@ -12,7 +12,8 @@ use std::ops::Range;
 
 use multiversion::multiversion;
 
-use crate::hog::{BlockGrid, GammaRows, GradientRow, Gradients, Hog, ImageView};
+use crate::hog::{BlockGrid, GammaRows, Gradients, Hog, ImageView};
+use crate::kernels::GradientRow;
 
 /// Reusable buffers of [`Hog::image_block_grid`].
 #[derive(Default)]

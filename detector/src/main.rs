@@ -11,7 +11,8 @@ use clap::{Parser, Subcommand};
     version,
     about,
     after_help = "Examples:
-  detector detect --model ../shared/data/opencv/hog_default_people.yml --frames DIR/View_001/img --json
+  detector detect --frames DIR/View_001/img --json                  (OpenCV's people model, built in)
+  detector detect --model data/opencv/hog_default_people.yml --frames DIR --json
   detector detect --frames DIR --upscale 2 --threads 2 --out detections.jsonl
   detector evaluate --detections dets.jsonl --annotations PETS2009-S2L1.xml --calibration View_001.xml
   detector bench --frames DIR --count 20 --upscale 1,2 --threads 1,2 --json

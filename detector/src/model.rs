@@ -28,10 +28,18 @@ pub struct HogModel {
     pub svm_detector: Vec<f32>,
 }
 
+/// OpenCV's default people detector (Dalal-Triggs HOG and linear SVM, trained on INRIA Person),
+/// as `HOGDescriptor.save` writes it: the detector's default model, built in so that it works
+/// from any folder.
+pub const DEFAULT_PEOPLE_MODEL: &str = include_str!("../../data/opencv/hog_default_people.yml");
+
+/// How errors and reports name [`DEFAULT_PEOPLE_MODEL`].
+pub const DEFAULT_PEOPLE_MODEL_NAME: &str = "built-in data/opencv/hog_default_people.yml";
+
 /// Why a model file could not be used; names the file and, where it applies, the line.
 #[derive(Debug, Error)]
 pub enum ModelError {
-    #[error("{path}: cannot read model")]
+    #[error("{path}: cannot read model{hint}", hint = crowdtrack_shared::data_paths::how_to_get(.path, .source))]
     Io { path: PathBuf, source: std::io::Error },
     #[error("{path}:{line}: {message}")]
     Syntax {
@@ -70,11 +78,22 @@ impl HogModel {
             path: path.into(),
             source,
         })?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses a model held in memory (YAML or XML, by content); `path` names it in errors.
+    pub fn parse(text: &str, path: &Path) -> Result<HogModel, ModelError> {
         if text.trim_start().starts_with('<') {
-            Self::parse_xml(&text, path)
+            Self::parse_xml(text, path)
         } else {
-            Self::parse_yaml(&text, path)
+            Self::parse_yaml(text, path)
         }
+    }
+
+    /// OpenCV's default people detector, built into the binary (`data/opencv/hog_default_people.yml`).
+    pub fn default_people() -> HogModel {
+        Self::parse_yaml(DEFAULT_PEOPLE_MODEL, Path::new(DEFAULT_PEOPLE_MODEL_NAME))
+            .expect("the built-in people model parses (tested)")
     }
 
     /// Parses OpenCV's YAML persistence (`%YAML:1.0`, one top-level map of scalars and `[ ]`
@@ -342,5 +361,22 @@ impl Default for HogModel {
             signed_gradient: false,
             svm_detector: Vec::new(),
         }
+    }
+}
+
+#[cfg(test)]
+mod built_in_model {
+    use super::*;
+
+    #[test]
+    fn the_built_in_people_model_is_opencvs_default() {
+        let m = HogModel::default_people();
+        assert_eq!(
+            (m.win_size, m.block_size, m.block_stride, m.cell_size),
+            ((64, 128), (16, 16), (8, 8), (8, 8))
+        );
+        assert_eq!(m.nbins, 9);
+        assert_eq!(m.svm_detector.len(), m.descriptor_len() + 1);
+        assert_eq!(m.descriptor_len(), 3780);
     }
 }

@@ -11,7 +11,7 @@ use crowdtrack_shared::geometry::{GroundPoint, ImagePoint, TsaiCamera};
 use nalgebra::Point3;
 
 use crate::hog::Hog;
-use crate::multiscale::{MultiScaleParams, level_scales};
+use crate::pyramid::{MultiScaleParams, level_scales};
 
 /// What a plan keeps.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use crowdtrack_shared::annotations::read_tracks;
-use crowdtrack_shared::data_paths::{pets2009_s2l1_manifest, shared_data};
+use crowdtrack_shared::data_paths::{data_file, pets2009_s2l1_manifest};
 
 fn detector(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_detector"))
@@ -39,8 +39,8 @@ fn copy_frames(dir: &Path, name: &str, frames: impl IntoIterator<Item = u32>) ->
 /// `detector evaluate` of `detections` against the S2.L1 annotations through View_001.
 fn evaluate(detections: &Path, extra: &[&str]) -> std::process::Output {
     let (annotations, calibration) = (
-        shared_data("pets2009/annotations/PETS2009-S2L1.xml"),
-        shared_data("pets2009/calibration/View_001.xml"),
+        data_file("pets2009/annotations/PETS2009-S2L1.xml").unwrap(),
+        data_file("pets2009/calibration/View_001.xml").unwrap(),
     );
     let mut args = vec![
         "evaluate",
@@ -88,7 +88,7 @@ fn detect_writes_json_lines_and_evaluate_scores_them() {
 
     // The annotations themselves as detections: every person found, at distance 0; moved 300
     // pixels to the side (metres away on the ground), none.
-    let annotations = shared_data("pets2009/annotations/PETS2009-S2L1.xml");
+    let annotations = data_file("pets2009/annotations/PETS2009-S2L1.xml").unwrap();
     let (table, _) = read_tracks(&annotations).unwrap();
     let write = |shift: f64| {
         let path = dir.path().join(format!("truth{shift}.jsonl"));
@@ -146,7 +146,7 @@ fn detect_writes_json_lines_and_evaluate_scores_them() {
 fn the_plan_scores_fewer_windows_and_bad_plan_options_are_named() {
     let dir = tempfile::tempdir().unwrap();
     let frames = copy_frames(dir.path(), "img", [1]);
-    let calibration = shared_data("pets2009/calibration/View_001.xml");
+    let calibration = data_file("pets2009/calibration/View_001.xml").unwrap();
     let run = |extra: &[&str]| {
         let mut args = vec!["detect", "--frames", frames.to_str().unwrap(), "--calibration"];
         args.push(calibration.to_str().unwrap());
@@ -215,7 +215,7 @@ fn bad_input_names_the_file() {
 fn train_writes_a_model_that_finds_people_in_unseen_frames() {
     let img = s2l1_frames();
     let dir = tempfile::tempdir().unwrap();
-    let annotations = shared_data("pets2009/annotations/PETS2009-S2L1.xml");
+    let annotations = data_file("pets2009/annotations/PETS2009-S2L1.xml").unwrap();
     let model = dir.path().join("trained.yml");
     let o = detector(&[
         "train",
@@ -419,11 +419,10 @@ fn absurd_options_and_a_model_with_nan_are_refused_before_detecting() {
         assert!(!o.status.success() && err.contains(named), "{flag}: {err}");
     }
     // A model with a weight that is not a number is refused, naming the file and the value.
-    let text = std::fs::read_to_string(crowdtrack_shared::data_paths::shared_data(
-        "opencv/hog_default_people.yml",
-    ))
-    .unwrap()
-    .replacen("SVMDetector: [ 0.0535938591,", "SVMDetector: [ NaN,", 1);
+    let text =
+        std::fs::read_to_string(crowdtrack_shared::data_paths::data_file("opencv/hog_default_people.yml").unwrap())
+            .unwrap()
+            .replacen("SVMDetector: [ 0.0535938591,", "SVMDetector: [ NaN,", 1);
     let model = dir.path().join("nan.yml");
     std::fs::write(&model, text).unwrap();
     let o = detector(&[

@@ -1,12 +1,12 @@
-//! OpenCV's own people model (../shared/data/opencv/hog_default_people.yml) loads, round-trips
+//! OpenCV's own people model (data/opencv/hog_default_people.yml) loads, round-trips
 //! through our writer, and bad files are named with their line.
 
-use crowdtrack_shared::data_paths::shared_data;
+use crowdtrack_shared::data_paths::data_file;
 use detector::model::HogModel;
 
 #[test]
 fn opencv_default_people_model_loads_and_round_trips() {
-    let m = HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap();
+    let m = HogModel::load(data_file("opencv/hog_default_people.yml").unwrap()).unwrap();
     assert_eq!(
         (m.win_size, m.block_size, m.block_stride, m.cell_size, m.nbins),
         ((64, 128), (16, 16), (8, 8), (8, 8), 9)
@@ -37,7 +37,7 @@ fn opencv_default_people_model_loads_and_round_trips() {
 
 #[test]
 fn xml_models_load_like_yaml_ones() {
-    let m = HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap();
+    let m = HogModel::load(data_file("opencv/hog_default_people.yml").unwrap()).unwrap();
     let weights: Vec<String> = m.svm_detector.iter().map(|v| format!("{v:?}")).collect();
     let xml = format!(
         "<?xml version=\"1.0\"?>\n<opencv_storage>\n<hog type_id=\"opencv-object-detector-hog\">\n  <winSize>\n    64 128</winSize>\n  <blockSize>\n    16 16</blockSize>\n  <blockStride>\n    8 8</blockStride>\n  <cellSize>\n    8 8</cellSize>\n  <nbins>9</nbins>\n  <derivAperture>1</derivAperture>\n  <winSigma>4.</winSigma>\n  <histogramNormType>0</histogramNormType>\n  <L2HysThreshold>2.0000000000000001e-01</L2HysThreshold>\n  <gammaCorrection>1</gammaCorrection>\n  <nlevels>64</nlevels>\n  <signedGradient>0</signedGradient>\n  <SVMDetector>\n    {}</SVMDetector></hog>\n</opencv_storage>\n",
@@ -52,7 +52,7 @@ fn xml_models_load_like_yaml_ones() {
 #[test]
 fn bad_model_files_name_the_line() {
     let dir = tempfile::tempdir().unwrap();
-    let good = std::fs::read_to_string(shared_data("opencv/hog_default_people.yml")).unwrap();
+    let good = std::fs::read_to_string(data_file("opencv/hog_default_people.yml").unwrap()).unwrap();
     let check = |text: String, expect: &str| {
         let path = dir.path().join("bad.yml");
         std::fs::write(&path, text).unwrap();

@@ -1,8 +1,8 @@
-//! OpenCV's people model (../shared/data/opencv) damaged many ways, as YAML and as the XML
+//! OpenCV's people model (data/opencv) damaged many ways, as YAML and as the XML
 //! OpenCV also writes: every copy loads or is refused with an error naming the file, never a
 //! panic (a NaN weight is refused, not accepted to detect nothing).
 
-use crowdtrack_shared::data_paths::shared_data;
+use crowdtrack_shared::data_paths::data_file;
 use crowdtrack_shared::mutate::{cases, survive};
 use detector::model::HogModel;
 
@@ -20,10 +20,10 @@ fn check(name: &str, original: &[u8], seed: u64) {
 
 #[test]
 fn damaged_models_are_refused_by_name() {
-    let yaml = std::fs::read(shared_data("opencv/hog_default_people.yml")).unwrap();
+    let yaml = std::fs::read(data_file("opencv/hog_default_people.yml").unwrap()).unwrap();
     check("people.yml", &yaml, 1);
     // The same model in OpenCV's XML persistence.
-    let model = HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap();
+    let model = HogModel::load(data_file("opencv/hog_default_people.yml").unwrap()).unwrap();
     let weights: Vec<String> = model.svm_detector.iter().map(|w| format!("{w:e}")).collect();
     let xml = format!(
         "<?xml version=\"1.0\"?>\n<opencv_storage>\n<opencv_ocl_svmdetector>\n<winSize>64 128</winSize>\n\

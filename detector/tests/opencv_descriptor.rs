@@ -1,7 +1,7 @@
 //! Our HOG descriptor against OpenCV 4.14's `HOGDescriptor::compute` on real S2.L1 windows
 //! (fixtures from scripts/opencv/hog_fixtures.py), colour and grey, within 1e-4.
 
-use crowdtrack_shared::data_paths::shared_data;
+use crowdtrack_shared::data_paths::data_file;
 use detector::hog::{Hog, ImageView};
 use detector::model::HogModel;
 
@@ -10,7 +10,7 @@ fn descriptors_equal_opencv_compute() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/opencv");
     let fixture: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(format!("{dir}/hog_compute.json")).unwrap()).unwrap();
-    let hog = Hog::new(HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap());
+    let hog = Hog::new(HogModel::load(data_file("opencv/hog_default_people.yml").unwrap()).unwrap());
     let mut worst = (0.0f32, 0.0f32);
     for case in fixture["cases"].as_array().unwrap() {
         let img = image::open(format!("{dir}/{}", case["image"].as_str().unwrap()))
@@ -60,7 +60,7 @@ fn descriptors_equal_opencv_compute() {
 #[test]
 fn shared_block_grid_gives_the_same_windows() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/opencv");
-    let hog = Hog::new(HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap());
+    let hog = Hog::new(HogModel::load(data_file("opencv/hog_default_people.yml").unwrap()).unwrap());
     // Four fixture windows side by side: a 256x128 image.
     let tiles: Vec<image::RgbImage> = (0..4)
         .map(|k| image::open(format!("{dir}/window{k}.png")).unwrap().to_rgb8())
@@ -101,7 +101,7 @@ fn shared_block_grid_gives_the_same_windows() {
 #[test]
 fn streaming_block_pass_equals_the_block_by_block_reference() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/opencv");
-    let hog = Hog::new(HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap());
+    let hog = Hog::new(HogModel::load(data_file("opencv/hog_default_people.yml").unwrap()).unwrap());
     let img = image::open(format!("{dir}/scene.png")).unwrap().to_rgb8();
     let grey = image::DynamicImage::ImageRgb8(img.clone()).to_luma8();
     let mut scratch = detector::dense::DenseScratch::default();
@@ -144,7 +144,7 @@ fn streaming_block_pass_equals_the_block_by_block_reference() {
 #[test]
 fn blocks_of_some_columns_equal_the_full_pass_and_read_only_the_pixels_they_name() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/opencv");
-    let hog = Hog::new(HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap());
+    let hog = Hog::new(HogModel::load(data_file("opencv/hog_default_people.yml").unwrap()).unwrap());
     let img = image::open(format!("{dir}/scene.png")).unwrap().to_rgb8();
     let grey = image::DynamicImage::ImageRgb8(img.clone()).to_luma8();
     let (w, h) = (img.width() as usize, img.height() as usize);
@@ -209,7 +209,7 @@ fn window_scores_equal_opencv_detect_at_one_scale() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/opencv");
     let fixture: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(format!("{dir}/hog_detect.json")).unwrap()).unwrap();
-    let hog = Hog::new(HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap());
+    let hog = Hog::new(HogModel::load(data_file("opencv/hog_default_people.yml").unwrap()).unwrap());
     let img = image::open(format!("{dir}/{}", fixture["image"].as_str().unwrap()))
         .unwrap()
         .to_rgb8();

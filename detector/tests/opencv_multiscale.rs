@@ -2,7 +2,7 @@
 //! upscaled 2x by pixel duplication (fixture from scripts/opencv/hog_detect_fixtures.py): boxes of each side must
 //! match one of the other's at IoU >= 0.9.
 
-use crowdtrack_shared::data_paths::{pets2009_s2l1_manifest, shared_data};
+use crowdtrack_shared::data_paths::{data_file, pets2009_s2l1_manifest};
 use crowdtrack_shared::geometry::BBox;
 use crowdtrack_shared::sequence::{SequenceManifest, decode_frame_into};
 use detector::hog::{Hog, ImageView};
@@ -31,7 +31,7 @@ fn detections_match_opencv_detect_multi_scale() {
         .unwrap(),
     )
     .unwrap();
-    let hog = Hog::new(HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap());
+    let hog = Hog::new(HogModel::load(data_file("opencv/hog_default_people.yml").unwrap()).unwrap());
     let mut ws = Workspace::default();
     let (mut rgb, mut big, mut found) = (vec![0u8; 768 * 576 * 3], Vec::new(), Vec::<Detection>::new());
     let (mut ours_total, mut ours_matched, mut theirs_total, mut theirs_matched) = (0, 0, 0, 0);
@@ -113,7 +113,7 @@ fn the_confidence_map_is_high_at_detected_feet_and_low_elsewhere() {
     use detector::confidence::{ConfidenceMap, ConfidenceParams};
     use detector::multiscale::detect_with_confidence;
     let manifest = SequenceManifest::load(pets2009_s2l1_manifest()).unwrap();
-    let hog = Hog::new(HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap());
+    let hog = Hog::new(HogModel::load(data_file("opencv/hog_default_people.yml").unwrap()).unwrap());
     let mut rgb = vec![0u8; 768 * 576 * 3];
     decode_frame_into(&manifest.views[0].frame_path(201).unwrap(), 768, 576, &mut rgb).unwrap();
     let img = ImageView {

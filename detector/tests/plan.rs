@@ -2,7 +2,7 @@
 //! those (within its one-window margin), none on a camera that sees no ground, and scores kept
 //! windows exactly as the full pyramid does.
 
-use crowdtrack_shared::data_paths::{pets2009_s2l1_manifest, shared_data};
+use crowdtrack_shared::data_paths::{data_file, pets2009_s2l1_manifest};
 use crowdtrack_shared::geometry::{ImagePoint, TsaiCamera};
 use crowdtrack_shared::sequence::{SequenceManifest, decode_frame_into};
 use detector::hog::{Hog, ImageView};
@@ -12,7 +12,7 @@ use detector::plan::{DetectionPlan, PlanParams};
 use nalgebra::{Point3, Vector3};
 
 fn hog() -> Hog {
-    Hog::new(HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap())
+    Hog::new(HogModel::load(data_file("opencv/hog_default_people.yml").unwrap()).unwrap())
 }
 
 /// A 640x480 camera 6 m up, 15 m back from the origin, looking down at it (people 80 to 250
@@ -171,7 +171,7 @@ fn a_camera_looking_at_the_sky_keeps_no_windows() {
 fn kept_windows_score_exactly_as_in_the_full_pyramid_on_a_real_frame() {
     let hog = hog();
     let manifest = SequenceManifest::load(pets2009_s2l1_manifest()).unwrap();
-    let cam = TsaiCamera::from_xml_file(shared_data("pets2009/calibration/View_001.xml")).unwrap();
+    let cam = TsaiCamera::from_xml_file(data_file("pets2009/calibration/View_001.xml").unwrap()).unwrap();
     let mut rgb = vec![0u8; 768 * 576 * 3];
     decode_frame_into(&manifest.views[0].frame_path(201).unwrap(), 768, 576, &mut rgb).unwrap();
     let img = ImageView {

@@ -2,7 +2,7 @@
 //! the larger image) gives exactly what detecting the upscaled image gives: every window's
 //! score, the plan's windows and the confidence map, on a real frame.
 
-use crowdtrack_shared::data_paths::{pets2009_s2l1_manifest, shared_data};
+use crowdtrack_shared::data_paths::{data_file, pets2009_s2l1_manifest};
 use crowdtrack_shared::geometry::TsaiCamera;
 use crowdtrack_shared::sequence::{SequenceManifest, decode_frame_into};
 use detector::confidence::{ConfidenceMap, ConfidenceParams};
@@ -24,9 +24,9 @@ fn duplicated(rgb: &[u8], w: usize, h: usize, k: usize) -> Vec<u8> {
 
 #[test]
 fn a_frame_read_as_upscaled_detects_as_the_upscaled_frame() {
-    let hog = Hog::new(HogModel::load(shared_data("opencv/hog_default_people.yml")).unwrap());
+    let hog = Hog::new(HogModel::load(data_file("opencv/hog_default_people.yml").unwrap()).unwrap());
     let manifest = SequenceManifest::load(pets2009_s2l1_manifest()).unwrap();
-    let cam = TsaiCamera::from_xml_file(shared_data("pets2009/calibration/View_001.xml")).unwrap();
+    let cam = TsaiCamera::from_xml_file(data_file("pets2009/calibration/View_001.xml").unwrap()).unwrap();
     let (w, h, k) = (768, 576, 2);
     let mut rgb = vec![0u8; w * h * 3];
     decode_frame_into(

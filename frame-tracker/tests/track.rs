@@ -1,19 +1,15 @@
 //! `frame-tracker track` on the real PETS09-S2L2 public detections, scored as MOTChallenge does
 //! (image boxes, IoU 0.5, py-motmetrics' CLEAR MOT).
 
-use std::path::PathBuf;
-
 use crowdtrack_shared::annotations::read_mot_csv;
 use crowdtrack_shared::eval::{EvalOptions, Measure, evaluate};
 
-fn shared_data(rel: &str) -> PathBuf {
-    crowdtrack_shared::data_paths::shared_data(rel)
-}
+use crowdtrack_shared::data_paths::data_file;
 
 fn track(extra: &[&str]) -> (f64, f64, u64) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("tracks.txt");
-    let det = shared_data("pets2009/mot/PETS09-S2L2/det/det.txt");
+    let det = data_file("pets2009/mot/PETS09-S2L2/det/det.txt").unwrap();
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_frame-tracker"))
         .args([
             "track",
@@ -27,7 +23,7 @@ fn track(extra: &[&str]) -> (f64, f64, u64) {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let gt = read_mot_csv(shared_data("pets2009/mot/PETS09-S2L2/gt/gt.txt")).unwrap();
+    let gt = read_mot_csv(data_file("pets2009/mot/PETS09-S2L2/gt/gt.txt").unwrap()).unwrap();
     let hyp = read_mot_csv(&out).unwrap();
     let m = evaluate(&gt, &hyp, &Measure::Iou { min_iou: 0.5 }, &EvalOptions::default()).unwrap();
     (m.mota, m.idf1, m.num_switches)
@@ -35,7 +31,7 @@ fn track(extra: &[&str]) -> (f64, f64, u64) {
 
 #[test]
 fn s2l2_public_detections_are_tracked_above_the_published_trackers() {
-    // Published trackers on these detections: MOTA 0.311-0.325 (../shared/docs/peers.md).
+    // Published trackers on these detections: MOTA 0.311-0.325 (two published trackers' outputs, scored with py-motmetrics: docs/frame-tracker.md).
     let (mota, idf1, switches) = track(&[]);
     eprintln!("greedy: MOTA {mota:.3} IDF1 {idf1:.3} switches {switches}");
     assert!(mota >= 0.40, "MOTA {mota}");

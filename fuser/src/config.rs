@@ -143,7 +143,7 @@ pub struct FuserConfig {
     pub reid_speed_m: f64,
     /// Signatures are averaged over about this many observations (later ones weigh 1 / this).
     pub signature_horizon: u32,
-    /// Automatic correspondence: the revised tracks (see [`crate::revision`]) are written this
+    /// Automatic correspondence: the revised tracks (see [`crate::Revision`]) are written this
     /// many frames late, so that identity decisions taken within that time correct the frames
     /// before them (0: written as fused, unrevised). The live tracks are not delayed. 63: the
     /// re-identification window plus `backfill_frames`, so a re-identification renames every

@@ -21,7 +21,8 @@ use crowdtrack_shared::messages::Track;
 use serde::Serialize;
 
 use crate::config::{Correspondence, FuserConfig};
-use crate::fuser::{EventKind, FrameOutput, ViewBox};
+use crate::identity::events::EventKind;
+use crate::output::{FrameOutput, ViewBox};
 
 /// One frame as finally reported: pedestrians by id, and per view their boxes by id.
 #[derive(Clone, Debug, Default, PartialEq)]

@@ -115,7 +115,7 @@ fn axes_of_two_distorted_views_meet_at_the_person() {
 #[test]
 fn axes_through_the_real_pets_calibrations_meet_at_the_person() {
     let cam = |v: &str| {
-        let path = crowdtrack_shared::data_paths::shared_data(&format!("pets2009/calibration/{v}.xml"));
+        let path = crowdtrack_shared::data_paths::data_file(&format!("pets2009/calibration/{v}.xml")).unwrap();
         ViewGeometry::new(TsaiCamera::from_xml_file(path).unwrap())
     };
     let (v1, v2) = (cam("View_001"), cam("View_002"));

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Debian packages the build needs beyond the Rust toolchain: the pictures and charts draw text
 # with the system's fonts (plotters' `ttf`: fontconfig and FreeType at build and run time, and a
-# font). Installs them with apt when pkg-config does not find them. Sourced or run.
+# font), and ffmpeg writes the demo's videos and decodes video inputs. Installs what is missing
+# with apt. Sourced or run.
 set -euo pipefail
 
 system_packages_log() { echo "system-packages: $*" >&2; }
@@ -17,6 +18,7 @@ ensure_system_packages() {
     need+=(libfontconfig1-dev libfreetype-dev)
   fi
   [ -n "$(fc-list 2>/dev/null | head -n 1)" ] || need+=(fonts-dejavu-core)
+  command -v ffmpeg >/dev/null 2>&1 || need+=(ffmpeg)
   [ ${#need[@]} -eq 0 ] && return 0
   system_packages_log "installing ${need[*]} (Debian packages)"
   system_packages_as_root apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null 2>&1 ||

@@ -1,6 +1,6 @@
 """Writes the py-motmetrics reference fixtures crowdtrack's evaluator is tested against.
 
-For the two MOTChallenge cases bundled with py-motmetrics (read from ../shared/data/motmetrics)
+For the two MOTChallenge cases bundled with py-motmetrics (read from the repository's data/motmetrics)
 it records what py-motmetrics 1.4.0 computes with IoU distance at 0.5. For constructed
 ground-plane cases (seeded, so they regenerate byte for byte) it writes gt.csv / hyp.csv
 (`frame,id,x,y` in metres) and what py-motmetrics computes from the Euclidean distance matrix
@@ -52,32 +52,32 @@ def summary(acc, motp_override=None):
     return out
 
 
-def mot_case(shared, name):
-    gt = mm.io.loadtxt(str(shared / "data/motmetrics" / name / "gt.txt"), fmt="mot15-2D", min_confidence=1)
-    ts = mm.io.loadtxt(str(shared / "data/motmetrics" / name / "test.txt"), fmt="mot15-2D")
+def mot_case(data, name):
+    gt = mm.io.loadtxt(str(data / "motmetrics" / name / "gt.txt"), fmt="mot15-2D", min_confidence=1)
+    ts = mm.io.loadtxt(str(data / "motmetrics" / name / "test.txt"), fmt="mot15-2D")
     acc = mm.utils.compare_to_groundtruth(gt, ts, "iou", distth=0.5)
     return {"source": f"data/motmetrics/{name}", "measure": {"iou": 0.5}, "metrics": summary(acc)}
 
 
-def layout_folder(shared, root):
+def layout_folder(data, root):
     """The MOTChallenge layout of the two cases under root (see the module notes)."""
     for name in ("TUD-Campus", "TUD-Stadtmitte"):
         (root / "gt" / name / "gt").mkdir(parents=True)
-        shutil.copy(shared / "data/motmetrics" / name / "gt.txt", root / "gt" / name / "gt" / "gt.txt")
+        shutil.copy(data / "motmetrics" / name / "gt.txt", root / "gt" / name / "gt" / "gt.txt")
     (root / "results").mkdir()
-    shutil.copy(shared / "data/motmetrics/TUD-Campus/test.txt", root / "results" / "TUD-Campus.txt")
-    text = (shared / "data/motmetrics/TUD-Stadtmitte/test.txt").read_text()
+    shutil.copy(data / "motmetrics/TUD-Campus/test.txt", root / "results" / "TUD-Campus.txt")
+    text = (data / "motmetrics/TUD-Stadtmitte/test.txt").read_text()
     (root / "results" / "TUD-Stadtmitte.txt").write_text(text.replace(",", " "))
     (root / "results" / "eval-notes.txt").write_text("not a result\n")
     (root / "results" / "Extra.txt").write_text("1,1,10,10,20,40,1,-1,-1,-1\n")
 
 
-def folder_case(shared):
+def folder_case(data):
     """What eval_motchallenge's own steps (its glob, loadtxt, compare_dataframes and
     compute_many with the OVERALL row) give on the layout."""
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        layout_folder(shared, root)
+        layout_folder(data, root)
         gtfiles = glob.glob(os.path.join(root / "gt", "*/gt/gt.txt"))
         tsfiles = [f for f in glob.glob(os.path.join(root / "results", "*.txt")) if not os.path.basename(f).startswith("eval")]
         gt = OrderedDict([(Path(f).parts[-3], mm.io.loadtxt(f, fmt="mot15-2D", min_confidence=1)) for f in gtfiles])
@@ -223,15 +223,15 @@ def close(a, b):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--shared", type=Path, required=True, help="the ../shared folder")
+    ap.add_argument("--data", type=Path, required=True, help="the repository's data/ folder")
     ap.add_argument("--out", type=Path, required=True, help="fixture folder (tests/fixtures/motmetrics)")
     ap.add_argument("--check", action="store_true", help="compare with committed fixtures instead of writing")
     args = ap.parse_args()
     expected = {
         "version": mm.__version__,
-        "mot": {name: mot_case(args.shared, name) for name in ("TUD-Campus", "TUD-Stadtmitte")},
+        "mot": {name: mot_case(args.data, name) for name in ("TUD-Campus", "TUD-Stadtmitte")},
         "ground": {name: ground_case(args.out, name, p, write=not args.check) for name, p in CASES.items()},
-        "folder": folder_case(args.shared),
+        "folder": folder_case(args.data),
     }
     path = args.out / "expected.json"
     if args.check:

@@ -3,7 +3,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use crowdtrack_shared::annotations::{TrackRow, TrackTable, feet_on_ground, read_pets_xml};
-use crowdtrack_shared::data_paths::shared_data;
+use crowdtrack_shared::data_paths::data_file;
 use crowdtrack_shared::eval::{EvalOptions, Measure, evaluate};
 use crowdtrack_shared::geometry::{BBox, GroundPoint, TsaiCamera};
 use rand::rngs::StdRng;
@@ -38,9 +38,9 @@ fn perturbed(gt: &TrackTable, seed: u64) -> TrackTable {
 }
 
 fn bench(c: &mut Criterion) {
-    let xml = read_pets_xml(shared_data("pets2009/annotations/PETS2009-S2L2.xml")).expect("S2.L2 annotations");
-    let cam =
-        TsaiCamera::from_xml_file(shared_data("pets2009/calibration/View_001.xml")).expect("View_001 calibration");
+    let xml = read_pets_xml(data_file("pets2009/annotations/PETS2009-S2L2.xml").unwrap()).expect("S2.L2 annotations");
+    let cam = TsaiCamera::from_xml_file(data_file("pets2009/calibration/View_001.xml").unwrap())
+        .expect("View_001 calibration");
     let (gt, _) = feet_on_ground(&xml, &cam);
     let hyp = perturbed(&gt, 42);
     let options = EvalOptions::default();

@@ -8,6 +8,7 @@
 
 pub mod annotations;
 pub mod appearance;
+pub mod builtin;
 pub mod data_paths;
 pub mod eval;
 pub mod geometry;

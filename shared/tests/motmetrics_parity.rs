@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use crowdtrack_shared::annotations::read_tracks;
-use crowdtrack_shared::data_paths::shared_data;
+use crowdtrack_shared::data_paths::data_file;
 use crowdtrack_shared::eval::{EvalOptions, Measure, MotMetrics, evaluate};
 use serde_json::Value;
 
@@ -52,7 +52,7 @@ fn disagreements(ours: &MotMetrics, theirs: &Value) -> Vec<String> {
 fn mot_challenge_cases_equal_py_motmetrics() {
     let expected = expected();
     for (name, case) in expected["mot"].as_object().unwrap() {
-        let dir = shared_data(&format!("motmetrics/{name}"));
+        let dir = data_file(&format!("motmetrics/{name}")).unwrap();
         let (gt, _) = read_tracks(dir.join("gt.txt")).unwrap();
         let (hyp, _) = read_tracks(dir.join("test.txt")).unwrap();
         let metrics = evaluate(&gt, &hyp, &measure_of(&case["measure"]), &EvalOptions::default()).unwrap();
@@ -60,8 +60,8 @@ fn mot_challenge_cases_equal_py_motmetrics() {
         assert!(bad.is_empty(), "{name}:\n{}", bad.join("\n"));
     }
     // The published headline figures, independent of the fixture file.
-    let (gt, _) = read_tracks(shared_data("motmetrics/TUD-Campus/gt.txt")).unwrap();
-    let (hyp, _) = read_tracks(shared_data("motmetrics/TUD-Campus/test.txt")).unwrap();
+    let (gt, _) = read_tracks(data_file("motmetrics/TUD-Campus/gt.txt").unwrap()).unwrap();
+    let (hyp, _) = read_tracks(data_file("motmetrics/TUD-Campus/test.txt").unwrap()).unwrap();
     let m = evaluate(&gt, &hyp, &Measure::Iou { min_iou: 0.5 }, &EvalOptions::default()).unwrap();
     assert!(
         (m.mota - 0.526462).abs() < 5e-7 && (m.motp - 0.277201).abs() < 5e-7,

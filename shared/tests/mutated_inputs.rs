@@ -1,4 +1,4 @@
-//! Every parser of shared fed damaged copies of the real files in ../shared/data (and a real
+//! Every parser of shared fed damaged copies of the real files in data/ (and a real
 //! S2.L1 frame): each answers with a value or an error naming the file, never a panic. Bounded
 //! for CI; `CROWDTRACK_MUTATIONS=20000 cargo test --release -p crowdtrack-shared --test
 //! mutated_inputs` is the longer run docs/reliability.md reports.
@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use crowdtrack_shared::annotations::{read_ground_csv, read_mot_csv, read_tracks};
-use crowdtrack_shared::data_paths::{cache_dir, shared_data};
+use crowdtrack_shared::data_paths::{cache_dir, data_file};
 use crowdtrack_shared::geometry::TsaiCamera;
 use crowdtrack_shared::mutate::cases;
 use crowdtrack_shared::sequence::{SequenceManifest, decode_frame_into, frame_dimensions};
@@ -24,7 +24,7 @@ fn survive(name: &str, original: &[u8], n: usize, seed: u64, parse: impl Fn(&Pat
 }
 
 fn real(rel: &str) -> Vec<u8> {
-    std::fs::read(shared_data(rel)).unwrap_or_else(|e| panic!("{rel}: {e}"))
+    std::fs::read(data_file(rel).unwrap()).unwrap_or_else(|e| panic!("{rel}: {e}"))
 }
 
 #[test]
@@ -50,7 +50,9 @@ fn motchallenge_csv() {
 #[test]
 fn ground_csv() {
     // A ground-plane table as `crowdtrack ground-truth` and the launcher write it.
-    let table = read_tracks(shared_data("motmetrics/TUD-Campus/gt.txt")).unwrap().0;
+    let table = read_tracks(data_file("motmetrics/TUD-Campus/gt.txt").unwrap())
+        .unwrap()
+        .0;
     let mut text = String::from("frame,id,x,y\n");
     for r in table.rows().iter().take(400) {
         let b = r.bbox.unwrap();
@@ -71,7 +73,7 @@ fn calibration_xml() {
 
 #[test]
 fn sequence_manifest() {
-    let data = shared_data("pets2009");
+    let data = data_file("pets2009").unwrap();
     let text = format!(
         "name = \"PETS09-S2L1\"\nfps = 7.0\nfirst_frame = 1\nlast_frame = 795\npedestrian_radius_m = 0.5\n\
          area = [-14.0, -10.0, 12.0, 12.0]\n\n[[views]]\nname = \"View_001\"\nframes = \"img\"\n\

@@ -107,3 +107,32 @@ fn s2l1_frames_decode_and_the_annotations_fit_them() {
         );
     }
 }
+
+#[test]
+fn the_cached_sequence_stands_on_its_own() {
+    // Several checkouts share the cache: its manifest names its own copies of the repository's
+    // calibration and annotations, never a checkout's files.
+    let path = pets2009_s2l1_manifest();
+    let m = manifest();
+    let view = m.view("View_001").unwrap();
+    let folder = path.parent().unwrap();
+    let annotations = view.annotations.clone().expect("S2.L1 has annotations");
+    for (copy, original) in [
+        (&view.calibration, "pets2009/calibration/View_001.xml"),
+        (&annotations, "pets2009/annotations/PETS2009-S2L1.xml"),
+    ] {
+        assert!(
+            copy.starts_with(folder),
+            "{} is outside {}",
+            copy.display(),
+            folder.display()
+        );
+        let original = crowdtrack_shared::data_paths::data_file(original).unwrap();
+        assert_eq!(
+            std::fs::read(copy).unwrap(),
+            std::fs::read(&original).unwrap(),
+            "{}",
+            copy.display()
+        );
+    }
+}

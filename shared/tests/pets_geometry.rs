@@ -1,12 +1,12 @@
 //! The PETS 2009 camera model on the real calibrations and ground truth.
 
 use crowdtrack_shared::annotations::{compare_ground, feet_on_ground, read_mot_csv, read_pets_xml};
-use crowdtrack_shared::data_paths::shared_data;
+use crowdtrack_shared::data_paths::data_file;
 use crowdtrack_shared::geometry::{BBox, GroundLine, GroundPoint, ImagePoint, TsaiCamera, principal_axis};
 use nalgebra::Point3;
 
 fn camera(view: u32) -> TsaiCamera {
-    TsaiCamera::from_xml_file(shared_data(&format!("pets2009/calibration/View_00{view}.xml"))).unwrap()
+    TsaiCamera::from_xml_file(data_file(&format!("pets2009/calibration/View_00{view}.xml")).unwrap()).unwrap()
 }
 
 #[test]
@@ -72,8 +72,8 @@ fn calibration_homography_agrees_with_the_full_model_on_undistorted_pixels() {
 
 #[test]
 fn s2l2_feet_agree_with_the_mot_ground_plane_columns() {
-    let xml = read_pets_xml(shared_data("pets2009/annotations/PETS2009-S2L2.xml")).unwrap();
-    let gt = read_mot_csv(shared_data("pets2009/mot/PETS09-S2L2/gt/gt.txt")).unwrap();
+    let xml = read_pets_xml(data_file("pets2009/annotations/PETS2009-S2L2.xml").unwrap()).unwrap();
+    let gt = read_mot_csv(data_file("pets2009/mot/PETS09-S2L2/gt/gt.txt").unwrap()).unwrap();
     assert_eq!(xml.len(), 10_292);
     let (ground, dropped) = feet_on_ground(&xml, &camera(1));
     assert_eq!(dropped, 0);
@@ -134,7 +134,7 @@ fn axes_of_one_view_are_near_parallel_for_the_same_person() {
 fn feet_area_accuracy_is_full_for_the_annotations_own_feet_and_drops_when_tracks_drift() {
     use crowdtrack_shared::annotations::TrackRow;
     use crowdtrack_shared::eval::feet_accuracy;
-    let xml = read_pets_xml(shared_data("pets2009/annotations/PETS2009-S2L2.xml")).unwrap();
+    let xml = read_pets_xml(data_file("pets2009/annotations/PETS2009-S2L2.xml").unwrap()).unwrap();
     let cam = camera(1);
     let (ground, _) = feet_on_ground(&xml, &cam);
     let exact = feet_accuracy(&xml, &ground, &cam);

@@ -14,9 +14,7 @@ use crowdtrack_shared::geometry::TsaiCamera;
 use crowdtrack_shared::sequence::SequenceManifest;
 use serde::Serialize;
 
-use super::demo::{
-    GroundScores, MULTIVIEW_PIPELINE, check_stage_binaries, final_tracks, ground_scores, run_pipeline, twin,
-};
+use super::demo::{GroundScores, check_stage_binaries, final_tracks, ground_scores, run_pipeline, twin};
 use crate::pictures::{ChartSeries, draw_ablation_chart};
 
 pub const EXAMPLES: &str = "\
@@ -175,7 +173,7 @@ impl Spread {
 /// The multi-view pipeline with `variant` in the crowd-sim role, the detector caching into
 /// `cache`, and under the paper's protocol only views 1-2 with annotated starts.
 fn pipeline_text(variant: Variant, cache: &Path, paper: bool) -> anyhow::Result<String> {
-    let mut text = MULTIVIEW_PIPELINE.to_string();
+    let mut text = crate::launcher::builtin::MULTIVIEW.to_string();
     let mut replace = |from: &str, to: &str| -> anyhow::Result<()> {
         if !text.contains(from) {
             bail!("the built-in multi-view pipeline has no `{from}`");

@@ -7,30 +7,34 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use crowdtrack_shared::annotations::{TrackTable, read_tracks};
-use crowdtrack_shared::eval::{EvalOptions, Measure, MotMetrics, evaluate};
+use crowdtrack_shared::eval::{EvalOptions, Measure, MotMetrics, evaluate, evaluate_events};
 use crowdtrack_shared::geometry::{GroundPoint, TsaiCamera};
 use crowdtrack_shared::sequence::SequenceManifest;
 use serde::Serialize;
 
 use crate::commands::synth::{SynthArgs, print_report, render};
-use crate::pictures::{BirdseyeInput, FrameOverlay, draw_birdseye, draw_overview, draw_view_frames};
+use crate::pictures::{
+    BirdseyeInput, FrameOutputs, FrameOverlay, VideoTarget, birdseye_image, draw_birdseye, draw_overview, draw_view,
+    find_encoder,
+};
 use crate::report::{percent, two_columns};
 
 pub const EXAMPLES: &str = "\
 Examples:
   crowdtrack demo                          # 120 frames into runs/demo
   crowdtrack demo --frames 436 --seed 2 --out runs/demo-full
-  crowdtrack demo --pipeline pipelines/multiview-vision-only.toml --out runs/demo-vision-only
+  crowdtrack demo --pipeline multiview-vision-only --out runs/demo-vision-only   # built in
+  crowdtrack demo --pipeline pipelines/multiview-constant-velocity.toml --out runs/demo-cv
+  crowdtrack demo --frames 40 --frame-pictures   # also every drawn frame as a PNG
 
 Writes DIR/twin/ (the rendered sequence and its truth), DIR/run/ (revised_tracks.csv, the
 tracks scored and drawn; tracks.csv, the live tracks; per-view fused boxes, latency.json,
-trace.json, logs), DIR/pictures/<view>/<frame>.png (each view's frames with
-the fused tracks: box, id, trail), DIR/pictures/birdseye.png (ground tracks over the truth),
-DIR/pictures/overview.png (both at the middle frame) and DIR/demo.json (the scores). The stage
-binaries must sit beside crowdtrack: build with `cargo build --release --workspace`.";
-
-/// The multi-view pipeline, as pipelines/multiview.toml ships it.
-pub const MULTIVIEW_PIPELINE: &str = include_str!("../../pipelines/multiview.toml");
+trace.json, logs), DIR/pictures/<view>.mp4 (each view's frames with the fused tracks: box, id,
+trail; encoded by ffmpeg, skipped with a note if it is not installed), DIR/pictures/birdseye.png
+(the ground tracks against the truth, with the misses, false positives and identity switches
+the scores count), DIR/pictures/overview.png (each view's middle frame and the bird's-eye plot)
+and DIR/demo.json (the scores). With --frame-pictures also DIR/pictures/<view>/<frame>.png.
+The stage binaries must sit beside crowdtrack: build with `cargo build --release --workspace`.";
 
 /// The stage programs the multi-view pipeline starts from `{bin_dir}`.
 pub const STAGE_BINARIES: [&str; 4] = ["detector", "frame-tracker", "crowd-sim", "fuser"];
@@ -46,12 +50,16 @@ pub struct DemoArgs {
     /// Seed of the twin's rendering (clothing, heights, occluders, noise).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Run this pipeline file instead of the built-in multi-view pipeline.
+    /// Run this pipeline file, or built-in pipeline (multiview-vision-only, ...), instead of the
+    /// built-in multi-view pipeline.
     #[arg(long, value_name = "TOML")]
     pub pipeline: Option<PathBuf>,
-    /// Skip drawing the pictures.
+    /// Skip drawing the pictures (videos, plots, overview).
     #[arg(long)]
     pub no_pictures: bool,
+    /// Also write every drawn frame as DIR/pictures/<view>/<frame>.png (about 0.6 MB a frame).
+    #[arg(long, conflicts_with = "no_pictures")]
+    pub frame_pictures: bool,
     /// Service prefix of the run (default: unique per run).
     #[arg(long)]
     pub prefix: Option<String>,
@@ -103,6 +111,49 @@ struct DemoSummary {
     #[serde(skip_serializing_if = "Option::is_none")]
     live: Option<GroundScores>,
     pictures: Option<PathBuf>,
+    /// The videos and pictures written, with their sizes.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    picture_files: Vec<PictureFile>,
+    /// Why no videos were written, if none were (ffmpeg missing).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    videos_skipped: Option<String>,
+}
+
+/// One file (or folder of frames) the pictures step wrote.
+#[derive(Clone, Debug, Serialize)]
+pub struct PictureFile {
+    pub path: PathBuf,
+    pub bytes: u64,
+    /// Frames it holds: a video's or a folder's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frames: Option<usize>,
+    /// A folder of `<frame>.png` files rather than one file.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub folder: bool,
+}
+
+impl PictureFile {
+    /// `path (3.1 MB, 120 frames)`, as the demo prints it.
+    pub fn describe(&self) -> String {
+        let size = if self.bytes >= 100_000 {
+            format!("{:.1} MB", self.bytes as f64 / 1e6)
+        } else {
+            format!("{:.0} kB", self.bytes as f64 / 1e3)
+        };
+        match (self.frames, self.folder) {
+            (Some(n), true) => format!("{}/<frame>.png ({size}, {n} frames)", self.path.display()),
+            (Some(n), false) => format!("{} ({size}, {n} frames)", self.path.display()),
+            (None, _) => format!("{} ({size})", self.path.display()),
+        }
+    }
+}
+
+/// What [`draw_pictures`] wrote.
+#[derive(Clone, Debug, Default)]
+pub struct PicturesWritten {
+    pub files: Vec<PictureFile>,
+    /// Why the videos were skipped, if they were.
+    pub videos_skipped: Option<String>,
 }
 
 /// A run's final tracks: the fuser's revised tracks when it wrote them (later identity
@@ -127,7 +178,7 @@ pub fn check_stage_binaries() -> anyhow::Result<PathBuf> {
         .collect();
     if !missing.is_empty() {
         bail!(
-            "{} not found in {}: build every stage with `cargo build --release --workspace` (scripts/demo.sh does)",
+            "{} not found beside crowdtrack in {}: build every stage with `cargo build --release --workspace` (scripts/demo.sh does), or install them all with scripts/install.sh",
             missing.join(", "),
             dir.display()
         );
@@ -153,7 +204,8 @@ pub fn twin(dir: &Path, frames: u32, seed: u64, quiet: bool) -> anyhow::Result<P
     Ok(manifest)
 }
 
-/// Runs `pipeline` (a file, or the built-in multi-view one written to `out`) over `sequence`.
+/// Runs `pipeline` (a file or a built-in pipeline's name; default the built-in multi-view one)
+/// over `sequence`.
 pub fn run_pipeline(
     pipeline: Option<&Path>,
     sequence: &Path,
@@ -168,14 +220,7 @@ pub fn run_pipeline(
     if stale.exists() {
         std::fs::remove_file(&stale).with_context(|| format!("removing {}", stale.display()))?;
     }
-    let pipeline = match pipeline {
-        Some(p) => p.to_path_buf(),
-        None => {
-            let p = out.join("pipeline.toml");
-            std::fs::write(&p, MULTIVIEW_PIPELINE).with_context(|| format!("writing {}", p.display()))?;
-            p
-        }
-    };
+    let pipeline = crate::launcher::builtin::resolve_pipeline(pipeline.unwrap_or(Path::new("multiview")), out)?;
     crate::launcher::run(&crate::launcher::RunOptions {
         pipeline,
         out: out.to_path_buf(),
@@ -227,12 +272,12 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     } else {
         None
     };
-    let pictures = if args.no_pictures {
-        None
+    let (pictures, written) = if args.no_pictures {
+        (None, PicturesWritten::default())
     } else {
         let dir = args.out.join("pictures");
-        draw_pictures(&manifest_path, &run_dir, &dir, args.json)?;
-        Some(dir)
+        let written = draw_pictures(&manifest_path, &run_dir, &dir, args.frame_pictures, args.json)?;
+        (Some(dir), written)
     };
     let ground = GroundScores::of(&metrics);
     let demo = DemoSummary {
@@ -244,6 +289,8 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         ground,
         live,
         pictures,
+        picture_files: written.files,
+        videos_skipped: written.videos_skipped,
     };
     std::fs::write(args.out.join("demo.json"), serde_json::to_string_pretty(&demo)?)
         .with_context(|| format!("writing {}", args.out.join("demo.json").display()))?;
@@ -289,21 +336,40 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             l.identity_switches
         );
     }
-    if let Some(dir) = &demo.pictures {
-        println!(
-            "pictures: {} (overview), {} (ground plane), {}/<view>/<frame>.png",
-            dir.join("overview.png").display(),
-            dir.join("birdseye.png").display(),
-            dir.display()
-        );
+    for f in &demo.picture_files {
+        println!("pictures: {}", f.describe());
+    }
+    if let Some(why) = &demo.videos_skipped {
+        println!("pictures: videos skipped: {why}");
     }
     Ok(())
 }
 
-/// Every view's frames with the fused tracks, the bird's-eye plot and the overview.
-pub fn draw_pictures(manifest_path: &Path, run_dir: &Path, out: &Path, quiet: bool) -> anyhow::Result<()> {
+/// Every view's frames with the fused tracks (an MP4 per view by ffmpeg, and with
+/// `frame_pngs` a PNG per frame), the bird's-eye plot with the scorer's errors, and the
+/// overview. Without ffmpeg the videos are skipped, saying why, and the rest is drawn.
+pub fn draw_pictures(
+    manifest_path: &Path,
+    run_dir: &Path,
+    out: &Path,
+    frame_pngs: bool,
+    quiet: bool,
+) -> anyhow::Result<PicturesWritten> {
     let manifest = SequenceManifest::load(manifest_path)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let middle = manifest.first_frame + (manifest.last_frame - manifest.first_frame) / 2;
+    let mut written = PicturesWritten::default();
+    if !quiet {
+        eprintln!("drawing the pictures into {}", out.display());
+    }
+    let encoder = match find_encoder() {
+        Ok(e) => Some(e),
+        Err(why) => {
+            eprintln!("pictures: videos skipped: {why}; the bird's-eye plot and the overview are still drawn");
+            written.videos_skipped = Some(why);
+            None
+        }
+    };
     let mut middles = Vec::new();
     let mut cameras = Vec::new();
     for view in &manifest.views {
@@ -315,7 +381,9 @@ pub fn draw_pictures(manifest_path: &Path, run_dir: &Path, out: &Path, quiet: bo
         } else {
             TrackTable::default()
         };
-        let written = draw_view_frames(
+        let video = out.join(format!("{}.mp4", view.name));
+        let png_dir = out.join(&view.name);
+        let drawn = draw_view(
             &FrameOverlay {
                 view,
                 boxes: &boxes,
@@ -323,38 +391,93 @@ pub fn draw_pictures(manifest_path: &Path, run_dir: &Path, out: &Path, quiet: bo
                 last_frame: manifest.last_frame,
                 trail: 20,
             },
-            &out.join(&view.name),
+            &FrameOutputs {
+                video: encoder.map(|encoder| VideoTarget {
+                    path: &video,
+                    encoder,
+                    fps: manifest.fps,
+                }),
+                png_dir: frame_pngs.then_some(png_dir.as_path()),
+                keep: Some(middle),
+            },
         )?;
-        if let Some(p) = written.get((middle - manifest.first_frame) as usize) {
-            middles.push(p.clone());
+        let mut files = Vec::new();
+        if let Some(bytes) = drawn.video_bytes {
+            files.push(PictureFile {
+                path: video,
+                bytes,
+                frames: Some(drawn.frames),
+                folder: false,
+            });
         }
+        if frame_pngs {
+            files.push(PictureFile {
+                path: png_dir,
+                bytes: drawn.png_bytes,
+                frames: Some(drawn.pngs),
+                folder: true,
+            });
+        }
+        written.files.extend(files);
+        middles.extend(drawn.kept);
         let cam =
             TsaiCamera::from_xml_file(&view.calibration).with_context(|| format!("calibration of {}", view.name))?;
         let c = cam.centre();
         cameras.push((view.name.clone(), GroundPoint::new(c.x / 1000.0, c.y / 1000.0)));
-        if !quiet {
-            eprintln!("pictures: {} frames of {} drawn", written.len(), view.name);
-        }
     }
-    let (tracks, _) = read_tracks(final_tracks(run_dir)).context("the run's tracks")?;
+    let tracks_path = final_tracks(run_dir);
+    let (tracks, _) = read_tracks(&tracks_path).context("the run's tracks")?;
     let truth = match &manifest.ground_truth {
         Some(p) => Some(read_tracks(p).with_context(|| format!("reading {}", p.display()))?.0),
         None => None,
     };
+    // The same matching as the printed scores (ground_scores), with its events for the marks.
+    let gate_m = 1.0;
+    let scoring = match &truth {
+        Some(t) => Some(
+            evaluate_events(
+                t,
+                &tracks,
+                &Measure::Euclidean { max_m: gate_m },
+                &EvalOptions::default(),
+            )
+            .with_context(|| format!("matching {} to the truth", tracks_path.display()))?,
+        ),
+        None => None,
+    };
+    let mut input = BirdseyeInput {
+        tracks: &tracks,
+        truth: truth.as_ref(),
+        area: manifest.area,
+        scoring: scoring.as_ref().map(|(m, e)| (m, e.as_slice())),
+        gate_m,
+        cameras: &cameras,
+        title: format!(
+            "{}: fused tracks on the ground, frames {}-{}",
+            manifest.name, manifest.first_frame, manifest.last_frame
+        ),
+    };
     let birdseye = out.join("birdseye.png");
-    draw_birdseye(
-        &BirdseyeInput {
-            tracks: &tracks,
-            truth: truth.as_ref(),
-            cameras: &cameras,
-            title: format!(
-                "{}: fused tracks on the ground, frames {}-{}",
-                manifest.name, manifest.first_frame, manifest.last_frame
-            ),
-        },
-        &birdseye,
-        (1152, 900),
-    )?;
-    draw_overview(&middles, &birdseye, &out.join("overview.png"))?;
-    Ok(())
+    draw_birdseye(&input, &birdseye, (1200, 900))?;
+    written.files.push(picture_file(birdseye)?);
+    // The overview's last tile: the plot drawn at a view's size, not shrunk.
+    let tile = middles.first().map_or((768, 576), |m| m.dimensions());
+    input.title = format!("Ground plane, frames {}-{}", manifest.first_frame, manifest.last_frame);
+    let plot = birdseye_image(&input, tile)?;
+    let overview = out.join("overview.png");
+    draw_overview(&middles, &plot, &overview)?;
+    written.files.push(picture_file(overview)?);
+    Ok(written)
+}
+
+fn picture_file(path: PathBuf) -> anyhow::Result<PictureFile> {
+    let bytes = std::fs::metadata(&path)
+        .with_context(|| format!("{} was not written", path.display()))?
+        .len();
+    Ok(PictureFile {
+        path,
+        bytes,
+        frames: None,
+        folder: false,
+    })
 }

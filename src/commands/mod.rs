@@ -31,7 +31,7 @@ fn run_pipeline(args: &crate::cli::RunArgs) -> anyhow::Result<()> {
         anyhow::bail!("--fps must be a positive number, got {fps}");
     }
     let summary = crate::launcher::run(&crate::launcher::RunOptions {
-        pipeline: args.pipeline.clone(),
+        pipeline: crate::launcher::builtin::resolve_pipeline(&args.pipeline, &args.out)?,
         out: args.out.clone(),
         fps: args.fps,
         live: args.live,

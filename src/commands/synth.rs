@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use crowdtrack_shared::annotations::{feet_on_ground, read_tracks};
+use crowdtrack_shared::builtin::{PETS2009_CALIBRATIONS, PETS2009_S2L2_GT};
 use crowdtrack_shared::geometry::TsaiCamera;
 use serde::Serialize;
 use synth::cameras::{RingSpec, ring};
@@ -17,11 +18,16 @@ use synth::trajectory::{Area, CrowdSpec, from_ground_table, simulate_crowd};
 pub const EXAMPLES: &str = "\
 Examples:
   # The twin of PETS 2009 S2.L2: its real crowd motion through the real calibrations of views 1-3
-  crowdtrack synth --from-gt ../shared/data/pets2009/mot/PETS09-S2L2/gt/gt.txt \\
-      --calibrations ../shared/data/pets2009/calibration/View_001.xml,../shared/data/pets2009/calibration/View_002.xml,../shared/data/pets2009/calibration/View_003.xml \\
-      --frames 436 --seed 1 --out s2l2-twin
+  # (both built in)
+  crowdtrack synth --s2l2-twin --frames 436 --seed 1 --out s2l2-twin
+  # The same from the repository's files, with view 4 added
+  crowdtrack synth --from-gt data/pets2009/mot/PETS09-S2L2/gt/gt.txt \\
+      --calibrations data/pets2009/calibration/View_001.xml,data/pets2009/calibration/View_002.xml,data/pets2009/calibration/View_003.xml,data/pets2009/calibration/View_004.xml \\
+      --frames 436 --seed 1 --out s2l2-twin-4
   # 30 simulated people (ORCA) in a 20 m square watched by a ring of 4 cameras
   crowdtrack synth --crowd 30 --cameras 4 --frames 300 --seed 7 --out crowd30
+  # The same walks seen at a third of the rate (2.33 frames/s), as the benchmarks' cameras see them
+  crowdtrack synth --s2l2-twin --frame-step 3 --seed 1 --out s2l2-twin-every-3rd
   # Then: crowdtrack run pipelines/replay.toml --sequence s2l2-twin/sequence.toml --out runs/twin
 
 Writes DIR/sequence.toml, DIR/ground_truth.csv (frame,id,x,y metres), and per view
@@ -29,8 +35,12 @@ DIR/<view>/img/000001.jpg..., DIR/<view>/calibration.xml (PETS Tsai) and DIR/<vi
 (MOT17: frame,id,x,y,w,h,consider,class,visibility; visibility = visible share of the figure).";
 
 #[derive(Debug, clap::Args)]
-#[command(group(clap::ArgGroup::new("motion").required(true).args(["from_gt", "crowd"])))]
+#[command(group(clap::ArgGroup::new("motion").required(true).args(["from_gt", "crowd", "s2l2_twin"])))]
 pub struct SynthArgs {
+    /// PETS 2009 S2.L2's real motion (its ground truth, built in), through the real
+    /// calibrations of views 1-3 (built in) unless --calibrations or --cameras are given.
+    #[arg(long)]
+    pub s2l2_twin: bool,
     /// Trajectories from a ground truth: MOTChallenge gt.txt with metres in its world columns,
     /// frame,id,x,y CSV (metres), or PETS XML boxes (placed on the ground through --gt-calibration).
     #[arg(long, value_name = "FILE")]
@@ -69,9 +79,14 @@ pub struct SynthArgs {
     /// Frames to render (default: all frames of the ground truth; 300 for a crowd).
     #[arg(long)]
     pub frames: Option<u32>,
-    /// Frames per second (PETS 2009: 7).
+    /// Frames per second of the motion (PETS 2009: 7).
     #[arg(long, default_value_t = 7.0)]
     pub fps: f64,
+    /// Render every K-th frame of the motion, renumbered from 1, at --fps / K: the motion is
+    /// subsampled, not slowed (K = 3 makes S2.L2's 7 frames/s a 2.33 frames/s sequence).
+    /// --frames counts frames of the motion.
+    #[arg(long, value_name = "K", default_value_t = 1)]
+    pub frame_step: u32,
     /// Static occluders in the area: the first a tree, the others posts.
     #[arg(long, default_value_t = 3)]
     pub occluders: usize,
@@ -120,15 +135,13 @@ pub struct Report {
 
 impl SynthArgs {
     /// The twin of PETS 2009 S2.L2: its real motion through the real calibrations of views 1-3
-    /// (both from ../shared/data), its first `frames` frames, rendered with `seed` into `out`.
+    /// (both built in), its first `frames` frames, rendered with `seed` into `out`.
     pub fn s2l2_twin(out: PathBuf, frames: u32, seed: u64) -> SynthArgs {
-        let data = crowdtrack_shared::data_paths::shared_data;
         SynthArgs {
-            from_gt: Some(data("pets2009/mot/PETS09-S2L2/gt/gt.txt")),
+            s2l2_twin: true,
+            from_gt: None,
             crowd: None,
-            calibrations: (1..=3)
-                .map(|v| data(&format!("pets2009/calibration/View_00{v}.xml")))
-                .collect(),
+            calibrations: Vec::new(),
             cameras: None,
             camera_height: 8.0,
             camera_tilt: None,
@@ -139,6 +152,7 @@ impl SynthArgs {
             area: 20.0,
             frames: Some(frames),
             fps: 7.0,
+            frame_step: 1,
             occluders: 3,
             seed,
             noise: 3.0,
@@ -167,13 +181,14 @@ pub fn render(args: &SynthArgs, progress: bool) -> anyhow::Result<Report> {
         bail!("--fps must be a frame rate in (0, 1000], got {}", args.fps);
     }
     // Every count and size has a bound, checked before anything is allocated.
-    let bounds: [(&str, u64, u64, u64); 6] = [
+    let bounds: [(&str, u64, u64, u64); 7] = [
         ("--width", args.width as u64, 16, 8192),
         ("--height", args.height as u64, 16, 8192),
         ("--frames", args.frames.unwrap_or(1) as u64, 1, 100_000),
         ("--crowd", args.crowd.unwrap_or(1) as u64, 1, 1000),
         ("--cameras", args.cameras.unwrap_or(1) as u64, 1, 64),
         ("--occluders", args.occluders as u64, 0, 1000),
+        ("--frame-step", args.frame_step as u64, 1, 1000),
     ];
     for (name, value, lo, hi) in bounds {
         if !(lo..=hi).contains(&value) {
@@ -184,11 +199,26 @@ pub fn render(args: &SynthArgs, progress: bool) -> anyhow::Result<Report> {
     for p in &args.calibrations {
         cameras.push(TsaiCamera::from_xml_file(p).with_context(|| format!("--calibrations {}", p.display()))?);
     }
+    if cameras.is_empty() && args.cameras.is_none() && args.s2l2_twin {
+        for file in &PETS2009_CALIBRATIONS[..3] {
+            cameras.push(file.camera().with_context(|| file.source())?);
+        }
+    }
     if cameras.is_empty() && args.cameras.is_none() {
         bail!("give the cameras: --calibrations A.xml,B.xml,... or --cameras C");
     }
-    let (trajectories, area, occluders) = if let Some(gt) = &args.from_gt {
+    let motion = if args.s2l2_twin {
+        Some((
+            PETS2009_S2L2_GT.tracks().with_context(|| PETS2009_S2L2_GT.source())?,
+            PETS2009_S2L2_GT.source(),
+        ))
+    } else if let Some(gt) = &args.from_gt {
         let (table, _) = read_tracks(gt).with_context(|| format!("--from-gt {}", gt.display()))?;
+        Some((table, gt.display().to_string()))
+    } else {
+        None
+    };
+    let (trajectories, area, occluders) = if let Some((table, source)) = motion {
         let table = if table.has_ground() {
             table
         } else {
@@ -197,28 +227,23 @@ pub fn render(args: &SynthArgs, progress: bool) -> anyhow::Result<Report> {
                 .as_ref()
                 .or(args.calibrations.first())
                 .with_context(|| {
-                    format!(
-                        "--from-gt {}: its boxes need --gt-calibration to be placed on the ground",
-                        gt.display()
-                    )
+                    format!("--from-gt {source}: its boxes need --gt-calibration to be placed on the ground")
                 })?;
             let cam =
                 TsaiCamera::from_xml_file(calib).with_context(|| format!("--gt-calibration {}", calib.display()))?;
             feet_on_ground(&table, &cam).0
         };
-        let t = from_ground_table(&table, &gt.display().to_string(), args.frames, args.fps)?;
+        let t = from_ground_table(&table, &source, args.frames, args.fps)?;
         if let Some(f) = args.frames.filter(|&f| f > t.frames) {
-            bail!(
-                "--frames {f}: {} has people in frames 1-{} only",
-                gt.display(),
-                t.frames
-            );
+            bail!("--frames {f}: {source} has people in frames 1-{} only", t.frames);
         }
         let area = Area::bounding(t.positions());
         let occluders = place_occluders(&area, args.occluders, args.seed);
         (t, area, occluders)
     } else {
-        let count = args.crowd.expect("clap requires --from-gt or --crowd");
+        let count = args
+            .crowd
+            .context("give the motion: --s2l2-twin, --from-gt FILE or --crowd N")?;
         if !(args.area.is_finite() && args.area >= 4.0) {
             bail!("--area {}: the area must be at least 4 m across", args.area);
         }
@@ -232,6 +257,11 @@ pub fn render(args: &SynthArgs, progress: bool) -> anyhow::Result<Report> {
             seed: args.seed,
         };
         (simulate_crowd(&spec, &occluders)?, area, occluders)
+    };
+    let trajectories = if args.frame_step > 1 {
+        trajectories.every(args.frame_step)
+    } else {
+        trajectories
     };
     if trajectories.frames == 0 {
         bail!("--frames 0: nothing to render");

@@ -24,12 +24,7 @@
 //! views = ["View_001", "View_002"]  # its cameras: their per-view stages run there
 //! ```
 //!
-//! Placeholders in `command`: `{bin}` (this crowdtrack executable), `{bin_dir}` (its folder,
-//! where `crowd-sim` and the other stage binaries are built), `{prefix}`, `{stage}`,
-//! `{stage_index}`, `{view}` (name), `{view_index}`, `{views}` (comma list), `{manifest}`,
-//! `{out}`, `{pipeline_dir}`, and `{common}` = `--prefix {prefix} --stage-index {stage_index}
-//! --stage-name {stage} --views {views} --manifest {manifest}` plus `--view {view_index}` for
-//! per-view stages, and `--shadow` for a shadow stage (`crowdtrack run --shadow`).
+//! Placeholders in `command`: see [`super::command_line`].
 
 use std::path::{Path, PathBuf};
 
@@ -426,78 +421,6 @@ impl Pipeline {
     }
 }
 
-/// Values for the placeholders of one stage instance.
-pub struct Placeholders<'a> {
-    pub bin: &'a str,
-    /// The folder of `bin`, where the other workspace binaries (`crowd-sim`, ...) are built.
-    pub bin_dir: &'a str,
-    pub prefix: &'a str,
-    pub stage: &'a str,
-    pub stage_index: usize,
-    pub view: Option<(&'a str, usize)>,
-    pub views: &'a str,
-    pub manifest: &'a str,
-    pub out: &'a str,
-    pub pipeline_dir: &'a str,
-    /// Adds `--shadow` to `{common}`.
-    pub shadow: bool,
-}
-
-/// Expands the placeholders of `command` and splits it into words (shell quoting rules).
-pub fn expand_command(command: &str, p: &Placeholders) -> Result<Vec<String>, String> {
-    let quote = |s: &str| {
-        shlex::try_quote(s)
-            .map(|q| q.into_owned())
-            .unwrap_or_else(|_| s.to_string())
-    };
-    let mut common = format!(
-        "--prefix {} --stage-index {} --stage-name {} --views {} --manifest {}",
-        quote(p.prefix),
-        p.stage_index,
-        quote(p.stage),
-        quote(p.views),
-        quote(p.manifest)
-    );
-    if let Some((_, index)) = p.view {
-        common.push_str(&format!(" --view {index}"));
-    }
-    if p.shadow {
-        common.push_str(" --shadow");
-    }
-    let mut s = command.replace("{common}", &common);
-    for (key, value) in [
-        ("{bin}", quote(p.bin)),
-        ("{bin_dir}", quote(p.bin_dir)),
-        ("{prefix}", quote(p.prefix)),
-        ("{stage}", quote(p.stage)),
-        ("{stage_index}", p.stage_index.to_string()),
-        ("{views}", quote(p.views)),
-        ("{manifest}", quote(p.manifest)),
-        ("{out}", quote(p.out)),
-        ("{pipeline_dir}", quote(p.pipeline_dir)),
-    ] {
-        s = s.replace(key, &value);
-    }
-    match p.view {
-        Some((name, index)) => {
-            s = s
-                .replace("{view}", &quote(name))
-                .replace("{view_index}", &index.to_string())
-        }
-        None if s.contains("{view}") || s.contains("{view_index}") => {
-            return Err("{view} used in a stage that is not per_view".into());
-        }
-        None => {}
-    }
-    if let Some(start) = s.find('{').filter(|&i| s[i..].contains('}')) {
-        let end = start + s[start..].find('}').unwrap();
-        return Err(format!("unknown placeholder {}", &s[start..=end]));
-    }
-    shlex::split(&s)
-        .filter(|w| !w.is_empty())
-        .ok_or_else(|| "empty or unbalanced quotes".into())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -513,32 +436,11 @@ command = "{bin} stage replay-detector {common} --detections '{pipeline_dir}/d e
 "#;
 
     #[test]
-    fn parses_and_expands_commands() {
+    fn parses_the_sequence_and_stages() {
         let p = Pipeline::parse(GOOD, Path::new("/p/pipe.toml")).unwrap();
         assert_eq!(p.sequence, Some(PathBuf::from("/p/seq/sequence.toml")));
         assert_eq!(p.stages.len(), 1);
-        let words = expand_command(
-            &p.stages[0].command,
-            &Placeholders {
-                bin: "/b/crowdtrack",
-                bin_dir: "/b",
-                prefix: "ct_1",
-                stage: "detector-View_001",
-                stage_index: 0,
-                view: Some(("View_001", 0)),
-                views: "View_001,View_002",
-                manifest: "/p/seq/sequence.toml",
-                out: "/o",
-                pipeline_dir: "/p",
-                shadow: false,
-            },
-        )
-        .unwrap();
-        assert_eq!(words[0], "/b/crowdtrack");
-        assert!(
-            words.contains(&"--view".to_string()) && words.contains(&"/p/d e.csv".to_string()),
-            "{words:?}"
-        );
+        assert!(p.stages[0].per_view && p.stages[0].command.contains("{pipeline_dir}/d e.csv"));
     }
 
     #[test]
@@ -658,32 +560,14 @@ command = "{bin} stage replay-detector {common} --detections '{pipeline_dir}/d e
         .unwrap_err()
         .to_string();
         assert!(e.starts_with("p.toml: stage[0].name"), "{e}");
-        let p = Pipeline::parse(GOOD, Path::new("p.toml")).unwrap();
-        let ph = Placeholders {
-            bin: "b",
-            bin_dir: ".",
-            prefix: "p",
-            stage: "s",
-            stage_index: 0,
-            view: None,
-            views: "",
-            manifest: "m",
-            out: "o",
-            pipeline_dir: "d",
-            shadow: false,
-        };
-        assert!(expand_command(&p.stages[0].command, &ph).is_ok());
-        assert!(expand_command("x {view}", &ph).unwrap_err().contains("not per_view"));
-        assert!(expand_command("x {nope}", &ph).unwrap_err().contains("{nope}"));
     }
 
     #[test]
     fn damaged_pipeline_files_are_refused_by_name() {
-        let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("pipelines/multiview.toml");
-        let original = std::fs::read(&shipped).unwrap();
+        let original = crate::launcher::builtin::MULTIVIEW.as_bytes();
         let dir = tempfile::tempdir().unwrap();
         let n = crowdtrack_shared::mutate::cases(1500);
-        let s = crowdtrack_shared::mutate::survive(dir.path(), "multiview.toml", &original, n, 1, |p| {
+        let s = crowdtrack_shared::mutate::survive(dir.path(), "multiview.toml", original, n, 1, |p| {
             Pipeline::load(p).map(|_| ()).map_err(|e| e.to_string())
         })
         .unwrap_or_else(|e| panic!("{e}"));

@@ -14,6 +14,10 @@ use serde::Serialize;
 use super::latency::{LatencyReport, StageLatency};
 use super::pipeline::{Pipeline, StageSpec};
 
+/// A view track is scored while it has missed at most this many frames (the frame tracker's
+/// default `report_missed`).
+pub const REPORT_MISSED: u32 = 1;
+
 /// Ground distance of a match when scoring, metres (the docs' protocol for detections and tracks).
 pub const MATCH_M: f64 = 1.0;
 
@@ -229,7 +233,6 @@ fn score_tracks(rows: &[TrackRow], manifest: &SequenceManifest) -> anyhow::Resul
 }
 
 /// The comparison of `role` and its shadow after a run.
-#[allow(clippy::too_many_arguments)]
 pub fn compare(
     role: &StageSpec,
     shadow: &StageSpec,
@@ -278,7 +281,7 @@ pub fn compare(
             "view tracks",
             format!(
                 "each tracker's weighted mean foot point and box from its particles, while within {} frame(s) of a detection, feet on the ground, matched within {MATCH_M} m to each view's annotations",
-                super::run::REPORT_MISSED
+                REPORT_MISSED
             ),
             |s, m| {
                 (s.mota, s.idf1) = (Some(m.mota), Some(m.idf1));

@@ -1,25 +1,16 @@
 //! Rendering speed: one 768x576 frame of the S2.L2 twin's View_001 (about 20 people).
-use std::path::PathBuf;
-
 use criterion::{Criterion, criterion_group, criterion_main};
-use crowdtrack_shared::annotations::read_tracks;
-use crowdtrack_shared::geometry::TsaiCamera;
+use crowdtrack_shared::builtin::{PETS2009_CALIBRATIONS, PETS2009_S2L2_GT};
 use synth::appearance::appearance;
 use synth::background::Surroundings;
 use synth::render::{FrameScratch, SensorOptions, ViewRenderer};
 use synth::scene::place_occluders;
 use synth::trajectory::{Area, from_ground_table};
 
-fn shared(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/data")
-        .join(rel)
-}
-
 fn bench(c: &mut Criterion) {
-    let (gt, _) = read_tracks(shared("pets2009/mot/PETS09-S2L2/gt/gt.txt")).unwrap();
+    let gt = PETS2009_S2L2_GT.tracks().unwrap();
     let t = from_ground_table(&gt, "gt.txt", Some(100), 7.0).unwrap();
-    let cam = TsaiCamera::from_xml_file(shared("pets2009/calibration/View_001.xml")).unwrap();
+    let cam = PETS2009_CALIBRATIONS[0].camera().unwrap();
     let area = Area::bounding(t.positions());
     let occluders = place_occluders(&area, 3, 1);
     let world = Surroundings::new(&area, std::slice::from_ref(&cam));

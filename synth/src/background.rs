@@ -10,8 +10,7 @@ use crate::appearance::{Material, Pattern, Rgb};
 use crate::figure::Capsule;
 use crate::hash::{hash3, unit, value_noise};
 use crate::raster::{AMBIENT, Canvas, DIFFUSE, light_in_camera, project};
-use crate::scene::{Occluder, OccluderKind};
-use crate::trajectory::Area;
+use crate::scene::{Area, Occluder, OccluderKind};
 
 /// Side of a paving slab, metres.
 const SLAB_M: f64 = 0.75;

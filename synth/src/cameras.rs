@@ -5,7 +5,7 @@ use crowdtrack_shared::geometry::{GroundPoint, TsaiCamera};
 use nalgebra::Vector3;
 
 use crate::SynthError;
-use crate::trajectory::Area;
+use crate::scene::Area;
 
 /// A ring of `count` cameras around `area`, each `distance_m` from its centre (horizontally)
 /// and `height_m` up, facing the centre and looking down at the centre (or `tilt_deg` below the

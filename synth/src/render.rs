@@ -9,8 +9,8 @@ use crate::background::{Surroundings, render_background};
 use crate::figure::{Capsule, figure};
 use crate::hash::{hash3, mix};
 use crate::raster::{Canvas, Coverage, Projected, Rect, light_in_camera, project};
-use crate::scene::Occluder;
-use crate::trajectory::{Area, Trajectories};
+use crate::scene::{Area, Occluder};
+use crate::trajectory::Trajectories;
 
 /// Sensor effects applied to every frame.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,10 +1,72 @@
-//! Static occluders standing on the ground: trees (trunk and crown, like the tree in PETS
-//! View_003 that hides people) and posts. Placed from the seed inside the people's area.
+//! The static scene on the ground: the area people walk in, and occluders standing in it, trees
+//! (trunk and crown, like the tree in PETS View_003 that hides people) and posts, placed from
+//! the seed inside the people's area.
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 
-use crate::trajectory::Area;
+/// A rectangle on the ground plane, metres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Area {
+    /// Smallest x.
+    pub x0: f64,
+    /// Smallest y.
+    pub y0: f64,
+    /// Largest x.
+    pub x1: f64,
+    /// Largest y.
+    pub y1: f64,
+}
+
+impl Area {
+    /// A square of side `size` centred on the origin.
+    pub fn square(size: f64) -> Area {
+        Area {
+            x0: -size / 2.0,
+            y0: -size / 2.0,
+            x1: size / 2.0,
+            y1: size / 2.0,
+        }
+    }
+
+    /// The smallest rectangle holding every position (at least 1 m on a side).
+    pub fn bounding(points: impl Iterator<Item = [f64; 2]>) -> Area {
+        let mut a = Area {
+            x0: f64::INFINITY,
+            y0: f64::INFINITY,
+            x1: f64::NEG_INFINITY,
+            y1: f64::NEG_INFINITY,
+        };
+        for [x, y] in points {
+            a.x0 = a.x0.min(x);
+            a.y0 = a.y0.min(y);
+            a.x1 = a.x1.max(x);
+            a.y1 = a.y1.max(y);
+        }
+        let (cx, cy) = a.centre();
+        Area {
+            x0: a.x0.min(cx - 0.5),
+            y0: a.y0.min(cy - 0.5),
+            x1: a.x1.max(cx + 0.5),
+            y1: a.y1.max(cy + 0.5),
+        }
+    }
+
+    /// The centre point (x, y).
+    pub fn centre(&self) -> (f64, f64) {
+        ((self.x0 + self.x1) / 2.0, (self.y0 + self.y1) / 2.0)
+    }
+
+    /// The four corners, counter-clockwise from (x0, y0).
+    pub fn corners(&self) -> [[f64; 2]; 4] {
+        [
+            [self.x0, self.y0],
+            [self.x1, self.y0],
+            [self.x1, self.y1],
+            [self.x0, self.y1],
+        ]
+    }
+}
 
 /// What an occluder is.
 #[derive(Clone, Copy, Debug, PartialEq)]

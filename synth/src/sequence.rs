@@ -22,8 +22,8 @@ use crate::appearance::{Appearance, appearance};
 use crate::background::Surroundings;
 use crate::cameras::check_sees;
 use crate::render::{FrameScratch, SensorOptions, ViewBox, ViewRenderer};
-use crate::scene::Occluder;
-use crate::trajectory::{Area, Trajectories};
+use crate::scene::{Area, Occluder};
+use crate::trajectory::Trajectories;
 
 /// Everything that defines a synthetic sequence.
 pub struct SequenceSpec {

@@ -11,6 +11,9 @@ use rand::{RngExt, SeedableRng};
 use crate::SynthError;
 use crate::scene::Occluder;
 
+// The ground rectangle belongs to the scene; named here too, as crowds are kept in one.
+pub use crate::scene::Area;
+
 /// Ground distance of one full walking cycle (two steps), metres.
 pub const STRIDE_CYCLE_M: f64 = 1.3;
 /// Below this speed (m/s) a person counts as standing: legs together, heading kept.
@@ -70,6 +73,36 @@ impl Trajectories {
     /// Every ground position of every person (for coverage checks).
     pub fn positions(&self) -> impl Iterator<Item = [f64; 2]> + '_ {
         self.people.iter().flat_map(|p| p.poses.iter().map(|g| [g.x, g.y]))
+    }
+
+    /// The same motion seen at every `step`-th frame (frames 1, 1 + step, ...), renumbered
+    /// from 1, at `fps / step`: the motion is subsampled, not slowed, so a low-rate sequence
+    /// keeps real walking speeds. A stretch with no sampled frame is left out.
+    pub fn every(&self, step: u32) -> Trajectories {
+        let step = step.max(1);
+        let kept = |f: u32| (f - 1).is_multiple_of(step);
+        let people = self
+            .people
+            .iter()
+            .filter_map(|p| {
+                let frames = p.first_frame..p.first_frame + p.poses.len() as u32;
+                let first = frames.clone().find(|&f| kept(f))?;
+                Some(PersonTrack {
+                    id: p.id,
+                    first_frame: (first - 1) / step + 1,
+                    poses: frames
+                        .zip(&p.poses)
+                        .filter(|(f, _)| kept(*f))
+                        .map(|(_, g)| *g)
+                        .collect(),
+                })
+            })
+            .collect();
+        Trajectories {
+            frames: self.frames.div_ceil(step),
+            fps: self.fps / step as f64,
+            people,
+        }
     }
 
     /// Number of distinct ids.
@@ -192,64 +225,6 @@ fn poses_from_positions(p: &[[f64; 2]], fps: f64, initial: Option<f64>) -> Vec<G
         });
     }
     out
-}
-
-/// A rectangle on the ground plane, metres.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Area {
-    pub x0: f64,
-    pub y0: f64,
-    pub x1: f64,
-    pub y1: f64,
-}
-
-impl Area {
-    /// A square of side `size` centred on the origin.
-    pub fn square(size: f64) -> Area {
-        Area {
-            x0: -size / 2.0,
-            y0: -size / 2.0,
-            x1: size / 2.0,
-            y1: size / 2.0,
-        }
-    }
-
-    /// The smallest rectangle holding every position (at least 1 m on a side).
-    pub fn bounding(points: impl Iterator<Item = [f64; 2]>) -> Area {
-        let mut a = Area {
-            x0: f64::INFINITY,
-            y0: f64::INFINITY,
-            x1: f64::NEG_INFINITY,
-            y1: f64::NEG_INFINITY,
-        };
-        for [x, y] in points {
-            a.x0 = a.x0.min(x);
-            a.y0 = a.y0.min(y);
-            a.x1 = a.x1.max(x);
-            a.y1 = a.y1.max(y);
-        }
-        let (cx, cy) = a.centre();
-        Area {
-            x0: a.x0.min(cx - 0.5),
-            y0: a.y0.min(cy - 0.5),
-            x1: a.x1.max(cx + 0.5),
-            y1: a.y1.max(cy + 0.5),
-        }
-    }
-
-    pub fn centre(&self) -> (f64, f64) {
-        ((self.x0 + self.x1) / 2.0, (self.y0 + self.y1) / 2.0)
-    }
-
-    /// The four corners, counter-clockwise from (x0, y0).
-    pub fn corners(&self) -> [[f64; 2]; 4] {
-        [
-            [self.x0, self.y0],
-            [self.x1, self.y0],
-            [self.x1, self.y1],
-            [self.x0, self.y1],
-        ]
-    }
 }
 
 /// What to simulate: `count` people kept in `area`; each enters at a random point of its edge,
@@ -434,6 +409,28 @@ mod tests {
     use super::*;
     use crowdtrack_shared::annotations::TrackRow;
     use crowdtrack_shared::geometry::GroundPoint;
+
+    #[test]
+    fn every_kth_frame_keeps_the_motion_and_its_speed() {
+        let mut rows = Vec::new();
+        for f in 1..=20u32 {
+            rows.push(TrackRow::with_ground(f, 1, GroundPoint::new(f as f64 * 0.2, 1.0)));
+        }
+        // Present at frames 5-6 only: between the samples 4 and 7 of a step of 3.
+        for f in 5..=6u32 {
+            rows.push(TrackRow::with_ground(f, 2, GroundPoint::new(0.0, 0.0)));
+        }
+        let t = from_ground_table(&TrackTable::from_rows(rows), "t", None, 7.0).unwrap();
+        let e = t.every(3);
+        assert_eq!((e.frames, e.fps), (7, 7.0 / 3.0));
+        assert_eq!(e.people.len(), 1, "the person between samples is left out");
+        for n in 1..=7u32 {
+            // Frame n of the subsampled motion is frame 3 (n - 1) + 1 of the source, unchanged.
+            let (_, g) = e.at(n).next().unwrap();
+            assert_eq!(g, t.at(3 * (n - 1) + 1).next().unwrap().1, "frame {n}");
+        }
+        assert_eq!(t.every(1), t);
+    }
 
     #[test]
     fn ground_truth_tracks_are_smoothed_bridged_and_split() {

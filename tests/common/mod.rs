@@ -12,12 +12,7 @@ use crowdtrack_shared::annotations::read_mot_csv;
 use crowdtrack_shared::geometry::{GroundPoint, TsaiCamera};
 use nalgebra::Point3;
 
-pub fn shared_data(rel: &str) -> PathBuf {
-    let base = std::env::var_os("CROWDTRACK_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared"));
-    base.join("data").join(rel)
-}
+pub use crowdtrack_shared::data_paths::data_file;
 
 pub fn crowdtrack(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_crowdtrack"))
@@ -139,11 +134,11 @@ pub const VIEWS: [&str; 3] = ["View_001", "View_002", "View_003"];
 /// calibrations, and per-view MOT annotations made by projecting S2.L2's ground truth
 /// (people 1.75 m tall) through each view's camera.
 pub fn generate_sequence(dir: &Path, frames: u32) -> Generated {
-    let gt = read_mot_csv(shared_data("pets2009/mot/PETS09-S2L2/gt/gt.txt")).unwrap();
+    let gt = read_mot_csv(data_file("pets2009/mot/PETS09-S2L2/gt/gt.txt").unwrap()).unwrap();
     let mut manifest = format!("name = \"test\"\nfps = 7.0\nfirst_frame = 1\nlast_frame = {frames}\n");
     let mut visible = std::collections::BTreeMap::new();
     for view in VIEWS {
-        let calibration = shared_data(&format!("pets2009/calibration/{view}.xml"));
+        let calibration = data_file(&format!("pets2009/calibration/{view}.xml")).unwrap();
         let cam = TsaiCamera::from_xml_file(&calibration).unwrap();
         let img_dir = dir.join(view).join("img");
         std::fs::create_dir_all(&img_dir).unwrap();
@@ -281,7 +276,8 @@ pub fn s2l1_excerpt(dir: &Path, frames: u32) -> PathBuf {
 pub fn calibrations() -> String {
     (1..=3)
         .map(|v| {
-            shared_data(&format!("pets2009/calibration/View_00{v}.xml"))
+            data_file(&format!("pets2009/calibration/View_00{v}.xml"))
+                .unwrap()
                 .display()
                 .to_string()
         })
@@ -297,7 +293,7 @@ pub fn twin(out: &Path, frames: u32) -> serde_json::Value {
 
 /// [`twin`] seen by the cameras of `calibrations` (comma-separated calibration files).
 pub fn twin_with(out: &Path, frames: u32, calibrations: &str) -> serde_json::Value {
-    let gt = shared_data("pets2009/mot/PETS09-S2L2/gt/gt.txt");
+    let gt = data_file("pets2009/mot/PETS09-S2L2/gt/gt.txt").unwrap();
     let o = crowdtrack(&[
         "synth",
         "--from-gt",

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use detector::hog::Hog;
-use detector::model::HogModel;
+use detector::model::{DEFAULT_PEOPLE_MODEL, DEFAULT_PEOPLE_MODEL_NAME, HogModel};
 use detector::multiscale::{MultiScaleParams, Nms, Overlap};
 use detector::plan::{DetectionPlan, PlanParams};
 
@@ -12,7 +12,7 @@ use detector::plan::{DetectionPlan, PlanParams};
 #[derive(Debug, Clone, clap::Args)]
 pub struct DetectorOptions {
     /// An OpenCV HOG model (YAML or XML as `HOGDescriptor.save` writes it); default: OpenCV's
-    /// default people model in ../shared/data/opencv/hog_default_people.yml.
+    /// default people model, built in (data/opencv/hog_default_people.yml).
     #[arg(long, value_name = "FILE")]
     pub model: Option<PathBuf>,
     /// Minimum SVM score of a window (OpenCV's hitThreshold).
@@ -141,14 +141,19 @@ pub enum NmsOverlap {
 }
 
 impl DetectorOptions {
-    /// The model, loaded; errors name the file and line.
+    /// The model, loaded (the built-in people model without --model); errors name the file
+    /// and line.
     pub fn hog(&self) -> anyhow::Result<Hog> {
-        let path = self.model.clone().unwrap_or_else(default_model);
-        let model = HogModel::load(&path).with_context(|| format!("loading the model {}", path.display()))?;
+        let (model, path) = match &self.model {
+            Some(path) => (
+                HogModel::load(path).with_context(|| format!("loading the model --model {}", path.display()))?,
+                path.display().to_string(),
+            ),
+            None => (HogModel::default_people(), DEFAULT_PEOPLE_MODEL_NAME.to_string()),
+        };
         anyhow::ensure!(
             model.svm_detector.len() == model.descriptor_len() + 1,
-            "{}: the model has no SVM detector ({} values for a {}-long descriptor)",
-            path.display(),
+            "{path}: the model has no SVM detector ({} values for a {}-long descriptor)",
             model.svm_detector.len(),
             model.descriptor_len()
         );
@@ -176,6 +181,14 @@ impl DetectorOptions {
         Ok(Hog::new(model))
     }
 
+    /// The model's bytes as read (the built-in model's without --model), to key caches on.
+    pub fn model_bytes(&self) -> anyhow::Result<Vec<u8>> {
+        match &self.model {
+            Some(path) => std::fs::read(path).with_context(|| format!("reading --model {}", path.display())),
+            None => Ok(DEFAULT_PEOPLE_MODEL.as_bytes().to_vec()),
+        }
+    }
+
     pub fn params(&self) -> MultiScaleParams {
         MultiScaleParams {
             hit_threshold: self.hit_threshold,
@@ -192,12 +205,6 @@ impl DetectorOptions {
             ..MultiScaleParams::default()
         }
     }
-}
-
-/// OpenCV's default people model in the shared data folder beside the repository (or
-/// `$CROWDTRACK_SHARED/data`).
-pub fn default_model() -> PathBuf {
-    crowdtrack_shared::data_paths::shared_data("opencv/hog_default_people.yml")
 }
 
 /// The ground rectangle of an `--area X0,Y0,X1,Y1` option (metres), checked.

@@ -129,8 +129,7 @@ pub fn run(cli: StageCli) -> anyhow::Result<()> {
                 .get(view as usize)
                 .with_context(|| format!("view index {view} is not in --views"))?;
             // Every setting, and the model's own bytes (a retrained model at the same path).
-            let model = cli.detector.model.clone().unwrap_or_else(super::options::default_model);
-            let model_bytes = std::fs::read(&model).with_context(|| format!("reading {}", model.display()))?;
+            let model_bytes = cli.detector.model_bytes()?;
             let settings = format!(
                 "{:?} {:?} upscale {} cells {} temperature {} model {}",
                 params,

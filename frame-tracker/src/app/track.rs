@@ -14,8 +14,8 @@ use super::ConfigArgs;
 
 pub const EXAMPLES: &str = "\
 Examples:
-  frame-tracker track --detections ../shared/data/pets2009/mot/PETS09-S2L2/det/det.txt --out s2l2.txt
-  crowdtrack eval --gt ../shared/data/pets2009/mot/PETS09-S2L2/gt/gt.txt --hyp s2l2.txt --iou 0.5
+  frame-tracker track --detections data/pets2009/mot/PETS09-S2L2/det/det.txt --out s2l2.txt
+  crowdtrack eval --gt data/pets2009/mot/PETS09-S2L2/gt/gt.txt --hyp s2l2.txt --iou 0.5
   frame-tracker track --detections det.txt --out tracks.txt --assignment hungarian --min-score 10";
 
 #[derive(Debug, clap::Args)]

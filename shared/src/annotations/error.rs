@@ -7,7 +7,7 @@ use thiserror::Error;
 /// Why a ground-truth, detection or track file could not be read.
 #[derive(Debug, Error)]
 pub enum AnnotationError {
-    #[error("{path}: cannot read")]
+    #[error("{path}: cannot read{hint}", hint = crate::data_paths::how_to_get(.path, .source))]
     Io { path: PathBuf, source: std::io::Error },
     #[error("{path}:{line}: {message}")]
     Malformed { path: PathBuf, line: u64, message: String },

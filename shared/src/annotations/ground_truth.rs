@@ -128,7 +128,8 @@ mod tests {
     #[test]
     fn dropped_rows_are_counted_by_reason() {
         let camera =
-            TsaiCamera::from_xml_file(crate::data_paths::shared_data("pets2009/calibration/View_001.xml")).unwrap();
+            TsaiCamera::from_xml_file(crate::data_paths::data_file("pets2009/calibration/View_001.xml").unwrap())
+                .unwrap();
         let table = TrackTable::from_rows(vec![
             TrackRow::with_box(1, 1, BBox::new(300.0, 200.0, 40.0, 100.0)),
             TrackRow::with_ground(1, 2, GroundPoint::new(1.0, 2.0)),

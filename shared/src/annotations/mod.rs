@@ -40,11 +40,17 @@ pub fn read_tracks(path: impl AsRef<Path>) -> Result<(TrackTable, TrackFormat), 
         path: path.into(),
         source,
     })?;
-    let format = detect_format(path, &text)?;
+    parse_tracks(&text, path)
+}
+
+/// [`read_tracks`] on text held in memory; `path` names it in errors and, by its extension,
+/// may mark it as XML.
+pub fn parse_tracks(text: &str, path: &Path) -> Result<(TrackTable, TrackFormat), AnnotationError> {
+    let format = detect_format(path, text)?;
     let table = match format {
-        TrackFormat::PetsXml => pets_xml::parse(&text, path)?,
-        TrackFormat::MotCsv => mot_csv::parse(&text, path)?,
-        TrackFormat::GroundCsv => ground_csv::parse(&text, path)?,
+        TrackFormat::PetsXml => pets_xml::parse(text, path)?,
+        TrackFormat::MotCsv => mot_csv::parse(text, path)?,
+        TrackFormat::GroundCsv => ground_csv::parse(text, path)?,
     };
     Ok((table, format))
 }

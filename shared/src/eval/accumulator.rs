@@ -3,6 +3,7 @@
 use std::collections::{HashMap, HashSet};
 
 use super::assignment::match_min_cost;
+use super::events::{MotEvent, MotEventKind};
 use super::metrics::MotMetrics;
 
 /// Per ground-truth object: occurrences, frames tracked, and fragmentation state.
@@ -79,6 +80,41 @@ impl MotAccumulator {
     /// `objects.len() x hyps.len()` row-major distances, NaN where a pair is beyond the
     /// threshold.
     pub fn update(&mut self, objects: &[i64], hyps: &[i64], distances: &[f64]) {
+        // The no-op sink compiles away: the default path records nothing.
+        self.update_with(objects, hyps, distances, |_, _, _, _| {});
+    }
+
+    /// [`MotAccumulator::update`] that also appends the frame's events to `events`, in
+    /// py-motmetrics' order (kept matches, assigned matches and switches, misses, false
+    /// positives), each tagged with `frame`.
+    pub fn update_logged(
+        &mut self,
+        frame: u32,
+        objects: &[i64],
+        hyps: &[i64],
+        distances: &[f64],
+        events: &mut Vec<MotEvent>,
+    ) {
+        self.update_with(objects, hyps, distances, |kind, object, hyp, distance| {
+            events.push(MotEvent {
+                frame,
+                kind,
+                object,
+                hyp,
+                distance,
+            })
+        });
+    }
+
+    /// The update itself; `log` hears every event (kind, object, hypothesis, distance).
+    #[inline(always)]
+    fn update_with(
+        &mut self,
+        objects: &[i64],
+        hyps: &[i64],
+        distances: &[f64],
+        mut log: impl FnMut(MotEventKind, Option<i64>, Option<i64>, Option<f64>),
+    ) {
         let (n, k) = (objects.len(), hyps.len());
         assert_eq!(distances.len(), n * k, "distance matrix is not objects x hyps");
         self.frames += 1;
@@ -105,6 +141,7 @@ impl MotAccumulator {
                     self.matched_objects.insert(objects[i]);
                     self.matched_hyps.insert(hyps[j]);
                     self.record_match(objects[i], d, false);
+                    log(MotEventKind::Match, Some(objects[i]), Some(hyps[j]), Some(d));
                 }
             }
             // 2. Assign the rest at minimum total distance.
@@ -133,6 +170,12 @@ impl MotAccumulator {
                 self.matched_hyps.insert(h);
                 self.matched_objects.insert(o);
                 self.record_match(o, d, is_switch);
+                let kind = if is_switch {
+                    MotEventKind::Switch
+                } else {
+                    MotEventKind::Match
+                };
+                log(kind, Some(o), Some(h), Some(d));
                 self.object_used[i] = true;
                 self.hyp_used[j] = true;
                 self.object_to_hyp.insert(o, h);
@@ -144,9 +187,15 @@ impl MotAccumulator {
             if !self.object_used[i] {
                 self.num_misses += 1;
                 self.objects.entry(o).or_default().missed();
+                log(MotEventKind::Miss, Some(o), None, None);
             }
         }
-        self.num_false_positives += self.hyp_used.iter().filter(|&&u| !u).count() as u64;
+        for (j, &h) in hyps.iter().enumerate() {
+            if !self.hyp_used[j] {
+                self.num_false_positives += 1;
+                log(MotEventKind::FalsePositive, None, Some(h), None);
+            }
+        }
         self.num_predictions += k as u64;
     }
 

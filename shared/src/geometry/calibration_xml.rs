@@ -1,4 +1,5 @@
-//! Reading the PETS 2009 calibration files (Tsai model, Reg Willson's XML layout).
+//! The PETS 2009 calibration files (Tsai model, Reg Willson's XML layout): reading them into a
+//! [`TsaiCamera`] and writing one back.
 
 use std::path::{Path, PathBuf};
 
@@ -10,7 +11,7 @@ use super::tsai::{TsaiCamera, TsaiExtrinsic, TsaiGeometry, TsaiIntrinsic};
 /// applies, the line.
 #[derive(Debug, Error)]
 pub enum CalibrationError {
-    #[error("{path}: cannot read calibration")]
+    #[error("{path}: cannot read calibration{hint}", hint = crate::data_paths::how_to_get(.path, .source))]
     Io { path: PathBuf, source: std::io::Error },
     #[error("{path}:{line}:{column}: malformed XML: {message}")]
     Xml {
@@ -43,7 +44,7 @@ pub enum CalibrationError {
 }
 
 /// Parses a calibration document; `path` only names the source in errors.
-pub(super) fn parse(text: &str, path: &Path) -> Result<TsaiCamera, CalibrationError> {
+fn parse(text: &str, path: &Path) -> Result<TsaiCamera, CalibrationError> {
     let doc = roxmltree::Document::parse(text).map_err(|e| {
         let pos = e.pos();
         CalibrationError::Xml {
@@ -133,6 +134,58 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<TsaiCamera, CalibrationEr
     }
     let name = root.attribute("name").unwrap_or_default().to_string();
     Ok(TsaiCamera::new(name, geometry, intrinsic, extrinsic))
+}
+
+impl TsaiCamera {
+    /// Reads a PETS 2009 calibration XML file (`<Camera>` with `<Geometry>`, `<Intrinsic>`,
+    /// `<Extrinsic>`).
+    pub fn from_xml_file(path: impl AsRef<Path>) -> Result<Self, CalibrationError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| CalibrationError::Io {
+            path: path.into(),
+            source,
+        })?;
+        parse(&text, path)
+    }
+
+    /// Parses calibration XML held in memory; `source` names it in error messages.
+    pub fn from_xml_str(text: &str, source: impl AsRef<Path>) -> Result<Self, CalibrationError> {
+        parse(text, source.as_ref())
+    }
+
+    /// The calibration in the PETS 2009 XML layout, which [`Self::from_xml_str`] reads back.
+    pub fn to_xml(&self) -> String {
+        let g = &self.geometry;
+        let i = &self.intrinsic;
+        let e = &self.extrinsic;
+        format!(
+            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Camera name=\"{}\">\n\
+             \t<Geometry width=\"{}\" height=\"{}\" ncx=\"{:.10e}\" nfx=\"{:.10e}\" dx=\"{:.10e}\" dy=\"{:.10e}\" dpx=\"{:.10e}\" dpy=\"{:.10e}\"/>\n\
+             \t<Intrinsic focal=\"{:.10e}\" kappa1=\"{:.10e}\" cx=\"{:.10e}\" cy=\"{:.10e}\" sx=\"{:.10e}\"/>\n\
+             \t<Extrinsic tx=\"{:.10e}\" ty=\"{:.10e}\" tz=\"{:.10e}\" rx=\"{:.10e}\" ry=\"{:.10e}\" rz=\"{:.10e}\"/>\n\
+             </Camera>\n",
+            self.name,
+            g.width,
+            g.height,
+            g.ncx,
+            g.nfx,
+            g.dx,
+            g.dy,
+            g.dpx,
+            g.dpy,
+            i.focal,
+            i.kappa1,
+            i.cx,
+            i.cy,
+            i.sx,
+            e.tx,
+            e.ty,
+            e.tz,
+            e.rx,
+            e.ry,
+            e.rz
+        )
+    }
 }
 
 #[cfg(test)]

@@ -1,14 +1,14 @@
 //! The Tsai camera model with one radial distortion term, as the PETS 2009 calibrations
 //! define it (R. Tsai 1987, in Reg Willson's implementation). See
-//! `../shared/docs/pets2009-calibration.md` for the equations.
-
-use std::path::Path;
+//! docs/pets2009-calibration.md for the equations.
+//!
+//! The model knows nothing of files: `calibration_xml` reads the PETS 2009 XML into a
+//! [`TsaiCamera`] and writes one back.
 
 use nalgebra::{Matrix3, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::bbox::{GroundPoint, ImagePoint};
-use super::calibration_xml::{self, CalibrationError};
 use super::homography::Homography;
 
 /// Sensor geometry (`<Geometry>`): image size in pixels and pixel pitch in millimetres.
@@ -140,22 +140,6 @@ impl TsaiCamera {
         ))
     }
 
-    /// Reads a PETS 2009 calibration XML file (`<Camera>` with `<Geometry>`, `<Intrinsic>`,
-    /// `<Extrinsic>`).
-    pub fn from_xml_file(path: impl AsRef<Path>) -> Result<Self, CalibrationError> {
-        let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| CalibrationError::Io {
-            path: path.into(),
-            source,
-        })?;
-        calibration_xml::parse(&text, path)
-    }
-
-    /// Parses calibration XML held in memory; `source` names it in error messages.
-    pub fn from_xml_str(text: &str, source: impl AsRef<Path>) -> Result<Self, CalibrationError> {
-        calibration_xml::parse(text, source.as_ref())
-    }
-
     /// Image width in pixels.
     pub fn width(&self) -> u32 {
         self.geometry.width as u32
@@ -244,40 +228,6 @@ impl TsaiCamera {
     /// Horizontal focal length in pixels (`sx f / dpx`): the size in pixels of 1 mm at 1 mm depth.
     pub fn focal_px(&self) -> f64 {
         self.intrinsic.sx * self.intrinsic.focal / self.geometry.dpx
-    }
-
-    /// The calibration in the PETS 2009 XML layout, which [`Self::from_xml_str`] reads back.
-    pub fn to_xml(&self) -> String {
-        let g = &self.geometry;
-        let i = &self.intrinsic;
-        let e = &self.extrinsic;
-        format!(
-            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Camera name=\"{}\">\n\
-             \t<Geometry width=\"{}\" height=\"{}\" ncx=\"{:.10e}\" nfx=\"{:.10e}\" dx=\"{:.10e}\" dy=\"{:.10e}\" dpx=\"{:.10e}\" dpy=\"{:.10e}\"/>\n\
-             \t<Intrinsic focal=\"{:.10e}\" kappa1=\"{:.10e}\" cx=\"{:.10e}\" cy=\"{:.10e}\" sx=\"{:.10e}\"/>\n\
-             \t<Extrinsic tx=\"{:.10e}\" ty=\"{:.10e}\" tz=\"{:.10e}\" rx=\"{:.10e}\" ry=\"{:.10e}\" rz=\"{:.10e}\"/>\n\
-             </Camera>\n",
-            self.name,
-            g.width,
-            g.height,
-            g.ncx,
-            g.nfx,
-            g.dx,
-            g.dy,
-            g.dpx,
-            g.dpy,
-            i.focal,
-            i.kappa1,
-            i.cx,
-            i.cy,
-            i.sx,
-            e.tx,
-            e.ty,
-            e.tz,
-            e.rx,
-            e.ry,
-            e.rz
-        )
     }
 
     /// Projects a ground-plane point (metres) to a pixel, distortion included.
@@ -397,7 +347,7 @@ mod tests {
     #[test]
     fn real_calibrations_survive_angles_and_xml_round_trips() {
         for v in 1..=4 {
-            let path = crate::data_paths::shared_data(&format!("pets2009/calibration/View_00{v}.xml"));
+            let path = crate::data_paths::data_file(&format!("pets2009/calibration/View_00{v}.xml")).unwrap();
             let cam = TsaiCamera::from_xml_file(&path).unwrap();
             let e = TsaiExtrinsic::from_rotation(cam.rotation(), cam.translation());
             let again = TsaiCamera::new(cam.name.clone(), cam.geometry, cam.intrinsic, e);

@@ -41,7 +41,7 @@ pub const MAX_VIEWS: usize = 256;
 /// line and field.
 #[derive(Debug, Error)]
 pub enum ManifestError {
-    #[error("{path}: cannot read manifest")]
+    #[error("{path}: cannot read manifest{hint}", hint = crate::data_paths::how_to_get(.path, .source))]
     Io { path: PathBuf, source: std::io::Error },
     #[error("{path}:{line}:{column}: {message}")]
     Syntax {

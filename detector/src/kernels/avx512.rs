@@ -1,12 +1,13 @@
 //! AVX-512 versions of the detector's two hand-vectorised kernels, window scores and colour
 //! gradients. Each lane does the same IEEE operations in the same order as the AVX2 kernels
-//! in [`crate::hog`], so the results are identical bit for bit; they are chosen at run time when
+//! in [`super::avx2`], so the results are identical bit for bit; they are chosen at run time when
 //! the CPU has AVX-512 (F, DQ, BW and VL).
 
 use std::arch::x86_64::*;
 use std::ops::Range;
 
-use crate::hog::{ATAN_POLY, GradientRow, ScoreShape, kept_columns};
+use super::gradient::{ATAN_POLY, GradientRow};
+use super::score::{ScoreShape, kept_columns};
 
 /// Whether this CPU runs the kernels of this module.
 pub(crate) fn available() -> bool {
@@ -21,7 +22,7 @@ pub(crate) fn available() -> bool {
 /// Windows scored together: they share each load of the SVM's weights.
 const BATCH: usize = 4;
 
-/// `hog::score_windows` with one 16-lane accumulator per window. Lane i < 8 sums what the AVX2
+/// `dispatch::score_windows` with one 16-lane accumulator per window. Lane i < 8 sums what the AVX2
 /// kernel's first accumulator sums in its lane i, lane 8 + i what its second one does, and the
 /// two halves are added and summed in the same order, so each score is the AVX2 kernel's. Four
 /// windows of a row are scored at once, sharing the loads of the weights.
@@ -80,7 +81,7 @@ pub(crate) unsafe fn score_windows(
     }
 }
 
-/// The AVX2 kernel `hog::avx2::gradients_rgb` 16 pixels at a time: pixels `start..` in steps of
+/// The AVX2 kernel `avx2::gradients_rgb` 16 pixels at a time: pixels `start..` in steps of
 /// 16 while below `simd_cols` (at most the slices' length); returns the first pixel not done.
 ///
 /// # Safety
@@ -165,7 +166,7 @@ pub(crate) unsafe fn gradients_rgb(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hog::avx2;
+    use crate::kernels::avx2;
 
     /// A small deterministic generator of test values.
     fn values(seed: u32, n: usize, levels: u32) -> Vec<f32> {

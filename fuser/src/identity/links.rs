@@ -1,61 +1,7 @@
-//! Who is who across views: the global pedestrians the fuser keeps and the links from each
-//! view's tracks to them.
-//!
-//! With [`Correspondence::Annotations`](crate::config::Correspondence) a view track's id is the
-//! pedestrian's id. With automatic correspondence a view track is linked to the pedestrian
-//! whose predicted position is nearest its feet on the ground (within a gate, one track per
-//! view per pedestrian, nearest pairs first); a link holds while the track stays near its
-//! pedestrian, so identities follow the view trackers through crossings; a track nobody takes
-//! for a few frames starts a pedestrian (with the other views' free tracks standing there);
-//! a pedestrian no view supports for a while ends.
+//! The links from each view's tracks to the global pedestrians, kept across frames while the
+//! tracks live.
 
 use crowdtrack_shared::appearance::SignatureModel;
-use crowdtrack_shared::geometry::GroundPoint;
-
-/// A global pedestrian.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Pedestrian {
-    /// Global id, owned by the fuser (annotations: the annotated id).
-    pub id: u32,
-    /// Ground position at `frame` (fused, or predicted while no view supports it), metres.
-    pub position: GroundPoint,
-    /// Metres per frame, from the fused history.
-    pub velocity: [f64; 2],
-    /// The frame `position` refers to.
-    pub frame: u32,
-    pub born: u32,
-    /// Frames in a row without any view's support.
-    pub unsupported: u32,
-    /// Another pedestrian it has stood next to, seen by other views, and for how many frames
-    /// in a row (two pedestrians of one person, to be merged).
-    pub twin: Option<(u32, u32)>,
-    /// How consistently views that should see it have not (a moving average of 0/1 evidence).
-    pub ghost: f64,
-    /// Where it was born, and whether it has ever been farther than
-    /// [`FuserConfig::static_radius_m`](crate::config::FuserConfig) from there.
-    pub anchor: GroundPoint,
-    pub moved: bool,
-    /// What it looks like: the colour signatures its linked tracks sent, averaged.
-    pub appearance: SignatureModel,
-    /// Whether it was recognised as a pedestrian that had ended and took its id.
-    pub recognised: bool,
-}
-
-impl Pedestrian {
-    /// The last frame a view supported it.
-    pub fn last_seen(&self) -> u32 {
-        self.frame.saturating_sub(self.unsupported)
-    }
-
-    /// Where it should be at `frame` by constant velocity.
-    pub fn predicted(&self, frame: u32) -> GroundPoint {
-        let dt = frame.saturating_sub(self.frame) as f64;
-        GroundPoint::new(
-            self.position.x + self.velocity[0] * dt,
-            self.position.y + self.velocity[1] * dt,
-        )
-    }
-}
 
 /// One view track's link state, kept across frames while the track lives.
 #[derive(Clone, Copy, Debug, PartialEq)]
