@@ -11,7 +11,7 @@ mod style;
 mod video;
 
 pub use birdseye::{BirdseyeInput, birdseye_image, draw_birdseye};
-pub use chart::{ChartSeries, draw_ablation_chart};
+pub use chart::{ChartSeries, RateSeries, draw_ablation_chart, draw_frame_rate_chart};
 pub use frames::{FrameOutputs, FrameOverlay, VideoTarget, draw_overview, draw_view};
 pub use video::find_encoder;
 

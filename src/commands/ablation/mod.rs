@@ -1,0 +1,528 @@
+//! `crowdtrack ablation`: the seed paper's experiment, reproducible. For each seed (and each
+//! frame step: the twin rendered from every k-th frame of the motion) it renders the S2.L2
+//! twin (views 1-3), runs the multi-view pipeline with each crowd-simulator variant (ORCA,
+//! none, constant velocity) under automatic correspondence and, at the full rate, under the
+//! paper's protocol (trackers on views 1 and 2 started from the annotations), scores every run
+//! on the ground plane against the twin's truth, and prints per frame rate the scores, the
+//! paired differences between variants with their 95% intervals, and the paper's two tables
+//! with ours beside them; writes results.json and charts.
+
+mod stats;
+mod tables;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use crowdtrack_shared::annotations::read_tracks;
+use crowdtrack_shared::eval::{EvalOptions, Measure, evaluate, feet_accuracy};
+use crowdtrack_shared::geometry::TsaiCamera;
+use crowdtrack_shared::sequence::SequenceManifest;
+use serde::Serialize;
+
+use super::demo::{GroundScores, check_stage_binaries, final_tracks, ground_scores, run_pipeline};
+use super::synth::{SynthArgs, render};
+use crate::pictures::{ChartSeries, RateSeries, draw_ablation_chart, draw_frame_rate_chart};
+use stats::{PairedDifference, Spread};
+
+pub const EXAMPLES: &str = "\
+Examples:
+  crowdtrack ablation --seeds 5 --out runs/ablation
+  crowdtrack ablation --seeds 2 --frames 200 --variants orca,none --out runs/ablation-short
+  crowdtrack ablation --seeds 5 --no-paper-protocol --json
+  crowdtrack ablation --seeds 10 --frame-steps 1,2,3,4 --out runs/ablation-rates
+
+Per seed s, DIR/seed-s/twin/ holds the twin, DIR/seed-s/<run>/ each run (revised_tracks.csv,
+the tracks scored; tracks.csv, the live ones; per-view fused boxes, latency.json, logs), DIR/seed-s/detector-cache/ the detections every run of that
+twin shares (the detector runs once per seed). DIR/results.json has every score, DIR/ablation.png
+the chart. With --frame-steps K,..., each step k > 1 has its own DIR/every-k/seed-s/ (the twin
+from every k-th frame of the motion, at 7/k frames/s), DIR/ablation-every-k.png its chart and
+DIR/frame-rates.png the scores against the frame rate. A twin already rendered in DIR and the detection cache are reused (the cache is keyed
+by the frames' pixels and the detector's settings); every pipeline runs again.";
+
+/// The paper's figures (Jin & Bhanu, Tables I and II).
+const PAPER_FEET_WITH: [f64; 3] = [0.869, 0.871, 0.823];
+const PAPER_FEET_WITHOUT: [f64; 3] = [0.764, 0.777, 0.725];
+const PAPER_MOTP: [f64; 2] = [0.571, 0.592];
+const PAPER_MOTA: [f64; 2] = [0.319, 0.0979];
+
+/// What fills the crowd-sim role.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Variant {
+    /// The paper: ORCA from sampled desired velocities (Sec. III.B).
+    Orca,
+    /// No simulator: the paper's "without crowd simulator" (delta = 0).
+    None,
+    /// Every sample at the constant-velocity prediction.
+    ConstantVelocity,
+}
+
+impl Variant {
+    fn name(self) -> &'static str {
+        match self {
+            Variant::Orca => "orca",
+            Variant::None => "none",
+            Variant::ConstantVelocity => "constant-velocity",
+        }
+    }
+
+    fn crowd_sim_args(self) -> &'static str {
+        match self {
+            Variant::Orca => "--model orca --samples 200",
+            Variant::None => "--model none",
+            Variant::ConstantVelocity => "--model constant-velocity --samples 200",
+        }
+    }
+}
+
+#[derive(Debug, clap::Args)]
+pub struct AblationArgs {
+    /// Twins to render and track (seeds 1..=N, from --first-seed).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=100))]
+    pub seeds: u64,
+    #[arg(long, default_value_t = 1)]
+    pub first_seed: u64,
+    /// Frames of each twin (S2.L2 has 436).
+    #[arg(long, default_value_t = 436, value_parser = clap::value_parser!(u32).range(8..=436))]
+    pub frames: u32,
+    /// Crowd-simulator variants to compare.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "orca,none,constant-velocity"
+    )]
+    pub variants: Vec<Variant>,
+    /// Frame steps: per step k the twin is rendered from every k-th frame of the motion
+    /// (--frames counts the motion's frames), so the same walks are seen at 7/k frames/s.
+    #[arg(long, value_delimiter = ',', default_value = "1", value_parser = clap::value_parser!(u32).range(1..=20))]
+    pub frame_steps: Vec<u32>,
+    /// Skip the paper's protocol (trackers on views 1 and 2 started from the annotations; run
+    /// at frame step 1 only).
+    #[arg(long)]
+    pub no_paper_protocol: bool,
+    /// Output folder.
+    #[arg(long, value_name = "DIR", default_value = "runs/ablation")]
+    pub out: PathBuf,
+    /// Service prefix of the runs, each suffixed with its number (default: unique per run).
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// Print the results as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One run's scores under the paper's protocol.
+#[derive(Clone, Debug, Serialize)]
+pub struct PaperScores {
+    /// Eq. 15 with r = the pedestrian radius: MOTA, and MOTP as the paper's percentage.
+    pub mota: f64,
+    pub motp: f64,
+    /// Eq. 14 per view (views 1-3), pooled over the people tracked in that view.
+    pub feet_area: Vec<f64>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+struct RunResult {
+    seed: u64,
+    /// The twin shows every `frame_step`-th frame of the motion, at `fps` frames per second.
+    frame_step: u32,
+    fps: f64,
+    variant: Variant,
+    /// `automatic` or `paper`.
+    protocol: &'static str,
+    dir: PathBuf,
+    frames_per_s: f64,
+    frames_dropped: u64,
+    /// Scores of the final (revised) tracks ...
+    ground: GroundScores,
+    /// ... and of the live ones.
+    live: GroundScores,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    paper: Option<PaperScores>,
+}
+
+#[derive(Serialize)]
+struct Results {
+    frames: u32,
+    seeds: Vec<u64>,
+    frame_steps: Vec<u32>,
+    runs: Vec<RunResult>,
+    /// Mean and standard deviation over seeds per frame step, protocol and variant.
+    summary: Vec<Summary>,
+    /// Per frame step, each pair of automatic-correspondence variants compared seed by seed.
+    paired: Vec<Paired>,
+}
+
+#[derive(Serialize)]
+struct Summary {
+    frame_step: u32,
+    fps: f64,
+    protocol: &'static str,
+    variant: Variant,
+    mota: Spread,
+    idf1: Spread,
+    identity_switches: Spread,
+    /// The same of the live tracks (before the fuser's revision).
+    live_mota: Spread,
+    live_idf1: Spread,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    paper_mota: Option<Spread>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    paper_motp: Option<Spread>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    feet_area: Vec<Spread>,
+}
+
+/// Variant `a` against variant `b` at one frame step: the paired differences of their scores
+/// (a - b) over the seeds both ran.
+#[derive(Serialize)]
+struct Paired {
+    frame_step: u32,
+    a: Variant,
+    b: Variant,
+    mota: PairedDifference,
+    idf1: PairedDifference,
+    live_mota: PairedDifference,
+    live_idf1: PairedDifference,
+}
+
+/// The multi-view pipeline with `variant` in the crowd-sim role, the detector caching into
+/// `cache`, and under the paper's protocol only views 1-2 with annotated starts.
+fn pipeline_text(variant: Variant, cache: &Path, paper: bool) -> anyhow::Result<String> {
+    let mut text = crate::launcher::builtin::MULTIVIEW.to_string();
+    let mut replace = |from: &str, to: &str| -> anyhow::Result<()> {
+        if !text.contains(from) {
+            bail!("the built-in multi-view pipeline has no `{from}`");
+        }
+        text = text.replace(from, to);
+        Ok(())
+    };
+    replace("--model orca --samples 200", variant.crowd_sim_args())?;
+    replace(
+        "--nms-overlap min-area",
+        &format!(
+            "--nms-overlap min-area --cache {}",
+            shlex::try_quote(&cache.to_string_lossy())?
+        ),
+    )?;
+    if paper {
+        replace("--hog-windows", "--hog-windows --init-from-annotations")?;
+        replace("--out {out}", "--out {out} --correspondence annotations")?;
+        replace("max_in_flight", "views = [\"View_001\", \"View_002\"]\nmax_in_flight")?;
+    }
+    Ok(text)
+}
+
+/// Runs one pipeline into `dir`; returns its frames per second and inputs dropped.
+fn run_once(text: &str, sequence: &Path, dir: &Path, prefix: Option<String>) -> anyhow::Result<(f64, u64)> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let pipeline = dir.join("pipeline.toml");
+    std::fs::write(&pipeline, text).with_context(|| format!("writing {}", pipeline.display()))?;
+    let summary = run_pipeline(Some(&pipeline), sequence, dir, prefix, true)?;
+    Ok((summary.latency.frames_per_s, summary.latency.frames_dropped))
+}
+
+/// Eq. 15 MOTA/MOTP and Eq. 14 per view of a paper-protocol run.
+fn paper_scores(manifest: &SequenceManifest, tracks: &Path) -> anyhow::Result<PaperScores> {
+    let (gt, _) = read_tracks(manifest.ground_truth.as_ref().context("the twin has no ground truth")?)?;
+    let (hyp, _) = read_tracks(tracks)?;
+    let m = evaluate(
+        &gt,
+        &hyp,
+        &Measure::PaperRadius {
+            radius_m: manifest.pedestrian_radius_m,
+        },
+        &EvalOptions::default(),
+    )?;
+    let mut feet_area = Vec::new();
+    for view in &manifest.views {
+        let boxes = view
+            .annotations
+            .as_ref()
+            .with_context(|| format!("view {} has no annotations", view.name))?;
+        let (boxes, _) = read_tracks(boxes)?;
+        let cam = TsaiCamera::from_xml_file(&view.calibration)?;
+        feet_area.push(feet_accuracy(&boxes, &hyp, &cam).pooled);
+    }
+    Ok(PaperScores {
+        mota: m.mota,
+        motp: m.motp,
+        feet_area,
+    })
+}
+
+/// The S2.L2 twin of `seed` from every `step`-th of the motion's first `frames` frames, rendered
+/// into `dir` unless it is there already; returns its manifest.
+fn twin_every(dir: &Path, frames: u32, seed: u64, step: u32, bar: &indicatif::ProgressBar) -> anyhow::Result<SequenceManifest> {
+    let manifest_path = dir.join("sequence.toml");
+    let expected = frames.div_ceil(step);
+    if let Ok(m) = SequenceManifest::load(&manifest_path)
+        && m.last_frame == expected
+    {
+        return Ok(m);
+    }
+    bar.set_message(format!("seed {seed}: rendering the twin (every {step})"));
+    let mut synth = SynthArgs::s2l2_twin(dir.to_path_buf(), frames, seed);
+    synth.frame_step = step;
+    render(&synth, false)?;
+    Ok(SequenceManifest::load(&manifest_path)?)
+}
+
+/// Where the runs of `seed` at frame step `step` go.
+fn seed_dir(out: &Path, step: u32, seed: u64) -> PathBuf {
+    if step == 1 {
+        out.join(format!("seed-{seed}"))
+    } else {
+        out.join(format!("every-{step}")).join(format!("seed-{seed}"))
+    }
+}
+
+pub fn run(args: &AblationArgs) -> anyhow::Result<()> {
+    check_stage_binaries()?;
+    if args.variants.is_empty() {
+        bail!("--variants names no variant");
+    }
+    let mut steps = args.frame_steps.clone();
+    steps.sort_unstable();
+    steps.dedup();
+    if let Some(&k) = steps.iter().find(|&&k| args.frames / k < 8) {
+        bail!("--frame-steps {k}: {} frames of motion leave fewer than 8 frames", args.frames);
+    }
+    let seeds: Vec<u64> = (args.first_seed..args.first_seed + args.seeds).collect();
+    let mut runs = Vec::new();
+    let paper_variants: Vec<Variant> = args
+        .variants
+        .iter()
+        .copied()
+        .filter(|v| matches!(v, Variant::Orca | Variant::None))
+        .collect();
+    let paper_at = |step: u32| !args.no_paper_protocol && step == 1;
+    let per_seed: usize = steps
+        .iter()
+        .map(|&k| args.variants.len() + if paper_at(k) { paper_variants.len() } else { 0 })
+        .sum();
+    let bar = indicatif::ProgressBar::new((seeds.len() * per_seed) as u64).with_style(
+        indicatif::ProgressStyle::with_template("{spinner} {msg} [{bar:30}] {pos}/{len} runs, eta {eta}")
+            .unwrap()
+            .progress_chars("=> "),
+    );
+    if args.json {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    for &step in &steps {
+        for &seed in &seeds {
+            let seed_dir = seed_dir(&args.out, step, seed);
+            let twin_dir = seed_dir.join("twin");
+            let manifest = twin_every(&twin_dir, args.frames, seed, step, &bar)?;
+            let manifest_path = twin_dir.join("sequence.toml");
+            let cache = seed_dir.join("detector-cache");
+            let mut plan: Vec<(Variant, bool)> = args.variants.iter().map(|&v| (v, false)).collect();
+            if paper_at(step) {
+                plan.extend(paper_variants.iter().map(|&v| (v, true)));
+            }
+            for (variant, paper) in plan {
+                let name = format!("{}{}", if paper { "paper-" } else { "" }, variant.name());
+                bar.set_message(format!("seed {seed}, every {step}: {name}"));
+                let dir = seed_dir.join(&name);
+                let prefix = args.prefix.as_ref().map(|p| format!("{p}_{}", runs.len()));
+                let (fps, dropped) = run_once(&pipeline_text(variant, &cache, paper)?, &manifest_path, &dir, prefix)
+                    .with_context(|| format!("seed {seed}, frame step {step}, run {name}"))?;
+                let truth = twin_dir.join("ground_truth.csv");
+                let tracks = final_tracks(&dir);
+                let ground = GroundScores::of(&ground_scores(&truth, &tracks)?);
+                let live = GroundScores::of(&ground_scores(&truth, &dir.join("tracks.csv"))?);
+                let paper_scores = if paper {
+                    Some(paper_scores(&manifest, &tracks)?)
+                } else {
+                    None
+                };
+                runs.push(RunResult {
+                    seed,
+                    frame_step: step,
+                    fps: manifest.fps,
+                    variant,
+                    protocol: if paper { "paper" } else { "automatic" },
+                    dir,
+                    frames_per_s: fps,
+                    frames_dropped: dropped,
+                    ground,
+                    live,
+                    paper: paper_scores,
+                });
+                bar.inc(1);
+            }
+        }
+    }
+    bar.finish_and_clear();
+    let results = Results {
+        frames: args.frames,
+        seeds: seeds.clone(),
+        frame_steps: steps.clone(),
+        summary: summarise(&runs, &steps, &args.variants),
+        paired: pair(&runs, &steps, &args.variants),
+        runs,
+    };
+    std::fs::create_dir_all(&args.out)?;
+    let json_path = args.out.join("results.json");
+    std::fs::write(&json_path, serde_json::to_string_pretty(&results)?)
+        .with_context(|| format!("writing {}", json_path.display()))?;
+    draw_charts(&results, &args.out)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&results)?);
+        return Ok(());
+    }
+    tables::print_tables(&results, &args.out);
+    Ok(())
+}
+
+/// Mean and spread over seeds per frame step, protocol and variant.
+fn summarise(runs: &[RunResult], steps: &[u32], variants: &[Variant]) -> Vec<Summary> {
+    let mut summary = Vec::new();
+    for &step in steps {
+        for protocol in ["automatic", "paper"] {
+            for &variant in variants {
+                let of: Vec<&RunResult> = runs
+                    .iter()
+                    .filter(|r| r.frame_step == step && r.protocol == protocol && r.variant == variant)
+                    .collect();
+                if of.is_empty() {
+                    continue;
+                }
+                let pick = |f: &dyn Fn(&RunResult) -> f64| Spread::of(&of.iter().map(|r| f(r)).collect::<Vec<_>>());
+                let papers: Vec<&PaperScores> = of.iter().filter_map(|r| r.paper.as_ref()).collect();
+                summary.push(Summary {
+                    frame_step: step,
+                    fps: of[0].fps,
+                    protocol,
+                    variant,
+                    mota: pick(&|r| r.ground.mota),
+                    idf1: pick(&|r| r.ground.idf1),
+                    identity_switches: pick(&|r| r.ground.identity_switches as f64),
+                    live_mota: pick(&|r| r.live.mota),
+                    live_idf1: pick(&|r| r.live.idf1),
+                    paper_mota: (!papers.is_empty())
+                        .then(|| Spread::of(&papers.iter().map(|p| p.mota).collect::<Vec<_>>())),
+                    paper_motp: (!papers.is_empty())
+                        .then(|| Spread::of(&papers.iter().map(|p| p.motp).collect::<Vec<_>>())),
+                    feet_area: (0..papers.first().map_or(0, |p| p.feet_area.len()))
+                        .map(|v| Spread::of(&papers.iter().map(|p| p.feet_area[v]).collect::<Vec<_>>()))
+                        .collect(),
+                });
+            }
+        }
+    }
+    summary
+}
+
+/// Per frame step, every pair of automatic-correspondence variants (in the order given: the
+/// first named minus the later), differences taken seed by seed.
+fn pair(runs: &[RunResult], steps: &[u32], variants: &[Variant]) -> Vec<Paired> {
+    let mut paired = Vec::new();
+    for &step in steps {
+        let scores = |v: Variant| -> Vec<&RunResult> {
+            runs.iter()
+                .filter(|r| r.frame_step == step && r.protocol == "automatic" && r.variant == v)
+                .collect()
+        };
+        for (i, &a) in variants.iter().enumerate() {
+            for &b in &variants[i + 1..] {
+                let (ra, rb) = (scores(a), scores(b));
+                let d = |f: &dyn Fn(&RunResult) -> f64| {
+                    PairedDifference::of(&ra.iter().map(|r| f(r)).collect::<Vec<_>>(), &rb.iter().map(|r| f(r)).collect::<Vec<_>>())
+                };
+                if let (Some(mota), Some(idf1), Some(live_mota), Some(live_idf1)) = (
+                    d(&|r| r.ground.mota),
+                    d(&|r| r.ground.idf1),
+                    d(&|r| r.live.mota),
+                    d(&|r| r.live.idf1),
+                ) {
+                    paired.push(Paired {
+                        frame_step: step,
+                        a,
+                        b,
+                        mota,
+                        idf1,
+                        live_mota,
+                        live_idf1,
+                    });
+                }
+            }
+        }
+    }
+    paired
+}
+
+/// One bar chart per frame step (`ablation.png` at step 1, `ablation-every-k.png` else) and,
+/// with several steps, the scores against the frame rate (`frame-rates.png`).
+fn draw_charts(results: &Results, out: &Path) -> anyhow::Result<()> {
+    for &step in &results.frame_steps {
+        let series: Vec<ChartSeries> = results
+            .summary
+            .iter()
+            .filter(|s| s.frame_step == step)
+            .map(|s| {
+                let of = results
+                    .runs
+                    .iter()
+                    .filter(|r| r.frame_step == step && r.protocol == s.protocol && r.variant == s.variant);
+                ChartSeries {
+                    variant: format!("{}{}", if s.protocol == "paper" { "paper: " } else { "" }, s.variant.name()),
+                    mota: of.clone().map(|r| r.ground.mota).collect(),
+                    idf1: of.map(|r| r.ground.idf1).collect(),
+                }
+            })
+            .collect();
+        let fps = results.summary.iter().find(|s| s.frame_step == step).map_or(0.0, |s| s.fps);
+        let name = if step == 1 {
+            "ablation.png".to_string()
+        } else {
+            format!("ablation-every-{step}.png")
+        };
+        draw_ablation_chart(
+            &series,
+            &format!(
+                "S2.L2 twin, {} frames of motion at {fps:.2} frames/s, {} seed(s): ground plane within 1 m",
+                results.frames,
+                results.seeds.len()
+            ),
+            &out.join(name),
+        )?;
+    }
+    if results.frame_steps.len() > 1 {
+        let mut variants: Vec<Variant> = Vec::new();
+        for s in results.summary.iter().filter(|s| s.protocol == "automatic") {
+            if !variants.contains(&s.variant) {
+                variants.push(s.variant);
+            }
+        }
+        let series: Vec<RateSeries> = variants
+            .iter()
+            .map(|&v| {
+                let points = |f: &dyn Fn(&RunResult) -> f64| -> Vec<(f64, f64)> {
+                    results
+                        .runs
+                        .iter()
+                        .filter(|r| r.protocol == "automatic" && r.variant == v)
+                        .map(|r| (r.fps, f(r)))
+                        .collect()
+                };
+                RateSeries {
+                    variant: v.name().to_string(),
+                    mota: points(&|r| r.ground.mota),
+                    idf1: points(&|r| r.ground.idf1),
+                }
+            })
+            .collect();
+        draw_frame_rate_chart(
+            &series,
+            &format!(
+                "S2.L2 twin, {} frames of motion, {} seed(s): ground plane within 1 m",
+                results.frames,
+                results.seeds.len()
+            ),
+            &out.join("frame-rates.png"),
+        )?;
+    }
+    Ok(())
+}
