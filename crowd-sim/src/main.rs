@@ -30,10 +30,11 @@ enum Command {
   crowd-sim quality --tracks data/pets2009/mot/PETS09-S2L2/gt/gt.txt
   crowd-sim quality --tracks runs/demo/run/tracks.csv --fps 7 --samples 200 --seed 1 --json")]
     Quality(app::quality::QualityArgs),
-    /// Times the sampler (desired velocities + one ORCA step per joint set) per frame.
+    /// Times the sampler (desired velocities + ORCA over one frame per joint set) per frame.
     #[command(after_help = "Examples:
   crowd-sim bench-sampling --pedestrians 50 --samples 200
-  crowd-sim bench-sampling --pedestrians 40 --samples 200 --frames 200 --threads 1 --json")]
+  crowd-sim bench-sampling --pedestrians 40 --samples 200 --frames 200 --threads 1 --json
+  crowd-sim bench-sampling --pedestrians 50 --samples 200 --fps 2.333")]
     BenchSampling(app::bench::SamplingArgs),
     /// Times the simulation step alone (ms per step) on an RVO2 example scenario.
     #[command(after_help = "Examples:

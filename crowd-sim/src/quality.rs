@@ -1,11 +1,12 @@
 //! Predictive quality of a model on real tracks: for each pedestrian and frame, whether the
 //! true next position lies within the spread of the samples, and how far the samples' mean is
-//! from it.
+//! from it. Each prediction is made over the real interval to the table's next frame.
 
 use std::collections::HashMap;
 
 use serde::Serialize;
 
+use crate::horizon;
 use crate::models::{Model, Predictor};
 use crate::orca::Vec2;
 use crate::sampling::{Prediction, SamplingConfig};
@@ -13,6 +14,7 @@ use crate::sampling::{Prediction, SamplingConfig};
 /// Quality figures of one model over a track table.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Quality {
+    /// The model's name, as `--model` spells it.
     pub model: String,
     /// (pedestrian, frame) pairs with a prediction and a true next position.
     pub predictions: usize,
@@ -26,8 +28,10 @@ pub struct Quality {
     pub ms_per_frame: f64,
 }
 
-/// Runs `model` over `frames` (frame number, tracks of that frame) and scores each prediction
-/// against the next frame's tracks.
+/// Runs `model` over `frames` (frame number, tracks of that frame, frame numbers growing) and
+/// scores each prediction, made over the time to the next frame in `frames`, against that
+/// frame's tracks. A gap longer than the longest horizon ([`horizon::longest_s`]) is predicted
+/// over that limit and not scored.
 pub fn evaluate(model: Model, config: SamplingConfig, seed: u64, frames: &[(u32, Vec<(u32, Vec2)>)]) -> Quality {
     let mut predictor = Predictor::new(model, config, seed);
     let mut out = Prediction::default();
@@ -37,10 +41,12 @@ pub fn evaluate(model: Model, config: SamplingConfig, seed: u64, frames: &[(u32,
     for w in frames.windows(2) {
         let (frame, tracks) = (&w[0].0, &w[0].1);
         let truth: HashMap<u32, Vec2> = w[1].1.iter().copied().collect();
+        let gap = w[1].0.saturating_sub(*frame);
+        let horizon_s = horizon::for_gap_s(gap, config.fps, config.max_horizon_s);
         let t = std::time::Instant::now();
-        predictor.step(*frame, tracks, &mut out);
+        predictor.step(*frame, tracks, horizon_s, &mut out);
         elapsed += t.elapsed().as_secs_f64();
-        if w[1].0 != frame + 1 {
+        if gap == 0 || gap as f64 / config.fps > horizon::longest_s(config.fps, config.max_horizon_s) {
             continue;
         }
         let n = predictor.samples_per_pedestrian();

@@ -2,6 +2,9 @@
 
 use crate::orca::{AgentParams, Simulator, Vec2};
 
+/// The time step (seconds) of RVO2's Circle and Blocks examples; the fixtures were made with it.
+pub const RVO2_TIME_STEP_S: f32 = 0.25;
+
 /// Which example.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Scenario {
@@ -13,13 +16,15 @@ pub enum Scenario {
 
 /// A scenario ready to run: the simulator and every agent's goal.
 pub struct ScenarioRun {
+    /// The crowd, stepping [`RVO2_TIME_STEP_S`] at a time.
     pub sim: Simulator,
+    /// Where each agent walks to (metres).
     pub goals: Vec<Vec2>,
 }
 
 impl ScenarioRun {
     /// Sets each agent's preferred velocity towards its goal, normalised when longer than 1 (as
-    /// RVO2's examples, without Blocks' random perturbation), then steps.
+    /// RVO2's examples, without Blocks' random perturbation), then steps one time step.
     pub fn step(&mut self) {
         for (i, g) in self.goals.iter().enumerate() {
             let mut v = *g - self.sim.position(i);
@@ -44,7 +49,7 @@ pub fn build(scenario: Scenario, agents: usize) -> ScenarioRun {
                 radius: 1.5,
                 max_speed: 2.0,
             };
-            let mut sim = Simulator::new(0.25, params);
+            let mut sim = Simulator::new(RVO2_TIME_STEP_S, params);
             let mut goals = Vec::with_capacity(agents);
             // RVO2 places 250 agents on radius 200; larger crowds get a proportionally larger circle.
             let r = 200.0f32 * (agents as f32 / 250.0).max(1.0);
@@ -65,7 +70,7 @@ pub fn build(scenario: Scenario, agents: usize) -> ScenarioRun {
                 radius: 2.0,
                 max_speed: 2.0,
             };
-            let mut sim = Simulator::new(0.25, params);
+            let mut sim = Simulator::new(RVO2_TIME_STEP_S, params);
             let mut goals = Vec::new();
             let k = ((agents as f64 / 4.0).sqrt().round() as usize).max(1);
             for i in 0..k {

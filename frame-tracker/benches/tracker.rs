@@ -2,10 +2,10 @@
 //! 10 ms per view on one core).
 use criterion::{Criterion, criterion_group, criterion_main};
 use frame_tracker::synthetic::walking_people;
-use frame_tracker::{FrameTracker, TrackerConfig};
+use frame_tracker::{FrameTracker, TimeBase, TrackerConfig};
 
 fn bench(c: &mut Criterion) {
-    let mut tracker = FrameTracker::new(TrackerConfig::default(), 768, 576);
+    let mut tracker = FrameTracker::new(TrackerConfig::default(), 768, 576, TimeBase::new(7.0).unwrap());
     let mut dets = Vec::new();
     let mut frame = 1;
     for _ in 0..20 {

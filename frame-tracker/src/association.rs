@@ -13,24 +13,42 @@ pub fn gauss(d: f32, sigma: f32) -> f32 {
     (-0.5 * (d / sigma) * (d / sigma)).exp()
 }
 
-/// What association needs of a tracker: its predicted foot point, velocity, box height and
-/// particles.
+/// What association needs of a tracker: its predicted foot point, velocity (pixels per
+/// second), box height, particles, and the seconds its prediction spans.
 pub struct TrackerView<'a> {
     pub foot: [f32; 2],
     pub velocity: [f32; 2],
     pub height: f32,
     pub particles: &'a [Particle],
+    pub elapsed_s: f32,
+}
+
+/// A spread about a prediction over `dt` seconds: `sqrt(base^2 + (growth_per_s * dt)^2)`, the
+/// detector's error (`base`) and the prediction's, which grows with the time it spans.
+pub fn grown_sigma(base: f32, growth_per_s: f32, dt: f32) -> f32 {
+    base.hypot(growth_per_s * dt)
+}
+
+/// Eq. 4's position spread for a prediction over `dt` seconds, in box heights.
+pub fn gate_sigma(c: &TrackerConfig, dt: f32) -> f32 {
+    grown_sigma(c.sigma_gate, c.prediction_error_per_s, dt)
+}
+
+/// Eq. 3's particle-support spread for a prediction over `dt` seconds, in box heights.
+pub fn support_sigma(c: &TrackerConfig, dt: f32) -> f32 {
+    grown_sigma(c.sigma_particle, c.prediction_error_per_s, dt)
 }
 
 /// Eq. 4: size term times position term; the position term is a cone along the velocity when
-/// the target moves faster than `tau_v`.
+/// the target moves faster than `tau_v_per_s`. The position spread grows with the time the
+/// prediction spans ([`gate_sigma`]).
 pub fn gate(tr: &TrackerView, d: &Detection, c: &TrackerConfig) -> f32 {
     let size = gauss((tr.height - d.h) / tr.height, c.sigma_size);
     let f = d.foot();
     let (dx, dy) = (f[0] - tr.foot[0], f[1] - tr.foot[1]);
     let speed = tr.velocity[0].hypot(tr.velocity[1]);
-    let sigma = c.sigma_gate * tr.height;
-    let position = if speed < c.tau_v * tr.height {
+    let sigma = gate_sigma(c, tr.elapsed_s) * tr.height;
+    let position = if speed < c.tau_v_per_s * tr.height {
         gauss(dx.hypot(dy), sigma)
     } else {
         // Distance from the detection to the line along the velocity; the cone widens ahead.
@@ -40,10 +58,10 @@ pub fn gate(tr: &TrackerView, d: &Detection, c: &TrackerConfig) -> f32 {
         if along < 0.0 {
             gauss(dx.hypot(dy), sigma)
         } else {
-            // Narrow at the target, widening ahead; beyond twice this frame's expected
-            // displacement the gate falls off as the slow target's does.
+            // Narrow at the target, widening ahead; beyond twice the displacement expected
+            // over the elapsed time the gate falls off as the slow target's does.
             let width = c.sigma_cone * tr.height + c.cone_slope * along;
-            gauss(across, width) * gauss((along - 2.0 * speed).max(0.0), sigma)
+            gauss(across, width) * gauss((along - 2.0 * speed * tr.elapsed_s).max(0.0), sigma)
         }
     };
     size * position
@@ -51,13 +69,13 @@ pub fn gate(tr: &TrackerView, d: &Detection, c: &TrackerConfig) -> f32 {
 
 /// Eq. 3: `g(tr, d) * (c_tr(d) + alpha * mean_p p_N(d - p))`, given the pair's gate `g`
 /// ([`gate`]). The particles' support is their mean rather than their sum so that alpha does not
-/// depend on the particle count.
+/// depend on the particle count; its spread grows with the elapsed time ([`support_sigma`]).
 pub fn score(tr: &TrackerView, d: &Detection, g: f32, classifier: f32, c: &TrackerConfig) -> f32 {
     if g < 1e-6 {
         return 0.0;
     }
     let f = d.foot();
-    let sigma = c.sigma_particle * tr.height;
+    let sigma = support_sigma(c, tr.elapsed_s) * tr.height;
     let support = if tr.particles.is_empty() {
         0.0
     } else {
@@ -147,15 +165,16 @@ mod tests {
             velocity: [0.0, 0.0],
             height: 80.0,
             particles: &[],
+            elapsed_s: 1.0 / 7.0,
         };
         let near = gate(&still, &det(104.0, 202.0, 82.0), &c);
         assert!(near > 0.9, "{near}");
         assert!(gate(&still, &det(260.0, 200.0, 80.0), &c) < 1e-3, "far");
         assert!(gate(&still, &det(100.0, 200.0, 40.0), &c) < 0.05, "half the size");
-        // A fast target: a detection ahead along the velocity passes, one as far to the side
-        // does not.
+        // A fast target (70 px/s): a detection ahead along the velocity passes, one as far to
+        // the side does not.
         let fast = TrackerView {
-            velocity: [10.0, 0.0],
+            velocity: [70.0, 0.0],
             ..still
         };
         let ahead = gate(&fast, &det(140.0, 200.0, 80.0), &c);
@@ -165,6 +184,29 @@ mod tests {
             gate(&still, &det(140.0, 200.0, 80.0), &c) < ahead,
             "the cone reaches further ahead"
         );
+    }
+
+    #[test]
+    fn the_position_spreads_grow_with_the_time_a_prediction_spans() {
+        let c = TrackerConfig::default();
+        // At 7 frames/s, the values once tuned per frame: 0.25 h and 0.3 h.
+        assert!((gate_sigma(&c, 1.0 / 7.0) - 0.25).abs() < 1e-6);
+        assert!((support_sigma(&c, 1.0 / 7.0) - 0.3).abs() < 1e-6);
+        // At 2.33 frames/s (3/7 s per step): sqrt(sigma_gate^2 + (0.5 h/s * 3/7 s)^2), 0.32 h.
+        let slow = gate_sigma(&c, 3.0 / 7.0);
+        assert!((slow - c.sigma_gate.hypot(0.5 * 3.0 / 7.0)).abs() < 1e-6, "{slow}");
+        assert!((slow - 0.3214).abs() < 1e-3, "{slow}");
+        // A still target's detection 0.5 h away: gated to 0.14 after 1/7 s, 0.3 after 3/7 s.
+        let view = |elapsed_s| TrackerView {
+            foot: [100.0, 200.0],
+            velocity: [0.0, 0.0],
+            height: 80.0,
+            particles: &[],
+            elapsed_s,
+        };
+        let d = det(140.0, 200.0, 80.0);
+        let (fast, slow) = (gate(&view(1.0 / 7.0), &d, &c), gate(&view(3.0 / 7.0), &d, &c));
+        assert!(fast < 0.14 && slow > 0.28, "{fast} {slow}");
     }
 
     #[test]

@@ -13,74 +13,133 @@ pub enum Assignment {
     Hungarian,
 }
 
-/// Frame tracker parameters.
+/// Frame tracker parameters. Lengths are shares of the target's box height (h); times are
+/// seconds (`_s`), rates per second (`_per_s`), random walks per square root of a second
+/// (`_per_sqrt_s`). The tracker converts them with the sequence's frame rate and the time
+/// actually elapsed between its steps ([`crate::time::TimeBase`]). Where a default says "at
+/// 7 frames/s", it is the value the tracker was tuned with on PETS 2009 (7 frames/s) when its
+/// parameters were counted in frames, converted so that behaviour there is unchanged.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrackerConfig {
     /// Particles per target. Breitenstein et al. use 100.
     pub particles: usize,
-    /// Initial position noise (Eq. 1), standard deviation as a share of the box height per
-    /// frame. Paper: "initially proportional to the size of the patch"; 0.08 of the height is
-    /// about Breitenstein's 3-6 pixels for 50-80 pixel people.
-    pub sigma_position: f32,
-    /// Initial velocity noise (Eq. 2), share of the box height per frame.
-    pub sigma_velocity: f32,
-    /// Per tracked frame the noise shrinks by this factor ("decrease as the number of
-    /// successfully tracked frames increases")...
-    pub sigma_decay: f32,
-    /// ... down to this share of its initial value.
+    /// Spread of a new target's particles around its detection (standard deviation, h). Paper:
+    /// "initially proportional to the size of the patch"; 0.08 h is about Breitenstein's 3-6
+    /// pixels for 50-80 pixel people.
+    pub init_sigma_position: f32,
+    /// Spread of a new target's particle velocities (standard deviation, h per second): 0.04 h
+    /// per frame at 7 frames/s.
+    pub init_sigma_velocity_per_s: f32,
+    /// Eq. 1's position noise, a random walk: standard deviation after one second, h (the
+    /// spread over `dt` seconds is this times `sqrt(dt)`), for a target just started. At
+    /// 7 frames/s the old 0.08 h per frame after one tracked frame: 0.08 * 0.95 * sqrt(7).
+    pub sigma_position_per_sqrt_s: f32,
+    /// Eq. 2's velocity noise, a random walk: standard deviation of the velocity change after
+    /// one second, h per second, for a target just started. At 7 frames/s the old 0.04 h per
+    /// frame per frame after one tracked frame: 0.04 * 0.95 * 7^1.5.
+    pub sigma_velocity_per_sqrt_s: f32,
+    /// The noise shrinks by this factor per second of tracking with detections ("decrease as
+    /// the number of successfully tracked frames increases"), applied as `rate^t`: 0.95 per
+    /// tracked frame at 7 frames/s, 0.95^7 ...
+    pub sigma_decay_per_s: f32,
+    /// ... down to this share of its value for a target just started: the old 0.4 of the
+    /// per-frame noise, whose first tracked frame already counted (0.4 / 0.95).
     pub sigma_floor: f32,
     /// Eq. 5 weights beta : gamma : eta = 20 : 2 : 1 (the seed paper, after Breitenstein).
     pub beta: f32,
     pub gamma: f32,
     pub eta: f32,
-    /// Standard deviation of p_N(p - d*) in Eq. 5, share of the box height.
+    /// Standard deviation of p_N(p - d*) in Eq. 5, h.
     pub sigma_detection: f32,
     /// Eq. 3: weight of the particles' support for a detection against the classifier's score.
     pub alpha: f32,
     /// Eq. 3 threshold tau: pairs scoring less are never associated.
     pub tau: f32,
-    /// Eq. 4 speed (pixels per frame, as a share of the box height) above which the position
-    /// gate becomes a cone along the velocity.
-    pub tau_v: f32,
+    /// Eq. 4 speed (h per second) above which the position gate becomes a cone along the
+    /// velocity: 0.05 h per frame at 7 frames/s.
+    pub tau_v_per_s: f32,
     /// Eq. 4 size term: standard deviation of the relative height difference.
     pub sigma_size: f32,
-    /// Eq. 4 position term: standard deviation of the distance, share of the box height. 0.25
-    /// chosen on S2.L1 with our HOG detections (0.4 and 0.6 gave more identity switches).
+    /// Eq. 4 position term: standard deviation of the distance for a prediction over no time,
+    /// h; over `dt` seconds it is `sqrt(sigma_gate^2 + (prediction_error_per_s * dt)^2)`, so
+    /// that it is 0.25 h at 7 frames/s, chosen there on S2.L1 with our HOG detections (0.4 and
+    /// 0.6 gave more identity switches): sqrt(0.25^2 - (0.5 / 7)^2).
     pub sigma_gate: f32,
-    /// Eq. 4 cone: its width at the target (standard deviation across the velocity, share of
-    /// the box height) ...
+    /// Eq. 3's particle support: standard deviation of p_N between a detection and the
+    /// particles for a prediction over no time, h; it grows with `dt` as the gate does, to
+    /// 0.3 h at 7 frames/s: sqrt(0.3^2 - (0.5 / 7)^2).
+    pub sigma_particle: f32,
+    /// How fast a constant-velocity prediction's error grows, h per second: the growth of the
+    /// gate's and the support's spreads with the elapsed time (at 2.33 frames/s the gate is
+    /// 0.32 h). 0.5 h/s, about a velocity estimate's error (a tenth of a height of foot
+    /// jitter over a fifth of a second); on the S2.L2 twin at 2.33 frames/s (HOG, 3 views) it
+    /// kept MOTA (0.602 against 0.601 without growth, 0.571 with 1.05 h/s) and raised IDF1
+    /// (0.441 against 0.422).
+    pub prediction_error_per_s: f32,
+    /// Eq. 4 cone: its width at the target (standard deviation across the velocity, h) ...
     pub sigma_cone: f32,
     /// ... growing by this per pixel along the velocity.
     pub cone_slope: f32,
-    /// Eq. 6 and the particles' support in Eq. 3: standard deviation of p_N between positions,
-    /// share of the box height.
-    pub sigma_particle: f32,
+    /// Eq. 6: standard deviation of p_N between a missed target and the nearest associated
+    /// one, h (two people in the same frame: no time).
+    pub sigma_occlusion: f32,
     /// Detections scoring below this are ignored.
     pub min_detection_score: f32,
     /// Start targets automatically from detection chains (false: only the targets given with
     /// their ids, the paper's manual initialisation from annotations).
     pub auto_init: bool,
-    /// Automatic initialisation: a new target needs a detection chain of this many consecutive
-    /// frames (Breitenstein: "detections that persist for a few frames"; 4 chosen on S2.L1
-    /// with our HOG detections, where 2-3 started targets on false alarms).
-    pub init_frames: u32,
-    /// Chain links need at least this IoU between consecutive boxes.
+    /// Automatic initialisation: a new target needs a chain of unassociated detections, one
+    /// per step, spanning at least this long from its first to its last detection
+    /// (Breitenstein: "detections that persist for a few frames"). 0.4 s: the old 4
+    /// consecutive frames at 7 frames/s (a span of 3/7 s; 2-3 frames started targets on false
+    /// alarms on S2.L1 with our HOG detections) ...
+    pub init_span_s: f32,
+    /// ... and holding at least this many detections (a count of evidence: one detection is
+    /// no chain). 2: at 7 frames/s the span decides; at 2.33 frames/s the span is reached with
+    /// two detections, so a chain takes the same time at both rates (3 lowered the S2.L2
+    /// twin's MOTA there from 0.602 to 0.565).
+    pub init_detections: u32,
+    /// A chain is extended by a detection overlapping its last one with at least this IoU ...
     pub init_iou: f32,
-    /// Termination: a target with no associated detection for this many frames stops (the
-    /// paper: "no associated detection results for a while").
-    pub max_missed: u32,
-    /// ... or this many while the fuser feeds its position back every frame (the person is
-    /// occluded here but other views see it: Sec. III.C's feedback carries it through).
-    pub max_missed_fed_back: u32,
-    /// Targets are reported while they have missed at most this many frames (1 chosen on
-    /// S2.L1: longer coasting in the image adds more false positives than it recovers).
-    pub report_missed: u32,
-    /// Two targets overlapping more than this for `duplicate_frames` frames: the younger stops.
+    /// ... or else by the nearest detection of similar height whose foot lies within
+    /// `(init_link_radius + init_link_speed_per_s * dt) * h` of the chain's last foot, `dt`
+    /// the seconds since that detection: at low frame rates a walker's boxes no longer
+    /// overlap. The base radius (h) would allow for the detector's jitter; 0, since the IoU
+    /// link covers jitter and any base would change how chains form at 7 frames/s.
+    pub init_link_radius: f32,
+    /// Fastest walk a chain follows, h per second: 1.7 m/s for a 1.7 m person, a brisk walk
+    /// (1.4 m/s is 0.8 h/s), at 2.33 frames/s a reach of 0.43 h. Not more: at 7 frames/s the
+    /// reach (1/7 h) with `init_link_height` then lies inside what the IoU link accepts for
+    /// boxes of one shape, so chains form there as before (1.2 h/s changed them on the twin).
+    pub init_link_speed_per_s: f32,
+    /// Largest relative height difference between a chain's last detection and the one the
+    /// distance link adds: 0.1, a HOG detector's jitter of about two pyramid steps (1.05).
+    pub init_link_height: f32,
+    /// Termination: a target with no associated detection for longer than this stops (the
+    /// paper: "no associated detection results for a while"). 1.5 s: the old 10 frames at
+    /// 7 frames/s (10/7 <= 1.5 < 11/7).
+    pub max_missed_s: f32,
+    /// ... or this long while the fuser feeds its position back (the person is occluded here
+    /// but other views see it: Sec. III.C's feedback carries it through). 7.2 s: the old 50
+    /// frames at 7 frames/s.
+    pub max_missed_fed_back_s: f32,
+    /// Targets are reported while their last associated detection is at most this old. 0.2 s:
+    /// the old 1 frame at 7 frames/s, chosen on S2.L1 (longer coasting in the image adds more
+    /// false positives than it recovers).
+    pub report_missed_s: f32,
+    /// Two targets overlapping more than this in steps at least `duplicate_s` apart (and in
+    /// every step between): the younger stops.
     pub duplicate_iou: f32,
-    pub duplicate_frames: u32,
-    /// Feedback: standard deviation of the Gaussian around the fed-back position, share of the
-    /// box height.
+    /// 0.25 s: the old 3 consecutive frames at 7 frames/s (a span of 2/7 s).
+    pub duplicate_s: f32,
+    /// Share of its box size a target keeps at each associated detection, the rest from the
+    /// detection: an average over detections (a count of evidence, not a time: it smooths
+    /// the detector's jitter, which comes per detection). 0.5 as at 7 frames/s; as a time
+    /// constant (halfway per 1/7 s) it lowered the S2.L2 twin's MOTA at 2.33 frames/s from
+    /// 0.602 to 0.598 and IDF1 from 0.441 to 0.432.
+    pub size_memory: f32,
+    /// Feedback: standard deviation of the Gaussian around the fed-back position, h.
     pub sigma_feedback: f32,
     pub assignment: Assignment,
     /// With pixels: a per-target online boosting classifier scores detections (Eq. 3) and
@@ -107,31 +166,40 @@ impl Default for TrackerConfig {
     fn default() -> Self {
         TrackerConfig {
             particles: 100,
-            sigma_position: 0.08,
-            sigma_velocity: 0.04,
-            sigma_decay: 0.95,
-            sigma_floor: 0.4,
+            init_sigma_position: 0.08,
+            init_sigma_velocity_per_s: 0.28,
+            sigma_position_per_sqrt_s: 0.201_077_1,
+            sigma_velocity_per_sqrt_s: 0.703_769_8,
+            sigma_decay_per_s: 0.698_337_3,
+            sigma_floor: 0.421_052_6,
             beta: 20.0,
             gamma: 2.0,
             eta: 1.0,
             sigma_detection: 0.1,
             alpha: 1.0,
             tau: 0.1,
-            tau_v: 0.05,
+            tau_v_per_s: 0.35,
             sigma_size: 0.2,
-            sigma_gate: 0.25,
+            sigma_gate: 0.239_578_7,
+            sigma_particle: 0.291_372_5,
+            prediction_error_per_s: 0.5,
             sigma_cone: 0.15,
             cone_slope: 0.5,
-            sigma_particle: 0.3,
+            sigma_occlusion: 0.3,
             min_detection_score: f32::NEG_INFINITY,
             auto_init: true,
-            init_frames: 4,
+            init_span_s: 0.4,
+            init_detections: 2,
             init_iou: 0.4,
-            max_missed: 10,
-            max_missed_fed_back: 50,
-            report_missed: 1,
+            init_link_radius: 0.0,
+            init_link_speed_per_s: 1.0,
+            init_link_height: 0.1,
+            max_missed_s: 1.5,
+            max_missed_fed_back_s: 7.2,
+            report_missed_s: 0.2,
             duplicate_iou: 0.6,
-            duplicate_frames: 3,
+            duplicate_s: 0.25,
+            size_memory: 0.5,
             sigma_feedback: 0.1,
             assignment: Assignment::Greedy,
             classifier: true,
@@ -176,21 +244,23 @@ impl TrackerConfig {
             "must be 1 to 10000",
         )?;
         for (field, v) in [
-            ("sigma_position", self.sigma_position),
-            ("sigma_velocity", self.sigma_velocity),
+            ("init_sigma_position", self.init_sigma_position),
+            ("init_sigma_velocity_per_s", self.init_sigma_velocity_per_s),
+            ("sigma_position_per_sqrt_s", self.sigma_position_per_sqrt_s),
+            ("sigma_velocity_per_sqrt_s", self.sigma_velocity_per_sqrt_s),
         ] {
             check(
                 v.is_finite() && (0.0..=10.0).contains(&v),
                 field,
                 v,
-                "must be in [0, 10] box heights",
+                "must be in [0, 10] box heights (per second, per square root of a second)",
             )?;
         }
         check(
-            self.sigma_decay.is_finite() && self.sigma_decay > 0.0 && self.sigma_decay <= 1.0,
-            "sigma_decay",
-            self.sigma_decay,
-            "must be in (0, 1]",
+            self.sigma_decay_per_s.is_finite() && self.sigma_decay_per_s > 0.0 && self.sigma_decay_per_s <= 1.0,
+            "sigma_decay_per_s",
+            self.sigma_decay_per_s,
+            "must be in (0, 1] (a factor per second)",
         )?;
         check(
             share(self.sigma_floor),
@@ -218,14 +288,18 @@ impl TrackerConfig {
             ("sigma_gate", self.sigma_gate),
             ("sigma_cone", self.sigma_cone),
             ("sigma_particle", self.sigma_particle),
+            ("sigma_occlusion", self.sigma_occlusion),
             ("sigma_feedback", self.sigma_feedback),
         ] {
             check(positive(v), field, v, "must be in (0, 100]")?;
         }
         for (field, v) in [
             ("tau", self.tau),
-            ("tau_v", self.tau_v),
+            ("tau_v_per_s", self.tau_v_per_s),
             ("cone_slope", self.cone_slope),
+            ("prediction_error_per_s", self.prediction_error_per_s),
+            ("init_link_radius", self.init_link_radius),
+            ("init_link_speed_per_s", self.init_link_speed_per_s),
         ] {
             check(non_negative(v), field, v, "must be in [0, 1e6]")?;
         }
@@ -237,25 +311,33 @@ impl TrackerConfig {
         )?;
         for (field, v) in [
             ("init_iou", self.init_iou),
+            ("init_link_height", self.init_link_height),
+            ("size_memory", self.size_memory),
             ("duplicate_iou", self.duplicate_iou),
             ("signature_cover", self.signature_cover),
         ] {
             check(share(v), field, v, "must be in [0, 1]")?;
         }
-        for (field, v, lo) in [
-            ("init_frames", self.init_frames, 1),
-            ("duplicate_frames", self.duplicate_frames, 1),
-            ("max_missed", self.max_missed, 0),
-            ("max_missed_fed_back", self.max_missed_fed_back, 0),
-            ("report_missed", self.report_missed, 0),
+        for (field, v) in [
+            ("init_span_s", self.init_span_s),
+            ("max_missed_s", self.max_missed_s),
+            ("max_missed_fed_back_s", self.max_missed_fed_back_s),
+            ("report_missed_s", self.report_missed_s),
+            ("duplicate_s", self.duplicate_s),
         ] {
             check(
-                (lo..=100_000).contains(&v),
+                v.is_finite() && (0.0..=3600.0).contains(&v),
                 field,
                 v,
-                "must be at most 100000 frames (and a positive count)",
+                "must be in [0, 3600] seconds",
             )?;
         }
+        check(
+            (1..=100_000).contains(&self.init_detections),
+            "init_detections",
+            self.init_detections,
+            "must be 1 to 100000 detections",
+        )?;
         check(
             (1..=10_000).contains(&self.boosting_pool),
             "boosting_pool",
@@ -294,14 +376,27 @@ mod tests {
                 "boosting_selectors = 200: must be 1 to boosting_pool",
             ),
             ("sigma_gate = 0.0", "sigma_gate = 0"),
-            ("sigma_decay = 1.5", "sigma_decay = 1.5"),
+            ("sigma_decay_per_s = 1.5", "sigma_decay_per_s = 1.5"),
             ("init_iou = nan", "init_iou = NaN"),
             ("beta = 0.0\ngamma = 0.0\neta = 0.0", "beta + gamma + eta = 0"),
-            ("init_frames = 0", "init_frames = 0"),
+            ("init_detections = 0", "init_detections = 0: must be 1 to 100000"),
+            ("max_missed_s = -1.0", "max_missed_s = -1: must be in [0, 3600] seconds"),
+            ("sigma_decay_per_s = 0.0", "sigma_decay_per_s = 0"),
+            ("prediction_error_per_s = inf", "prediction_error_per_s = inf"),
         ] {
             let e = TrackerConfig::from_toml(toml, "t.toml").unwrap_err();
             assert!(e.starts_with("t.toml: ") && e.contains(named), "{toml}: {e}");
         }
         assert!(TrackerConfig::from_toml("particles = 50", "t.toml").is_ok());
+        // The parameters once counted in frames are refused under their old names.
+        for old in [
+            "max_missed = 10",
+            "init_frames = 4",
+            "duplicate_frames = 3",
+            "tau_v = 0.05",
+        ] {
+            let e = TrackerConfig::from_toml(old, "t.toml").unwrap_err();
+            assert!(e.starts_with("t.toml:1: unknown field"), "{old}: {e}");
+        }
     }
 }

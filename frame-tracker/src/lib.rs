@@ -7,7 +7,9 @@
 //! ground positions.
 //!
 //! Image coordinates are pixels; a target's position is its foot point (bottom centre of its
-//! box), the point the ground plane and the fuser care about.
+//! box), the point the ground plane and the fuser care about. Time is seconds: the tracker
+//! knows the sequence's frame rate ([`TimeBase`]), and every motion, noise, gate and timing
+//! parameter is a time quantity applied over the time elapsed between its steps.
 
 pub mod association;
 pub mod boosting;
@@ -17,8 +19,10 @@ pub mod motion;
 pub mod observation;
 pub mod synthetic;
 pub mod target;
+pub mod time;
 pub mod tracker;
 
 pub use config::TrackerConfig;
 pub use detection::Detection;
+pub use time::TimeBase;
 pub use tracker::{FrameTracker, TrackOutput};

@@ -21,7 +21,7 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Tracks MOTChallenge detections (no pixels: the classifier and confidence terms are off)
-    /// and writes MOTChallenge tracks.
+    /// and writes MOTChallenge tracks; `--fps` gives their frame rate (default 7).
     #[command(after_help = app::track::EXAMPLES)]
     Track(app::track::TrackArgs),
     /// Time per frame of the tracker with N targets of M particles (synthetic detections).
@@ -29,7 +29,8 @@ enum Command {
         after_help = "Examples:\n  frame-tracker bench\n  frame-tracker bench --targets 40 --particles 100 --frames 500 --json"
     )]
     Bench(app::bench::BenchArgs),
-    /// The pipeline's frame-tracker stage for one view (started by `crowdtrack run`).
+    /// The pipeline's frame-tracker stage for one view (started by `crowdtrack run`); the
+    /// frame rate is the manifest's `fps`.
     #[command(
         after_help = "Example (in a pipeline file):\n  command = \"{bin_dir}/frame-tracker stage {common} --hog-windows --publish-tracks --out {out}/{view}.txt\""
     )]

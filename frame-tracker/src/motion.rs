@@ -5,7 +5,7 @@ use rand::RngExt;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, StandardNormal};
 
-/// One particle: foot point (x, y) and velocity (u, v), pixels and pixels per frame.
+/// One particle: foot point (x, y) and velocity (u, v), pixels and pixels per second.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Particle {
     pub x: f32,
@@ -14,9 +14,10 @@ pub struct Particle {
     pub v: f32,
 }
 
-/// Eqs. 1-2 for every particle over `dt` frames (1 but after skipped frames):
-/// `(x, y) += (u, v) dt + eps_xy`, `(u, v) += eps_uv`, the noise grown as a random walk's,
-/// by `sqrt(dt)`. With `dt = 1` this is the paper's step exactly.
+/// Eqs. 1-2 for every particle over the `dt` seconds since the last step:
+/// `(x, y) += (u, v) dt + eps_xy`, `(u, v) += eps_uv`, the noise a random walk's, whose
+/// standard deviations after one second are `sigma_xy` (pixels) and `sigma_uv` (pixels per
+/// second), grown by `sqrt(dt)`: one step over a gap spreads as the steps it stands for.
 pub fn propagate(particles: &mut [Particle], sigma_xy: f32, sigma_uv: f32, dt: f32, rng: &mut StdRng) {
     let spread = dt.sqrt();
     let (sigma_xy, sigma_uv) = (sigma_xy * spread, sigma_uv * spread);
@@ -122,28 +123,45 @@ mod tests {
     }
 
     #[test]
-    fn a_step_over_skipped_frames_moves_and_spreads_as_that_many_steps() {
+    fn one_step_over_three_sevenths_of_a_second_moves_and_spreads_as_three_steps_at_7_fps() {
         let start = Particle {
             x: 0.0,
             y: 0.0,
-            u: 2.0,
-            v: -1.0,
+            u: 14.0,
+            v: -7.0,
         };
-        let spread = |ps: &[Particle]| {
-            let m = mean(ps, &vec![1.0; ps.len()]);
-            (ps.iter().map(|p| (p.x - m.x).powi(2)).sum::<f32>() / ps.len() as f32).sqrt()
+        let spread = |ps: &[Particle], f: fn(&Particle) -> f32| {
+            let m = ps.iter().map(f).sum::<f32>() / ps.len() as f32;
+            (ps.iter().map(|p| (f(p) - m).powi(2)).sum::<f32>() / ps.len() as f32).sqrt()
         };
+        let n = 8000;
         let mut rng = StdRng::seed_from_u64(3);
-        let mut one = vec![start; 4000];
-        for _ in 0..4 {
-            propagate(&mut one, 0.5, 0.0, 1.0, &mut rng);
+        // Position noise alone (a velocity walk also leaks into later positions).
+        let mut three = vec![start; n];
+        for _ in 0..3 {
+            propagate(&mut three, 1.5, 0.0, 1.0 / 7.0, &mut rng);
         }
-        let mut four = vec![start; 4000];
-        propagate(&mut four, 0.5, 0.0, 4.0, &mut rng);
-        let (a, b) = (mean(&one, &vec![1.0; 4000]), mean(&four, &vec![1.0; 4000]));
-        assert!((a.x - 8.0).abs() < 0.1 && (b.x - 8.0).abs() < 0.1, "{a:?} {b:?}");
-        assert!((b.y + 4.0).abs() < 0.1, "{b:?}");
-        // Four steps of sigma 0.5 spread as one of sigma 1.
-        assert!((spread(&one) - 1.0).abs() < 0.05 && (spread(&four) - 1.0).abs() < 0.05);
+        let mut one = vec![start; n];
+        propagate(&mut one, 1.5, 0.0, 3.0 / 7.0, &mut rng);
+        let (a, b) = (mean(&three, &vec![1.0; n]), mean(&one, &vec![1.0; n]));
+        // 14 px/s for 3/7 s is 6 px; -7 px/s is -3 px.
+        assert!((a.x - 6.0).abs() < 0.05 && (b.x - 6.0).abs() < 0.05, "{a:?} {b:?}");
+        assert!((b.y + 3.0).abs() < 0.05, "{b:?}");
+        // 1.5 px per square root of a second over 3/7 s: 0.98 px either way.
+        let expected = 1.5 * (3.0f32 / 7.0).sqrt();
+        for s in [spread(&three, |p| p.x), spread(&one, |p| p.x)] {
+            assert!((s - expected).abs() < 0.03, "{s} vs {expected}");
+        }
+        // The velocity walk likewise.
+        let mut three = vec![start; n];
+        for _ in 0..3 {
+            propagate(&mut three, 0.0, 4.0, 1.0 / 7.0, &mut rng);
+        }
+        let mut one = vec![start; n];
+        propagate(&mut one, 0.0, 4.0, 3.0 / 7.0, &mut rng);
+        let expected = 4.0 * (3.0f32 / 7.0).sqrt();
+        for s in [spread(&three, |p| p.u), spread(&one, |p| p.u)] {
+            assert!((s - expected).abs() < 0.08, "{s} vs {expected}");
+        }
     }
 }

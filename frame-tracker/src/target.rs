@@ -1,5 +1,6 @@
-//! One tracked person: particles, box size, how long it has been tracked and missed, and its
-//! own random stream (so targets can be processed in any order with the same result).
+//! One tracked person: particles, box size, how long it has been tracked and missed (in
+//! frames, turned into seconds through the sequence's time base), and its own random stream
+//! (so targets can be processed in any order with the same result).
 
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -8,6 +9,7 @@ use rand_distr::{Distribution, StandardNormal};
 use crate::config::TrackerConfig;
 use crate::detection::Detection;
 use crate::motion::{Particle, mean, propagate, resample};
+use crate::time::TimeBase;
 
 /// A tracked person.
 pub struct Target {
@@ -19,15 +21,17 @@ pub struct Target {
     pub height: f32,
     /// The state estimate after the last update.
     pub estimate: Particle,
-    /// Frames with an associated detection since the start.
-    pub tracked: u32,
-    /// Frames since the last associated detection.
-    pub missed: u32,
+    /// Time tracked with detections, in frame intervals (seconds through the time base): the
+    /// frames since its first detection, counting only the steps with an associated detection.
+    pub tracked_frames: u32,
+    /// Frames since the last associated detection (the frame-number difference, so skipped
+    /// frames count; a target given with its id counts from the step before it was given).
+    pub missed_frames: u32,
     /// Whether the fuser fed back a position for it since its last step (another view still
     /// sees the person).
     pub fed_back: bool,
-    /// Consecutive frames spent overlapping an older target.
-    pub overlapping: u32,
+    /// The frame since which it has overlapped an older target in every step, if it does.
+    pub overlap_since: Option<u32>,
     /// Frame the target started.
     pub born: u32,
     /// Its online boosting classifier (when tracking with pixels).
@@ -37,12 +41,12 @@ pub struct Target {
 }
 
 impl Target {
-    /// A target on detection `d` moving at `velocity` (pixels per frame), its particles spread
-    /// by the initial noise.
+    /// A target on detection `d` moving at `velocity` (pixels per second), its particles spread
+    /// by the initial spreads.
     pub fn new(id: i64, frame: u32, d: &Detection, velocity: [f32; 2], c: &TrackerConfig) -> Target {
         let mut rng = StdRng::seed_from_u64(c.seed ^ (id as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
         let f = d.foot();
-        let (sp, sv) = (c.sigma_position * d.h, c.sigma_velocity * d.h);
+        let (sp, sv) = (c.init_sigma_position * d.h, c.init_sigma_velocity_per_s * d.h);
         let particles = (0..c.particles)
             .map(|_| {
                 let n: [f32; 4] = std::array::from_fn(|_| StandardNormal.sample(&mut rng));
@@ -66,10 +70,10 @@ impl Target {
                 u: velocity[0],
                 v: velocity[1],
             },
-            tracked: 1,
-            missed: 0,
+            tracked_frames: 0,
+            missed_frames: 0,
             fed_back: false,
-            overlapping: 0,
+            overlap_since: None,
             born: frame,
             classifier: None,
             rng,
@@ -77,19 +81,27 @@ impl Target {
         }
     }
 
-    /// Motion noise now: proportional to the box height, shrinking with tracked frames.
-    fn sigmas(&self, c: &TrackerConfig) -> (f32, f32) {
-        let k = c.sigma_decay.powi(self.tracked as i32).max(c.sigma_floor);
-        (c.sigma_position * self.height * k, c.sigma_velocity * self.height * k)
+    /// Motion noise now (Eqs. 1-2's random walks after one second: pixels, and pixels per
+    /// second): proportional to the box height, shrinking by `sigma_decay_per_s` per second
+    /// tracked with detections down to `sigma_floor` of its start.
+    pub fn noise(&self, c: &TrackerConfig, time: &TimeBase) -> (f32, f32) {
+        let k = c
+            .sigma_decay_per_s
+            .powf(time.seconds(self.tracked_frames))
+            .max(c.sigma_floor);
+        (
+            c.sigma_position_per_sqrt_s * self.height * k,
+            c.sigma_velocity_per_sqrt_s * self.height * k,
+        )
     }
 
     /// Resamples by the last weights (so that the previous frame's weights are its observation
     /// alone and the new ones will be this frame's alone), then Eqs. 1-2 for every particle,
-    /// over the `dt` frames since the last step.
-    pub fn predict(&mut self, c: &TrackerConfig, dt: f32) {
+    /// over the `dt` seconds since the last step.
+    pub fn predict(&mut self, c: &TrackerConfig, time: &TimeBase, dt: f32) {
         resample(&mut self.particles, &self.weights, &mut self.scratch, &mut self.rng);
         self.weights.fill(1.0);
-        let (sp, sv) = self.sigmas(c);
+        let (sp, sv) = self.noise(c, time);
         propagate(&mut self.particles, sp, sv, dt, &mut self.rng);
         self.estimate = mean(&self.particles, &self.weights);
     }
@@ -112,12 +124,19 @@ impl Target {
         self.estimate = mean(&self.particles, &self.weights);
     }
 
-    /// An associated detection: size follows it, counters move on.
-    pub fn associated(&mut self, d: &Detection) {
-        self.width = 0.5 * self.width + 0.5 * d.w;
-        self.height = 0.5 * self.height + 0.5 * d.h;
-        self.tracked += 1;
-        self.missed = 0;
+    /// A detection associated in a step `frames` frames after the last: the size follows it
+    /// (keeping `size_memory` of its own), the tracked time grows by the step.
+    pub fn associated(&mut self, d: &Detection, frames: u32, c: &TrackerConfig) {
+        let keep = c.size_memory;
+        self.width = keep * self.width + (1.0 - keep) * d.w;
+        self.height = keep * self.height + (1.0 - keep) * d.h;
+        self.tracked_frames = self.tracked_frames.saturating_add(frames);
+        self.missed_frames = 0;
+    }
+
+    /// A step `frames` frames after the last without an associated detection.
+    pub fn not_associated(&mut self, frames: u32) {
+        self.missed_frames = self.missed_frames.saturating_add(frames);
     }
 
     /// The box around the current estimate.

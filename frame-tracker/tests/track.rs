@@ -7,9 +7,15 @@ use crowdtrack_shared::eval::{EvalOptions, Measure, evaluate};
 use crowdtrack_shared::data_paths::data_file;
 
 fn track(extra: &[&str]) -> (f64, f64, u64) {
+    let det = data_file("pets2009/mot/PETS09-S2L2/det/det.txt").unwrap();
+    let gt = data_file("pets2009/mot/PETS09-S2L2/gt/gt.txt").unwrap();
+    track_file(&det, &gt, extra)
+}
+
+/// Tracks detections `det` with `extra` flags and scores the tracks against `gt`.
+fn track_file(det: &std::path::Path, gt: &std::path::Path, extra: &[&str]) -> (f64, f64, u64) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("tracks.txt");
-    let det = data_file("pets2009/mot/PETS09-S2L2/det/det.txt").unwrap();
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_frame-tracker"))
         .args([
             "track",
@@ -23,10 +29,25 @@ fn track(extra: &[&str]) -> (f64, f64, u64) {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let gt = read_mot_csv(data_file("pets2009/mot/PETS09-S2L2/gt/gt.txt").unwrap()).unwrap();
+    let gt = read_mot_csv(gt).unwrap();
     let hyp = read_mot_csv(&out).unwrap();
     let m = evaluate(&gt, &hyp, &Measure::Iou { min_iou: 0.5 }, &EvalOptions::default()).unwrap();
     (m.mota, m.idf1, m.num_switches)
+}
+
+/// Every third frame of a MOTChallenge file, renumbered from 1 (as `crowdtrack synth
+/// --frame-step 3` makes a 2.33 frames/s sequence of a 7 frames/s one).
+fn every_third_frame(from: &std::path::Path, to: &std::path::Path) {
+    let text = std::fs::read_to_string(from).unwrap();
+    let mut kept = String::new();
+    for line in text.lines() {
+        let (frame, rest) = line.split_once(',').unwrap();
+        let frame: u32 = frame.parse().unwrap();
+        if (frame - 1).is_multiple_of(3) {
+            kept.push_str(&format!("{},{rest}\n", (frame - 1) / 3 + 1));
+        }
+    }
+    std::fs::write(to, kept).unwrap();
 }
 
 #[test]
@@ -55,4 +76,32 @@ fn bad_detection_files_name_the_file_and_line() {
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("det.txt") && err.contains(":2"), "{err}");
+}
+
+#[test]
+fn every_third_frame_is_tracked_at_its_own_frame_rate() {
+    let dir = tempfile::tempdir().unwrap();
+    let (det, gt) = (dir.path().join("det.txt"), dir.path().join("gt.txt"));
+    every_third_frame(&data_file("pets2009/mot/PETS09-S2L2/det/det.txt").unwrap(), &det);
+    every_third_frame(&data_file("pets2009/mot/PETS09-S2L2/gt/gt.txt").unwrap(), &gt);
+    // Read at 7 frames/s, the tracker's windows and gates are three times too short in the
+    // sequence's time, as when they were counted in frames; at its own rate it tracks.
+    let (wrong, _, _) = track_file(&det, &gt, &["--fps", "7"]);
+    let (right, idf1, _) = track_file(&det, &gt, &["--fps", "2.333"]);
+    eprintln!("every third frame: MOTA {right:.3} (IDF1 {idf1:.3}) at 2.333 frames/s, {wrong:.3} read at 7");
+    assert!(right >= 0.26 && right > wrong + 0.1, "{right} vs {wrong}");
+}
+
+#[test]
+fn an_unusable_frame_rate_is_refused_by_flag() {
+    let det = data_file("pets2009/mot/PETS09-S2L2/det/det.txt").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_frame-tracker"))
+        .args(["track", "--fps", "0", "--detections", det.to_str().unwrap(), "--out"])
+        .arg(dir.path().join("t.txt"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--fps: frame rate 0 is not in (0, 1000]"), "{err}");
 }

@@ -33,10 +33,19 @@ pub enum ConfigError {
     },
 }
 
-/// Fuser parameters.
+/// Fuser parameters. Distances are metres, times seconds, speeds metres per second; frame
+/// counts appear nowhere: a time is converted with the sequence's frame rate ([`Self::fps`])
+/// and the frame numbers of what the fuser sees, so skipped frames count. Each default says
+/// where it comes from; those tuned at PETS 2009's 7 frames/s lie strictly between the frame
+/// thresholds they replace, so 7 frames/s behaves as the frame counts did.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FuserConfig {
+    /// The sequence's frame rate (frames per second): a time between frames t0 and t1 is
+    /// `(t1 - t0) / fps`. Not read from TOML: the stage takes the sequence manifest's (`--fps`
+    /// overrides it); 7 (PETS 2009) for `fuser bench` and the tests unless set.
+    #[serde(skip)]
+    pub fps: f64,
     /// Eq. 12's delta: how much the simulator's term counts against the views' weights. The
     /// paper sets delta = 2 eta, eta being Eq. 5's classifier coefficient; the trackers publish
     /// weights as shares of Eq. 5's maximum (beta + gamma + eta = 20 + 2 + 1), so in those
@@ -57,27 +66,46 @@ pub struct FuserConfig {
     pub correspondence: Correspondence,
     /// Automatic correspondence: a view track joins a pedestrian whose predicted position is
     /// within this distance of the track's feet on the ground (metres); along the track's
-    /// principal axis the gate widens to the ground length of the feet's uncertainty.
+    /// principal axis the gate widens to the ground length of the feet's uncertainty. It holds
+    /// for a prediction `link_gate_step_s` ahead of the pedestrian's last position ...
     pub link_gate_m: f64,
+    /// ... (1/7 s: one frame of PETS 2009, the step 1 m was set for when the fuser was
+    /// written) ...
+    pub link_gate_step_s: f64,
+    /// ... and grows by this much per second the prediction reaches further (m/s): the
+    /// prediction's error grows with the time it spans, most for a young pedestrian, whose
+    /// velocity is smoothed up from zero. 0.7 m/s: about half S2.L2's walking speed (1.3 m/s,
+    /// 18 m in 14 s), the error of a velocity that has taken one step of a walk; it is also
+    /// what `lost_gate_growth_mps` adds. At 2.33 frames/s it widens the 1 m gate to 1.2 m.
+    pub link_gate_growth_mps: f64,
     /// How far a track's foot point may be off vertically, as a share of its box height (on
     /// the S2.L2 twin 95% of tracked boxes' bottoms are within 0.12-0.14 of the height).
     pub foot_uncertainty: f64,
-    /// The link gate of a pedestrian no view supports grows by this much per frame (up to the
-    /// keep gate): its prediction is less sure the longer nobody sees it ...
-    pub lost_gate_growth_m: f64,
-    /// ... and its velocity shrinks by this factor per frame (people stop more than they run).
-    pub lost_velocity_decay: f64,
-    /// A view track supports its pedestrian while its tracker has gone at most this many
-    /// frames without a detection (the frame tracker reports its own targets so long: 1);
-    /// coasting longer, it keeps its link and receives feedback, but places nobody.
-    pub support_missed: u32,
+    /// The link gate of a pedestrian no view supports grows by this much per second unseen
+    /// (m/s, up to the keep gate): its prediction is less sure the longer nobody sees it ...
+    /// 0.7 m/s: 0.1 m a frame at 7 frames/s, set when the fuser was written.
+    pub lost_gate_growth_mps: f64,
+    /// ... and its velocity shrinks by this factor per second, applied as `rate^dt` (people
+    /// stop more than they run). 0.2097152 = 0.8^7: 0.8 a frame at 7 frames/s, set when the
+    /// fuser was written.
+    pub lost_velocity_decay_per_s: f64,
+    /// A view track supports its pedestrian while its tracker's last detection is at most this
+    /// old (seconds; the trackers send the frames since it, `Particle::missed`); older, the
+    /// track coasts: it keeps its link and receives feedback, but places nobody. 0.2 s: one
+    /// missed frame at 7 frames/s (1/7 = 0.14 s <= 0.2 < 2/7 s), as long as the frame tracker
+    /// reported its own targets when this was chosen.
+    pub support_missed_s: f64,
     /// A linked view track whose feet stay farther than this from its pedestrian's prediction
     /// ...
     pub keep_gate_m: f64,
-    /// ... for more than this many frames in a row is unlinked.
-    pub break_frames: u32,
-    /// A view track no pedestrian takes for this many frames starts a new pedestrian ...
-    pub birth_frames: u32,
+    /// ... for this long (seconds, from the first such frame; frames where the track coasts
+    /// add nothing) is unlinked. 0.2 s: the third frame in a row at 7 frames/s (2/7 s), as
+    /// `break_frames = 2` chose on ten seeds of the S2.L2 twin.
+    pub break_s: f64,
+    /// A view track no pedestrian takes for this long (seconds from its first frame unlinked)
+    /// starts a new pedestrian ... 0.2 s: its third frame at 7 frames/s (2/7 s), as
+    /// `birth_frames = 3` chose on three seeds of the S2.L2 twin (better than 2).
+    pub birth_s: f64,
     /// ... unless an existing pedestrian stands within this distance (a second track of the
     /// same person in that view).
     pub birth_clearance_m: f64,
@@ -86,49 +114,62 @@ pub struct FuserConfig {
     pub crowd_radius_m: f64,
     /// Two pedestrians seen by different views standing within this distance (metres) ...
     pub merge_gate_m: f64,
-    /// ... for this many frames in a row are one person: they merge.
-    pub merge_frames: u32,
-    /// A pedestrian no view supports for more than this many frames ends; until then a track
-    /// reappearing near its predicted position rejoins it with its id.
-    pub end_frames: u32,
-    /// An ended pedestrian is remembered this many frames: a track starting where it could
-    /// have walked to (the lost gate keeps growing, up to `return_gate_m`) gets its id back.
-    /// With re-identification on, only pedestrians whose signature is too thin to judge
-    /// (under `reid_min_observations`) or that never moved from their birth point (static
+    /// ... for this long (seconds, from the first frame they did) are one person: they merge.
+    /// 0.1 s: their second frame together at 7 frames/s (1/7 s), as `merge_frames = 2` (3 made
+    /// no measurable difference on the S2.L2 twin, 5 cost MOTA).
+    pub merge_s: f64,
+    /// A pedestrian no view has supported for longer than this (seconds since its last
+    /// support) ends; until then a track reappearing near its predicted position rejoins it
+    /// with its id. 1.5 s: 10 frames at 7 frames/s (10/7 = 1.43 <= 1.5 < 11/7 s), set when the
+    /// fuser was written.
+    pub end_s: f64,
+    /// An ended pedestrian is remembered this long (seconds since it ended): a track starting
+    /// where it could have walked to (the lost gate keeps growing, up to `return_gate_m`) gets
+    /// its id back. With re-identification on, only pedestrians whose signature is too thin to
+    /// judge (under `reid_min_observations`) or that never moved from their birth point (static
     /// clutter) return by position; the others are left to [`reid`](Self::reid), because near
     /// an edge where many leave and come back the nearest lost pedestrian is more often than
-    /// not someone else.
-    pub return_frames: u32,
+    /// not someone else. 5.8 s: 40 frames at 7 frames/s (40/7 = 5.71 <= 5.8 < 41/7 s), the
+    /// window returns were measured with (on against off, five seeds of the S2.L2 twin).
+    pub return_s: f64,
     pub return_gate_m: f64,
-    /// Unsupported pedestrians are still reported (at their predicted position) for this many
-    /// frames.
-    pub report_unsupported: u32,
+    /// Unsupported pedestrians are still reported (at their predicted position) until nobody
+    /// has supported them for longer than this (seconds). 0: never (0 frames).
+    pub report_unsupported_s: f64,
     /// Automatic correspondence: do not report a pedestrian that more views should see than
     /// do. A view should see it when its box lies wholly in the image, no pedestrian nearer
     /// the camera covers `ghost_cover` of it, and none of the view's tracks stands there;
     /// static occluders are unknown, so the evidence must outweigh the supporting views.
     pub ghost_check: bool,
     pub ghost_cover: f64,
-    /// The evidence is averaged over frames with this memory (each frame weighs 1 - memory) ...
-    pub ghost_memory: f64,
+    /// The evidence is averaged over time with this time constant (seconds): a frame's evidence
+    /// weighs `1 - exp(-dt / ghost_memory_s)`, dt the time since the previous fused frame.
+    /// 0.64 s = (1/7) / ln(1/0.8): a memory of 0.8 a frame at 7 frames/s, set when the ghost
+    /// check was written ...
+    pub ghost_memory_s: f64,
     /// ... and a pedestrian whose average reaches this is not reported.
     pub ghost_threshold: f64,
     /// Automatic correspondence: a pedestrian that has stayed within `static_radius_m` of
-    /// where it was born for this many frames (0: never) is static clutter (a tree or a post
+    /// where it was born for this long (seconds; 0: never) is static clutter (a tree or a post
     /// the detector fires on) and is not reported until it moves. A person who walks in and
     /// then waits has moved since birth and stays reported; one standing still from first
-    /// sight is hidden until they move. 100 frames: 14 s of PETS 2009 (a walker covers 18 m).
-    pub static_frames: u32,
+    /// sight is hidden until they move. 14.2 s: 100 frames at 7 frames/s (99/7 < 14.2 <=
+    /// 100/7 s), chosen on ten seeds of the S2.L2 twin (a walker covers 18 m meanwhile).
+    pub static_s: f64,
     pub static_radius_m: f64,
     /// A pedestrian three views or more support is placed again without the track whose feet
     /// lie beyond the link gate of the first estimate (a view tracker that swapped people).
     pub reject_outliers: bool,
     /// Automatic correspondence: re-identification by colour signature (sent by trackers that
-    /// have pixels). A pedestrian at most `reid_window_frames` old whose signature matches one
-    /// of the pedestrians that ended in the last `reid_memory_frames` frames ...
+    /// have pixels). A pedestrian at most `reid_window_s` old whose signature matches one of
+    /// the pedestrians that ended in the last `reid_memory_s` ...
     pub reid: bool,
-    pub reid_window_frames: u32,
-    pub reid_memory_frames: u32,
+    /// 8.6 s: 60 frames at 7 frames/s (60/7 = 8.57 <= 8.6 < 61/7 s), set with
+    /// re-identification.
+    pub reid_window_s: f64,
+    /// 142.9 s: 1000 frames at 7 frames/s (1000/7 = 142.86 <= 142.9 < 1001/7 = 143 s), set
+    /// with re-identification.
+    pub reid_memory_s: f64,
     /// ... at least this well (Bhattacharyya coefficient, mean of torso and legs; on the S2.L2
     /// twin one person's signatures in two presences agree to 0.94-0.999, but a third of other
     /// pairs reach 0.9: dark clothes look alike) ...
@@ -136,37 +177,50 @@ pub struct FuserConfig {
     /// ... and better by this margin than any other of them ...
     pub reid_margin: f64,
     /// ... both signatures averaged over at least this many observations (one per supporting
-    /// view track per frame; an ended pedestrian with this many no longer returns by position) ...
+    /// view track per frame; an ended pedestrian with this many no longer returns by position).
+    /// A count, not a time: what makes an average of colour histograms trustworthy is how many
+    /// images went into it (three views give three a frame), whatever the frame rate ...
     pub reid_min_observations: u32,
     /// ... and that was born where the ended one could have walked to (the return gate plus
-    /// this many metres per frame unseen), takes its id: a person who left and came back.
-    pub reid_speed_m: f64,
+    /// this many metres per second unseen), takes its id: a person who left and came back.
+    /// 2.1 m/s: 0.3 m a frame at 7 frames/s, set with re-identification.
+    pub reid_speed_mps: f64,
     /// Signatures are averaged over about this many observations (later ones weigh 1 / this).
+    /// A count for the same reason as `reid_min_observations`: it is the number of images the
+    /// average forgets over, not a time.
     pub signature_horizon: u32,
     /// Automatic correspondence: the revised tracks (see [`crate::Revision`]) are written this
-    /// many frames late, so that identity decisions taken within that time correct the frames
-    /// before them (0: written as fused, unrevised). The live tracks are not delayed. 63: the
-    /// re-identification window plus `backfill_frames`, so a re-identification renames every
-    /// row its young pedestrian was written with.
-    pub report_lag_frames: u32,
-    /// A pedestrian born (or back) is written this many frames before, at its first position:
-    /// its view tracks were there, waiting `birth_frames` to be confirmed.
-    pub backfill_frames: u32,
-    /// Gaps of at most this many frames in a pedestrian's rows are filled by linear
-    /// interpolation, inside the area (a pedestrian nobody supported for a moment, or withheld
-    /// as a ghost for a moment, is not reported meanwhile).
-    pub fill_gap_frames: u32,
-    /// A pedestrian merged into another is withdrawn from the last `duplicate_frames` frames
+    /// late (seconds; held as the fewest frames that last this long at the sequence's rate),
+    /// so that identity decisions taken within that time correct the frames before them (0:
+    /// written as fused, unrevised). The live tracks are not delayed. 9 s: 63 frames at 7
+    /// frames/s, the re-identification window (60 frames) plus `backfill_s` (3), so a
+    /// re-identification renames every row its young pedestrian was written with.
+    pub report_lag_s: f64,
+    /// A pedestrian born (or back) is written over the frames up to this long before, at its
+    /// first position: its view tracks were there, waiting `birth_s` to be confirmed. 0.5 s:
+    /// 3 frames at 7 frames/s (3/7 = 0.43 <= 0.5 < 4/7 s), the frames a birth waited.
+    pub backfill_s: f64,
+    /// Gaps in a pedestrian's rows are filled by linear interpolation, inside the area, when
+    /// its rows either side are at most this far apart (seconds; a pedestrian nobody supported
+    /// for a moment, or withheld as a ghost for a moment, is not reported meanwhile). 0.9 s:
+    /// 5 missing frames at 7 frames/s (rows 6/7 = 0.86 <= 0.9 < 7/7 s apart; 10 was tried on
+    /// the S2.L2 twin, no better).
+    pub fill_gap_s: f64,
+    /// A pedestrian merged into another is withdrawn from the frames up to `duplicate_s`
     /// before the merge wherever it stood within `duplicate_gate_m` of that one: two reports
-    /// of one person.
-    pub duplicate_frames: u32,
+    /// of one person. 1.5 s: 10 frames at 7 frames/s (10/7 = 1.43 <= 1.5 < 11/7 s; 20, near
+    /// or not, cost MOTA on the S2.L2 twin).
+    pub duplicate_s: f64,
     pub duplicate_gate_m: f64,
-    /// A pedestrian that ends (or merges away) with fewer rows than this (backfilled and
-    /// interpolated ones included), all of them still held back, is withdrawn: a fragment too
-    /// short to be a person's track.
-    pub min_track_frames: u32,
-    /// Velocity from the fused history: v = s v + (1 - s) (G_t - G_t-1), metres per frame.
-    pub velocity_smoothing: f64,
+    /// A pedestrian that ends (or merges away) with fewer rows than this lasts (seconds, a
+    /// row lasting a frame: rows / fps; backfilled and interpolated ones included), all of them
+    /// still held back, is withdrawn: a fragment too short to be a person's track. 2.1 s: 15
+    /// rows at 7 frames/s (14/7 = 2 < 2.1 <= 15/7 s; 20 was tried on the S2.L2 twin, no better).
+    pub min_track_s: f64,
+    /// Velocity from the fused history, metres per second: v = s v + (1 - s) (G_t - G_t0) / dt
+    /// with s = exp(-dt / velocity_smoothing_s), dt the time since the previous position.
+    /// 0.206 s = (1/7) / ln 2: s = 0.5 a frame at 7 frames/s, set when the fuser was written.
+    pub velocity_smoothing_s: f64,
     /// Boxes drawn for fused positions in views where no track is linked: a person this tall
     /// (metres) ...
     pub person_height_m: f64,
@@ -179,9 +233,13 @@ pub struct FuserConfig {
     pub seed: u64,
 }
 
+/// PETS 2009's frame rate, where every default given in frames was tuned.
+pub const PETS_FPS: f64 = 7.0;
+
 impl Default for FuserConfig {
     fn default() -> Self {
         FuserConfig {
+            fps: PETS_FPS,
             delta: 2.0 / 23.0,
             sigma_sim_m: 0.3,
             pairs_per_particle: 2,
@@ -189,43 +247,45 @@ impl Default for FuserConfig {
             angle_weighting: false,
             correspondence: Correspondence::Automatic,
             link_gate_m: 1.0,
+            link_gate_step_s: 1.0 / PETS_FPS,
+            link_gate_growth_mps: 0.7,
             foot_uncertainty: 0.15,
-            lost_gate_growth_m: 0.1,
-            lost_velocity_decay: 0.8,
-            support_missed: 1,
+            lost_gate_growth_mps: 0.7,
+            lost_velocity_decay_per_s: 0.2097152,
+            support_missed_s: 0.2,
             keep_gate_m: 1.5,
-            break_frames: 2,
-            birth_frames: 3,
+            break_s: 0.2,
+            birth_s: 0.2,
             birth_clearance_m: 0.5,
             crowd_radius_m: 1.0,
             merge_gate_m: 0.6,
-            merge_frames: 2,
-            end_frames: 10,
-            return_frames: 40,
+            merge_s: 0.1,
+            end_s: 1.5,
+            return_s: 5.8,
             return_gate_m: 3.0,
-            report_unsupported: 0,
+            report_unsupported_s: 0.0,
             ghost_check: true,
             ghost_cover: 0.4,
-            ghost_memory: 0.8,
+            ghost_memory_s: time_constant(0.8, PETS_FPS),
             ghost_threshold: 0.5,
-            static_frames: 100,
+            static_s: 14.2,
             static_radius_m: 2.5,
             reject_outliers: true,
             reid: true,
-            reid_window_frames: 60,
-            reid_memory_frames: 1000,
+            reid_window_s: 8.6,
+            reid_memory_s: 142.9,
             reid_similarity: 0.98,
             reid_margin: 0.01,
             reid_min_observations: 8,
-            reid_speed_m: 0.3,
+            reid_speed_mps: 2.1,
             signature_horizon: 50,
-            report_lag_frames: 63,
-            backfill_frames: 3,
-            fill_gap_frames: 5,
-            duplicate_frames: 10,
+            report_lag_s: 9.0,
+            backfill_s: 0.5,
+            fill_gap_s: 0.9,
+            duplicate_s: 1.5,
             duplicate_gate_m: 1.0,
-            min_track_frames: 15,
-            velocity_smoothing: 0.5,
+            min_track_s: 2.1,
+            velocity_smoothing_s: time_constant(0.5, PETS_FPS),
             person_height_m: 1.75,
             box_aspect: 0.4,
             area: None,
@@ -234,16 +294,43 @@ impl Default for FuserConfig {
     }
 }
 
+/// The time constant (seconds) of an exponential memory that keeps `per_frame` of the old
+/// value each frame at `fps` frames per second: `(1 / fps) / ln(1 / per_frame)`.
+pub fn time_constant(per_frame: f64, fps: f64) -> f64 {
+    (1.0 / fps) / (1.0 / per_frame).ln()
+}
+
+/// The share of an exponential memory with time constant `tau_s` left after `dt_s` seconds:
+/// `exp(-dt / tau)` (0 without memory, `tau_s = 0`).
+pub fn kept_share(dt_s: f64, tau_s: f64) -> f64 {
+    if tau_s > 0.0 { (-dt_s / tau_s).exp() } else { 0.0 }
+}
+
 impl FuserConfig {
     /// Whether ground point `p` lies in the tracked area (everywhere without one).
     pub fn in_area(&self, p: &crowdtrack_shared::geometry::GroundPoint) -> bool {
         self.area.is_none_or(|a| p.within(&a))
     }
 
-    /// The link gate of a pedestrian nobody has seen for `frames` frames: it grows by
-    /// `lost_gate_growth_m` a frame from `link_gate_m`, up to `cap` metres.
-    pub fn lost_gate_m(&self, frames: u32, cap: f64) -> f64 {
-        (self.link_gate_m + self.lost_gate_growth_m * frames as f64).min(cap)
+    /// Seconds from frame `from` to frame `to` at the sequence's frame rate (0 if `to` is not
+    /// later): skipped or missing frames in between count.
+    pub fn elapsed_s(&self, from: u32, to: u32) -> f64 {
+        to.saturating_sub(from) as f64 / self.fps
+    }
+
+    /// The link gate of a pedestrian nobody has seen for `unseen_s` seconds: it grows by
+    /// `lost_gate_growth_mps` from `link_gate_m`, up to `cap` metres.
+    pub fn lost_gate_m(&self, unseen_s: f64, cap: f64) -> f64 {
+        (self.link_gate_m + self.lost_gate_growth_mps * unseen_s).min(cap)
+    }
+
+    /// The gate within which a free view track joins a pedestrian predicted `step_s` seconds
+    /// ahead of its last position, after `unseen_s` seconds unsupported up to that position:
+    /// the lost gate, widened by `link_gate_growth_mps` for every second the prediction
+    /// reaches beyond `link_gate_step_s`, up to the keep gate.
+    pub fn link_gate_at(&self, unseen_s: f64, step_s: f64) -> f64 {
+        let longer = (step_s - self.link_gate_step_s).max(0.0);
+        (self.lost_gate_m(unseen_s, self.keep_gate_m) + self.link_gate_growth_mps * longer).min(self.keep_gate_m)
     }
 
     /// Reads a TOML file of overrides (`source_name` names it in errors) and checks it.
@@ -271,6 +358,12 @@ impl FuserConfig {
             }
         }
         let metres = |v: f64| v.is_finite() && v > 0.0 && v <= 100.0;
+        check(
+            self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0,
+            "fps",
+            self.fps,
+            "must be in (0, 1000] frames per second",
+        )?;
         check(
             self.delta.is_finite() && (0.0..=1e6).contains(&self.delta),
             "delta",
@@ -344,23 +437,43 @@ impl FuserConfig {
             "must be in [0, 100] metres",
         )?;
         for (field, v) in [
-            ("merge_frames", self.merge_frames),
-            ("return_frames", self.return_frames),
-            ("support_missed", self.support_missed),
-            ("break_frames", self.break_frames),
-            ("birth_frames", self.birth_frames),
-            ("end_frames", self.end_frames),
-            ("report_unsupported", self.report_unsupported),
-            ("static_frames", self.static_frames),
-            ("reid_window_frames", self.reid_window_frames),
-            ("reid_memory_frames", self.reid_memory_frames),
-            ("report_lag_frames", self.report_lag_frames),
-            ("backfill_frames", self.backfill_frames),
-            ("fill_gap_frames", self.fill_gap_frames),
-            ("duplicate_frames", self.duplicate_frames),
-            ("min_track_frames", self.min_track_frames),
+            ("link_gate_step_s", self.link_gate_step_s),
+            ("support_missed_s", self.support_missed_s),
+            ("break_s", self.break_s),
+            ("birth_s", self.birth_s),
+            ("merge_s", self.merge_s),
+            ("end_s", self.end_s),
+            ("return_s", self.return_s),
+            ("report_unsupported_s", self.report_unsupported_s),
+            ("ghost_memory_s", self.ghost_memory_s),
+            ("static_s", self.static_s),
+            ("reid_window_s", self.reid_window_s),
+            ("reid_memory_s", self.reid_memory_s),
+            ("report_lag_s", self.report_lag_s),
+            ("backfill_s", self.backfill_s),
+            ("fill_gap_s", self.fill_gap_s),
+            ("duplicate_s", self.duplicate_s),
+            ("min_track_s", self.min_track_s),
+            ("velocity_smoothing_s", self.velocity_smoothing_s),
         ] {
-            check(v <= 10_000, field, v, "must be at most 10000 frames")?;
+            check(
+                v.is_finite() && (0.0..=3600.0).contains(&v),
+                field,
+                v,
+                "must be in [0, 3600] seconds",
+            )?;
+        }
+        for (field, v) in [
+            ("link_gate_growth_mps", self.link_gate_growth_mps),
+            ("lost_gate_growth_mps", self.lost_gate_growth_mps),
+            ("reid_speed_mps", self.reid_speed_mps),
+        ] {
+            check(
+                v.is_finite() && (0.0..=100.0).contains(&v),
+                field,
+                v,
+                "must be in [0, 100] metres per second",
+            )?;
         }
         check(
             (1..=10_000).contains(&self.reid_min_observations),
@@ -369,33 +482,20 @@ impl FuserConfig {
             "must be 1 to 10000 observations",
         )?;
         check(
-            self.report_unsupported <= self.end_frames,
-            "report_unsupported",
-            self.report_unsupported,
-            "must be at most end_frames",
-        )?;
-        check(
-            self.lost_gate_growth_m.is_finite() && (0.0..=10.0).contains(&self.lost_gate_growth_m),
-            "lost_gate_growth_m",
-            self.lost_gate_growth_m,
-            "must be in [0, 10] metres per frame",
+            self.report_unsupported_s <= self.end_s,
+            "report_unsupported_s",
+            self.report_unsupported_s,
+            "must be at most end_s",
         )?;
         for (field, v) in [
-            ("lost_velocity_decay", self.lost_velocity_decay),
+            ("lost_velocity_decay_per_s", self.lost_velocity_decay_per_s),
             ("ghost_cover", self.ghost_cover),
-            ("ghost_memory", self.ghost_memory),
             ("ghost_threshold", self.ghost_threshold),
             ("reid_similarity", self.reid_similarity),
             ("reid_margin", self.reid_margin),
         ] {
             check(v.is_finite() && (0.0..=1.0).contains(&v), field, v, "must be in [0, 1]")?;
         }
-        check(
-            self.reid_speed_m.is_finite() && (0.0..=10.0).contains(&self.reid_speed_m),
-            "reid_speed_m",
-            self.reid_speed_m,
-            "must be in [0, 10] metres per frame",
-        )?;
         check(
             (1..=10_000).contains(&self.signature_horizon),
             "signature_horizon",
@@ -407,12 +507,6 @@ impl FuserConfig {
             "static_radius_m",
             self.static_radius_m,
             "must be in [0, 100] metres",
-        )?;
-        check(
-            (0.0..1.0).contains(&self.velocity_smoothing),
-            "velocity_smoothing",
-            self.velocity_smoothing,
-            "must be in [0, 1)",
         )?;
         check(
             self.person_height_m.is_finite() && (0.5..=3.0).contains(&self.person_height_m),
@@ -455,8 +549,27 @@ mod tests {
         assert!(e.to_string().contains("reid_min_observations = 0"), "{e}");
         let e = FuserConfig::from_toml("duplicate_gate_m = -1.0", "f.toml").unwrap_err();
         assert!(e.to_string().contains("duplicate_gate_m = -1"), "{e}");
-        let e = FuserConfig::from_toml("report_lag_frames = 20000", "f.toml").unwrap_err();
-        assert!(e.to_string().contains("report_lag_frames = 20000"), "{e}");
+        let e = FuserConfig::from_toml("report_lag_s = 20000.0", "f.toml").unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("report_lag_s = 20000: must be in [0, 3600] seconds"),
+            "{e}"
+        );
+        let e = FuserConfig::from_toml("reid_speed_mps = -1.0", "f.toml").unwrap_err();
+        assert!(e.to_string().contains("metres per second"), "{e}");
+        let e = FuserConfig::from_toml("report_unsupported_s = 2.0", "f.toml").unwrap_err();
+        assert!(e.to_string().contains("at most end_s"), "{e}");
+        // The frame rate is the sequence's, not a tuning: TOML cannot set it ...
+        let e = FuserConfig::from_toml("fps = 7.0", "f.toml").unwrap_err();
+        assert!(e.to_string().contains("unknown field"), "{e}");
+        // ... and the old frame counts are gone.
+        let e = FuserConfig::from_toml("end_frames = 10", "f.toml").unwrap_err();
+        assert!(e.to_string().contains("unknown field"), "{e}");
+        let bad = FuserConfig {
+            fps: 0.0,
+            ..FuserConfig::default()
+        };
+        assert!(bad.validate().unwrap_err().to_string().starts_with("fps = 0"));
         let e = FuserConfig::from_toml("unknown = 1", "f.toml").unwrap_err();
         assert!(e.to_string().contains("unknown field"), "{e}");
         let c = FuserConfig::from_toml("correspondence = \"annotations\"\ndelta = 0.0", "f.toml").unwrap();

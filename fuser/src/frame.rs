@@ -44,8 +44,8 @@ pub(crate) struct Observation {
     pub len: usize,
     pub box_w: f32,
     pub box_h: f32,
-    /// Frames since its tracker last had a detection.
-    pub missed: u32,
+    /// Seconds since its tracker last had a detection (the tracker sends the frames since).
+    pub missed_s: f64,
     /// Its colour signature this frame: `views[view].signatures[i]`.
     pub signature: Option<usize>,
     /// The weighted mean of its particles' feet, on the ground.
@@ -123,7 +123,7 @@ impl ViewTracks {
                     len: chunk.len(),
                     box_w: chunk[0].box_w,
                     box_h: chunk[0].box_h,
-                    missed: chunk[0].missed,
+                    missed_s: chunk[0].missed as f64 / config.fps,
                     signature,
                     foot,
                     along,
@@ -149,16 +149,19 @@ impl ViewTracks {
         stats.signatures = self.observations.iter().filter(|o| o.signature.is_some()).count() as u64;
     }
 
-    /// What a frame's steps read, for frame `frame` of these view tracks.
+    /// What a frame's steps read, for frame `frame` of these view tracks, `dt_s` seconds after
+    /// the previous fused frame.
     pub fn context<'a>(
         &'a self,
         frame: u32,
+        dt_s: f64,
         config: &'a FuserConfig,
         views: &'a [ViewGeometry],
         input: &'a [ViewParticles<'a>],
     ) -> FrameContext<'a> {
         FrameContext {
             frame,
+            dt_s,
             config,
             views,
             input,
@@ -173,6 +176,9 @@ impl ViewTracks {
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct FrameContext<'a> {
     pub frame: u32,
+    /// Seconds since the previous fused frame (one frame's time for the first): skipped or
+    /// missing frames count.
+    pub dt_s: f64,
     pub config: &'a FuserConfig,
     /// Every view's camera (view index = position).
     pub views: &'a [ViewGeometry],
@@ -184,8 +190,14 @@ pub(crate) struct FrameContext<'a> {
 }
 
 impl FrameContext<'_> {
-    /// Whether observation `o` is evidence this frame: its tracker had a detection recently.
+    /// Whether observation `o` is evidence this frame: its tracker had a detection recently
+    /// (at most `support_missed_s` ago).
     pub fn usable(&self, o: usize) -> bool {
-        self.observations[o].missed <= self.config.support_missed
+        self.observations[o].missed_s <= self.config.support_missed_s
+    }
+
+    /// Seconds from frame `since` to this frame.
+    pub fn since(&self, since: u32) -> f64 {
+        self.config.elapsed_s(since, self.frame)
     }
 }

@@ -32,6 +32,8 @@ pub struct Fuser {
     projections: Projections,
     totals: RunStats,
     out: FrameOutput,
+    /// The frame fused last, for the time between frames.
+    last_frame: Option<u32>,
 }
 
 impl Fuser {
@@ -53,6 +55,7 @@ impl Fuser {
                 boxes: vec![Vec::new(); n],
                 ..FrameOutput::default()
             },
+            last_frame: None,
         }
     }
 
@@ -79,8 +82,10 @@ impl Fuser {
         &self.totals
     }
 
-    /// Fuses frame `frame`: `views[v]` holds view v's particle sets (Eq. 5 weights as shares
-    /// of their maximum), `samples` the simulator's possible positions for this frame.
+    /// Fuses frame `frame` (frame numbers of the sequence, increasing: the time between two
+    /// fused frames is their difference over the configuration's `fps`, so skipped frames
+    /// count): `views[v]` holds view v's particle sets (Eq. 5 weights as shares of their
+    /// maximum), `samples` the simulator's possible positions for this frame.
     ///
     /// The paper's procedure, with the identities it leaves out: every view track's principal
     /// axes on the ground; which pedestrian each track shows; every supported pedestrian placed
@@ -95,7 +100,13 @@ impl Fuser {
         self.tracks
             .observe(&self.views, &self.config, &mut self.roster.links, views);
         self.tracks.count(&mut stats);
-        let ctx = self.tracks.context(frame, &self.config, &self.views, views);
+        // The time since the previous fused frame (one frame's for the first).
+        let dt_s = match self.last_frame {
+            Some(last) => self.config.elapsed_s(last, frame),
+            None => 1.0 / self.config.fps,
+        };
+        self.last_frame = Some(frame);
+        let ctx = self.tracks.context(frame, dt_s, &self.config, &self.views, views);
         let events = &mut self.out.events;
         self.roster.correspond(&ctx, &mut stats, events);
         // Eqs. 10-13 for every pedestrian a view track supports.

@@ -22,7 +22,7 @@ pub struct ViewBox {
 /// What one frame produced; valid until the next call.
 #[derive(Clone, Debug, Default)]
 pub struct FrameOutput {
-    /// Every reported pedestrian, by id: global id, position (m), velocity (m per frame).
+    /// Every reported pedestrian, by id: global id, position (m), velocity (m/s).
     pub tracks: Vec<Track>,
     /// Per view: the fused position of each linked track's pedestrian, for that track.
     pub feedback: Vec<Vec<Feedback>>,
@@ -52,7 +52,6 @@ impl FrameOutput {
         projections: &Projections,
         stats: &mut FrameStats,
     ) {
-        let frame = ctx.frame;
         let nv = ctx.views.len();
         self.tracks.clear();
         for f in &mut self.feedback {
@@ -81,7 +80,7 @@ impl FrameOutput {
                         x: p.position.x,
                         y: p.position.y,
                     });
-                    if ctx.observations[o].missed <= ctx.config.support_missed {
+                    if ctx.usable(o) {
                         self.links.push(Link {
                             pedestrian: p.id,
                             view: v as u16,
@@ -90,7 +89,7 @@ impl FrameOutput {
                     }
                 }
             }
-            if coasting && p.unsupported > ctx.config.report_unsupported {
+            if coasting && ctx.since(p.last_seen) > ctx.config.report_unsupported_s {
                 continue;
             }
             if p.ghost >= ctx.config.ghost_threshold {
@@ -99,7 +98,7 @@ impl FrameOutput {
             }
             let c = ctx.config;
             let automatic = c.correspondence == Correspondence::Automatic;
-            if automatic && c.static_frames > 0 && !p.moved && frame.saturating_sub(p.born) >= c.static_frames {
+            if automatic && c.static_s > 0.0 && !p.moved && ctx.since(p.born) >= c.static_s {
                 stats.static_clutter += 1;
                 continue;
             }

@@ -6,7 +6,7 @@
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
-use crate::config::FuserConfig;
+use crate::config::{FuserConfig, kept_share};
 use crate::estimate::{Estimate, fuse};
 use crate::frame::{FrameContext, FrameSamples};
 use crate::identity::pedestrian::Pedestrian;
@@ -154,11 +154,14 @@ impl Placer {
     }
 }
 
-/// Eq. 13's G becomes the pedestrian's position; velocity from the fused history.
+/// Eq. 13's G becomes the pedestrian's position; velocity (metres per second) from the fused
+/// history: the displacement over the time since its previous position, smoothed with the
+/// time constant `velocity_smoothing_s` over that time.
 fn update(config: &FuserConfig, frame: u32, p: &mut Pedestrian, e: &Estimate) {
-    let s = config.velocity_smoothing;
     if p.born < frame {
-        let dt = frame.saturating_sub(p.frame).max(1) as f64;
+        // A second placement in one frame (a merge) counts as a frame's time.
+        let dt = config.elapsed_s(p.frame, frame).max(1.0 / config.fps);
+        let s = kept_share(dt, config.velocity_smoothing_s);
         let step = [(e.position.x - p.position.x) / dt, (e.position.y - p.position.y) / dt];
         p.velocity = [
             s * p.velocity[0] + (1.0 - s) * step[0],
@@ -167,7 +170,7 @@ fn update(config: &FuserConfig, frame: u32, p: &mut Pedestrian, e: &Estimate) {
     }
     p.position = e.position;
     p.frame = frame;
-    p.unsupported = 0;
+    p.last_seen = frame;
 }
 
 /// A seed for the pair draws of one pedestrian, frame and pair of views, so that results do

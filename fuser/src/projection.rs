@@ -56,7 +56,7 @@ impl Projections {
                     .links
                     .view(v)
                     .iter()
-                    .find(|l| l.pedestrian == Some(p.id) && l.far == 0)
+                    .find(|l| l.pedestrian == Some(p.id) && l.near())
                     .and_then(|l| l.observation.map(|o| (l.track_id, o)));
                 let proj = view.project(&p.position).filter(|q| view.in_image(q)).and_then(|foot| {
                     let bbox = match linked.map(|(_, o)| &ctx.observations[o]) {

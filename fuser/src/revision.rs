@@ -12,7 +12,9 @@
 //! - a pedestrian that ends before it has a track's worth of rows is withdrawn.
 //!
 //! Nothing is revised once written: a decision taken later than the lag changes only the
-//! frames after it, as in the live tracks.
+//! frames after it, as in the live tracks. Every window is a time (seconds, see
+//! [`FuserConfig`]), measured between frame numbers at the sequence's frame rate; the lag is
+//! held as the fewest frames that last it.
 
 use std::collections::{HashMap, VecDeque};
 
@@ -94,12 +96,13 @@ impl RevisedFrame {
 /// What the revision changed over a run.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct RevisionStats {
-    /// How many frames late the revised tracks are written.
+    /// How many frames late the revised tracks are written (`report_lag_s` at the sequence's
+    /// frame rate, rounded up to whole frames).
     pub lag_frames: u32,
     /// Rows given a re-identified pedestrian's old id ...
     pub renamed_rows: u64,
     /// ... and rows dropped instead, because the old id already had a row in that frame (one
-    /// written before its birth, see `backfill_frames`).
+    /// written before its birth, see `backfill_s`).
     pub rename_collisions: u64,
     /// Rows written before a pedestrian's birth, while its tracks waited.
     pub backfilled_rows: u64,
@@ -107,7 +110,7 @@ pub struct RevisionStats {
     pub interpolated_rows: u64,
     /// Rows of a merged-away pedestrian withdrawn where it stood with the one it joined.
     pub duplicate_rows: u64,
-    /// Pedestrians withdrawn for ending with fewer than `min_track_frames` rows ...
+    /// Pedestrians withdrawn for ending with fewer rows than `min_track_s` lasts ...
     pub withdrawn_pedestrians: u64,
     /// ... and their rows.
     pub withdrawn_rows: u64,
@@ -123,12 +126,15 @@ struct RowSpan {
 
 /// The revision's state: the frames held back and what is known of each id.
 pub struct Revision {
+    /// The lag in frames.
     lag: u32,
-    backfill: u32,
-    fill_gap: u32,
-    duplicate_frames: u32,
+    /// The sequence's frame rate: seconds are frame differences over it.
+    fps: f64,
+    backfill_s: f64,
+    fill_gap_s: f64,
+    duplicate_s: f64,
     duplicate_gate_m: f64,
-    min_track: u32,
+    min_track_s: f64,
     /// The tracked area: interpolated rows outside it are not written.
     area: Option<[f64; 4]>,
     views: usize,
@@ -144,20 +150,22 @@ pub struct Revision {
 }
 
 impl Revision {
-    /// The revision of a fuser with this configuration over `views` views. With annotated
-    /// correspondence the ids are given and nothing is revised (lag 0).
+    /// The revision of a fuser with this configuration over `views` views (its `fps` turns
+    /// the windows into frames). With annotated correspondence the ids are given and nothing
+    /// is revised (lag 0).
     pub fn new(config: &FuserConfig, views: usize) -> Revision {
         let lag = match config.correspondence {
-            Correspondence::Automatic => config.report_lag_frames,
+            Correspondence::Automatic => frames_lasting(config.report_lag_s, config.fps),
             Correspondence::Annotations => 0,
         };
         Revision {
             lag,
-            backfill: config.backfill_frames,
-            fill_gap: config.fill_gap_frames,
-            duplicate_frames: config.duplicate_frames,
+            fps: config.fps,
+            backfill_s: config.backfill_s,
+            fill_gap_s: config.fill_gap_s,
+            duplicate_s: config.duplicate_s,
             duplicate_gate_m: config.duplicate_gate_m,
-            min_track: config.min_track_frames,
+            min_track_s: config.min_track_s,
             area: config.area,
             views,
             held: VecDeque::new(),
@@ -221,6 +229,11 @@ impl Revision {
         }
     }
 
+    /// The time `frames` frames last.
+    fn seconds(&self, frames: u32) -> f64 {
+        frames as f64 / self.fps
+    }
+
     fn write_oldest(&mut self, emit: &mut impl FnMut(&RevisedFrame)) {
         let f = self.held.pop_front().expect("a held frame");
         emit(&f);
@@ -245,7 +258,7 @@ impl Revision {
     }
 
     /// Interpolates every pedestrian of the newest frame back to its previous row, when that
-    /// is at most `fill_gap` frames missing and still held.
+    /// is at most `fill_gap_s` before and still held.
     fn fill_gaps(&mut self) {
         let newest = self.held.len() - 1;
         let frame = self.held[newest].frame;
@@ -257,7 +270,7 @@ impl Revision {
             });
             // A new id's last row is this frame: no gap.
             let last = std::mem::replace(&mut span.last, frame);
-            if frame - last <= 1 || frame - last > self.fill_gap + 1 {
+            if frame - last <= 1 || self.seconds(frame - last) > self.fill_gap_s {
                 continue;
             }
             let Some(from) = self.held.iter().position(|f| f.frame == last) else {
@@ -297,8 +310,8 @@ impl Revision {
         }
     }
 
-    /// A pedestrian that started in the newest frame is written `backfill` frames before, at
-    /// its first position and boxes.
+    /// A pedestrian that started in the newest frame is written over the held frames up to
+    /// `backfill_s` before, at its first position and boxes.
     fn backfill(&mut self, id: u32) {
         let newest = self.held.len() - 1;
         let Some(t) = self.held[newest].track(id).copied() else {
@@ -308,7 +321,7 @@ impl Revision {
         self.held[newest].boxes_of(id, &mut self.boxes);
         let still = Track { vx: 0.0, vy: 0.0, ..t };
         for k in (0..newest).rev() {
-            if frame - self.held[k].frame > self.backfill {
+            if self.seconds(frame - self.held[k].frame) > self.backfill_s {
                 break;
             }
             if self.held[k].insert(still, self.boxes.iter().copied()) {
@@ -322,12 +335,13 @@ impl Revision {
         }
     }
 
-    /// `gone` merged into `kept`: its rows of the last `duplicate_frames` frames standing
-    /// within `duplicate_gate_m` of `kept` reported the same person twice.
+    /// `gone` merged into `kept`: its rows of the frames up to `duplicate_s` before, standing
+    /// within `duplicate_gate_m` of `kept`, reported the same person twice.
     fn withdraw_duplicates(&mut self, gone: u32, kept: u32) {
         let frame = self.held.back().expect("the newest frame").frame;
+        let (fps, window_s) = (self.fps, self.duplicate_s);
         for f in self.held.iter_mut().rev() {
-            if frame - f.frame > self.duplicate_frames {
+            if (frame - f.frame) as f64 / fps > window_s {
                 break;
             }
             let (Some(a), Some(b)) = (f.track(gone), f.track(kept)) else {
@@ -339,14 +353,15 @@ impl Revision {
         }
     }
 
-    /// `id` ended: withdrawn if none of its rows was written and fewer than `min_track` are held.
+    /// `id` ended: withdrawn if none of its rows was written and those held last less than
+    /// `min_track_s` (a row lasting a frame).
     fn withdraw_if_short(&mut self, id: u32) {
         let oldest_held = self.held.front().expect("the newest frame").frame;
         if self.rows.get(&id).is_some_and(|r| r.first < oldest_held) {
             return;
         }
         let held = self.held.iter().filter(|f| f.track(id).is_some()).count() as u32;
-        if held == 0 || held >= self.min_track {
+        if held == 0 || self.seconds(held) >= self.min_track_s {
             return;
         }
         for f in &mut self.held {
@@ -356,4 +371,10 @@ impl Revision {
         self.stats.withdrawn_pedestrians += 1;
         self.stats.withdrawn_rows += held as u64;
     }
+}
+
+/// The fewest whole frames at `fps` that last at least `seconds` (a millionth of a frame of
+/// rounding forgiven, so 9 s at 7 frames/s is 63 frames).
+pub fn frames_lasting(seconds: f64, fps: f64) -> u32 {
+    (seconds * fps - 1e-6).ceil().max(0.0) as u32
 }

@@ -27,7 +27,7 @@ pub struct FrameStats {
     /// [`FuserConfig::ghost_check`](crate::config::FuserConfig::ghost_check)).
     pub ghosts: u64,
     /// Pedestrians not reported because they have not moved since birth (static clutter, see
-    /// [`FuserConfig::static_frames`](crate::config::FuserConfig::static_frames)).
+    /// [`FuserConfig::static_s`](crate::config::FuserConfig::static_s)).
     pub static_clutter: u64,
     /// Pedestrians not reported because they stood outside the tracked area.
     pub outside_area: u64,

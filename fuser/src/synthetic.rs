@@ -100,13 +100,13 @@ pub fn samples_around(
     }
 }
 
-/// `people` ground positions on a grid over the central 14 m square at `frame`: each row walks
-/// back and forth along x (1 m either way, at most 0.1 m per frame), alternate rows in
-/// opposite directions.
-pub fn crowd(people: usize, frame: u32) -> Vec<GroundPoint> {
+/// `people` ground positions on a grid over the central 14 m square at `t_s` seconds: each row
+/// walks back and forth along x (1 m either way, at most 0.7 m/s), alternate rows in opposite
+/// directions.
+pub fn crowd(people: usize, t_s: f64) -> Vec<GroundPoint> {
     let side = (people as f64).sqrt().ceil() as usize;
     let step = 14.0 / side.max(1) as f64;
-    let phase = frame as f64 * 0.1;
+    let phase = t_s * 0.7;
     (0..people)
         .map(|i| {
             let (r, c) = (i / side, i % side);
@@ -117,10 +117,11 @@ pub fn crowd(people: usize, frame: u32) -> Vec<GroundPoint> {
         .collect()
 }
 
-/// The benchmark's frame: `people` of the walking [`crowd`] at `frame` in every view of
-/// `fuser` (view track id = person index + 1, `particles` particles each, 3 pixels apart, weight
-/// 0.6) into `particles`, and 2N samples around each of the fuser's last tracks' next
-/// position into `samples` (the simulator works from the previous frame's ids).
+/// The benchmark's frame: `people` of the walking [`crowd`] at `frame` (at the fuser's frame
+/// rate) in every view of `fuser` (view track id = person index + 1, `particles` particles
+/// each, 3 pixels apart, weight 0.6) into `particles`, and 2N samples around each of the
+/// fuser's last tracks' position a frame later into `samples` (the simulator works from the
+/// previous frame's ids).
 pub fn crowd_frame(
     fuser: &crate::Fuser,
     people: usize,
@@ -130,7 +131,8 @@ pub fn crowd_frame(
     particles: &mut [Vec<Particle>],
     samples: &mut Vec<GroundSample>,
 ) {
-    let crowd = crowd(people, frame);
+    let fps = fuser.config().fps;
+    let crowd = crowd(people, frame as f64 / fps);
     for (v, out) in particles.iter_mut().enumerate() {
         out.clear();
         for (i, g) in crowd.iter().enumerate() {
@@ -144,7 +146,7 @@ pub fn crowd_frame(
     }
     samples.clear();
     for t in &fuser.last_output().tracks {
-        let next = GroundPoint::new(t.x + t.vx, t.y + t.vy);
+        let next = GroundPoint::new(t.x + t.vx / fps, t.y + t.vy / fps);
         samples_around(t.id, &next, 2 * particles_per_tracker, 0.15, rng, samples);
     }
 }

@@ -280,7 +280,7 @@ fn a_pedestrian_only_one_view_sees_is_placed_by_its_feet() {
         let out = f.step(frame, &inputs(&particles, 50), FrameSamples::NONE);
         last = out.tracks.first().map(|t| (GroundPoint::new(t.x, t.y), out.stats));
     }
-    let (g, stats) = last.expect("born after birth_frames");
+    let (g, stats) = last.expect("born after birth_s");
     assert_eq!((stats.one_view, stats.by_axes), (1, 0));
     assert!(g.distance(&truth) < 0.1, "{g:?}");
 }
@@ -366,10 +366,15 @@ fn automatic_correspondence_gives_each_person_one_id_across_views() {
     assert_eq!(totals.births, 10);
 }
 
+/// The most frames at the configuration's frame rate that last at most `seconds`.
+fn frames_within(config: &FuserConfig, seconds: f64) -> u32 {
+    (seconds * config.fps + 1e-6).floor() as u32
+}
+
 #[test]
 fn a_person_who_leaves_is_no_longer_reported_and_ends() {
     let config = FuserConfig::default();
-    let end_frames = config.end_frames;
+    let end_frames = frames_within(&config, config.end_s);
     let (mut f, views) = fuser_over(2, config);
     for frame in 1..=40 {
         let mut people = walkers(frame);
@@ -429,7 +434,7 @@ fn the_same_inputs_give_the_same_tracks() {
             for t in &out.tracks {
                 samples_around(
                     t.id,
-                    &GroundPoint::new(t.x + t.vx, t.y + t.vy),
+                    &GroundPoint::new(t.x + t.vx / 7.0, t.y + t.vy / 7.0),
                     100,
                     0.1,
                     &mut rng(frame as u64),
@@ -471,9 +476,12 @@ fn nobody_is_started_or_reported_outside_the_tracked_area() {
 }
 
 #[test]
-fn a_person_lost_for_longer_than_end_frames_comes_back_with_their_id() {
+fn a_person_lost_for_longer_than_end_s_comes_back_with_their_id() {
     let config = FuserConfig::default();
-    let (end, remember) = (config.end_frames, config.return_frames);
+    let (end, remember) = (
+        frames_within(&config, config.end_s),
+        frames_within(&config, config.return_s),
+    );
     let (mut f, views) = fuser_over(3, config);
     let at = |frame: u32| vec![(0u32, GroundPoint::new(-3.0 + 0.05 * frame as f64, 1.0))];
     let mut first_id = None;
@@ -504,7 +512,8 @@ fn something_that_never_moves_from_birth_is_hidden_as_clutter_but_a_walker_who_s
     let (mut f, views) = fuser_over(
         3,
         FuserConfig {
-            static_frames: 30,
+            // 30 frames at 7 frames/s (29/7 < 4.2 <= 30/7 s).
+            static_s: 4.2,
             ..FuserConfig::default()
         },
     );
@@ -621,7 +630,7 @@ fn a_person_back_long_after_leaving_is_recognised_by_their_colours_and_a_strange
     for (returning_look, recognised) in [((5, 10), true), ((40, 20), false)] {
         let config = FuserConfig::default();
         // Longer than the distance-based return remembers, and back 5 m from where they went.
-        let gap = config.return_frames + 60;
+        let gap = frames_within(&config, config.return_s) + 60;
         let (mut f, views) = fuser_over(3, config);
         let back = 31 + gap;
         let people = |frame: u32| {
@@ -682,8 +691,8 @@ fn a_person_back_where_someone_else_left_is_judged_by_colours_not_taken_for_them
             reid,
             ..FuserConfig::default()
         };
-        let gap = config.end_frames + 10;
-        assert!(gap < config.return_frames);
+        let gap = frames_within(&config, config.end_s) + 10;
+        assert!(gap < frames_within(&config, config.return_s));
         let (mut f, views) = fuser_over(3, config);
         let back = 31 + gap;
         let people = |frame: u32| {
@@ -733,11 +742,11 @@ fn a_person_back_where_someone_else_left_is_judged_by_colours_not_taken_for_them
 
 #[test]
 fn something_that_never_moved_comes_back_by_position_even_with_colours() {
-    // A post the detectors fire on drops out for longer than end_frames and comes back where it
+    // A post the detectors fire on drops out for longer than end_s and comes back where it
     // was: by position it is the same thing, whatever its colours say (it keeps its birth, so
     // the static-clutter rule goes on judging it).
     let config = FuserConfig::default();
-    let gap = config.end_frames + 10;
+    let gap = frames_within(&config, config.end_s) + 10;
     let (mut f, views) = fuser_over(3, config);
     let post = GroundPoint::new(-2.0, -2.0);
     let mut ids = Vec::new();

@@ -48,11 +48,12 @@ fn output(rows: &[(u32, f64, f64)], events: &[(EventKind, u32, Option<u32>)]) ->
 /// Only the rule under test: every other revision off.
 fn only(f: impl FnOnce(&mut FuserConfig)) -> FuserConfig {
     let mut c = FuserConfig {
-        report_lag_frames: 60,
-        backfill_frames: 0,
-        fill_gap_frames: 0,
-        duplicate_frames: 0,
-        min_track_frames: 0,
+        // 60 frames at 7 frames/s; every other window 0.
+        report_lag_s: 60.0 / 7.0,
+        backfill_s: 0.0,
+        fill_gap_s: 0.0,
+        duplicate_s: 0.0,
+        min_track_s: 0.0,
         ..FuserConfig::default()
     };
     f(&mut c);
@@ -95,7 +96,7 @@ fn without_a_lag_every_frame_is_written_at_once_and_as_fused() {
         })
         .collect();
     let mut c = FuserConfig {
-        report_lag_frames: 0,
+        report_lag_s: 0.0,
         ..FuserConfig::default()
     };
     let written = revise(&c, &frames);
@@ -106,7 +107,7 @@ fn without_a_lag_every_frame_is_written_at_once_and_as_fused() {
         assert_eq!(f.boxes, frames[i].boxes);
     }
     // Annotated ids are given: nothing to revise, whatever the lag.
-    c.report_lag_frames = 60;
+    c.report_lag_s = 60.0 / 7.0;
     c.correspondence = Correspondence::Annotations;
     assert_eq!(revise(&c, &frames), written);
 }
@@ -114,7 +115,7 @@ fn without_a_lag_every_frame_is_written_at_once_and_as_fused() {
 #[test]
 fn a_lag_holds_frames_back_and_the_end_releases_them_in_order() {
     let frames: Vec<FrameOutput> = (0..6).map(|i| output(&[(1, i as f64, 0.0)], &[])).collect();
-    let written = revise(&only(|c| c.report_lag_frames = 3), &frames);
+    let written = revise(&only(|c| c.report_lag_s = 3.0 / 7.0), &frames);
     let when: Vec<(u32, u32)> = written.iter().map(|(now, f)| (*now, f.frame)).collect();
     assert_eq!(
         when,
@@ -142,7 +143,7 @@ fn a_reidentified_pedestrian_carries_its_old_id_from_its_birth() {
         assert_eq!(f.tracks[0].x, f.frame as f64 - 1.0, "positions kept");
     }
     // Frames written before the decision keep the young id.
-    let written = revise(&only(|c| c.report_lag_frames = 2), &frames);
+    let written = revise(&only(|c| c.report_lag_s = 2.0 / 7.0), &frames);
     let first: Vec<u32> = written.iter().map(|(_, f)| f.tracks[0].id).collect();
     assert_eq!(first, [7, 7, 3, 3, 3]);
 }
@@ -151,7 +152,7 @@ fn a_reidentified_pedestrian_carries_its_old_id_from_its_birth() {
 fn a_newborn_is_written_from_the_frames_its_tracks_waited() {
     let mut frames: Vec<FrameOutput> = (0..5).map(|_| output(&[(1, 0.0, 0.0)], &[])).collect();
     frames.push(output(&[(1, 0.0, 0.0), (2, 3.0, 4.0)], &[(EventKind::Birth, 2, None)]));
-    let written = revise(&only(|c| c.backfill_frames = 3), &frames);
+    let written = revise(&only(|c| c.backfill_s = 0.5), &frames);
     let has: Vec<bool> = written.iter().map(|(_, f)| ids(f).contains(&2)).collect();
     assert_eq!(has, [false, false, true, true, true, true]);
     for (_, f) in &written[2..5] {
@@ -162,7 +163,7 @@ fn a_newborn_is_written_from_the_frames_its_tracks_waited() {
     // A pedestrian coming back with its old id waited the same way.
     let last = frames.len() - 1;
     frames[last].events[0].kind = EventKind::Return;
-    let returned = revise(&only(|c| c.backfill_frames = 3), &frames);
+    let returned = revise(&only(|c| c.backfill_s = 0.5), &frames);
     assert_eq!(returned, written);
 }
 
@@ -180,7 +181,7 @@ fn short_gaps_are_interpolated_and_long_ones_left() {
         }
         frames.push(output(&rows, &[]));
     }
-    let written = revise(&only(|c| c.fill_gap_frames = 5), &frames);
+    let written = revise(&only(|c| c.fill_gap_s = 0.9), &frames);
     for (_, f) in &written {
         let one = f.tracks.iter().find(|t| t.id == 1).expect("1 in every frame");
         assert!((one.x - f.frame as f64).abs() < 1e-9, "frame {}: {}", f.frame, one.x);
@@ -188,7 +189,8 @@ fn short_gaps_are_interpolated_and_long_ones_left() {
         assert!((b.bbox.x - 100.0 * f.frame as f64).abs() < 1e-9);
         assert_eq!(ids(f).contains(&2), !(2..=8).contains(&f.frame), "frame {}", f.frame);
     }
-    // The boundary: a gap of exactly fill_gap_frames is filled, one more is not.
+    // The boundary: 5 missing frames at 7 frames/s (rows 0.86 s apart) are filled, 6 (1 s) are
+    // not.
     for (gap, filled) in [(5u32, true), (6, false)] {
         let frames: Vec<FrameOutput> = (1..=gap + 2)
             .map(|f| {
@@ -199,7 +201,7 @@ fn short_gaps_are_interpolated_and_long_ones_left() {
                 }
             })
             .collect();
-        let written = revise(&only(|c| c.fill_gap_frames = 5), &frames);
+        let written = revise(&only(|c| c.fill_gap_s = 0.9), &frames);
         let rows = written.iter().filter(|(_, f)| !f.tracks.is_empty()).count() as u32;
         assert_eq!(rows, if filled { gap + 2 } else { 2 }, "gap {gap}");
     }
@@ -213,7 +215,7 @@ fn short_gaps_are_interpolated_and_long_ones_left() {
         .collect();
     let written = revise(
         &only(|c| {
-            c.fill_gap_frames = 5;
+            c.fill_gap_s = 0.9;
             c.area = Some([-1.0, -1.0, 2.5, 1.0]);
         }),
         &frames,
@@ -233,7 +235,7 @@ fn a_merged_duplicate_is_withdrawn_where_it_stood_with_the_one_it_joined() {
     frames.push(output(&[(4, 0.0, 7.0)], &[(EventKind::Merge, 5, Some(4))]));
     let written = revise(
         &only(|c| {
-            c.duplicate_frames = 10;
+            c.duplicate_s = 1.5;
             c.duplicate_gate_m = 1.0;
         }),
         &frames,
@@ -241,10 +243,10 @@ fn a_merged_duplicate_is_withdrawn_where_it_stood_with_the_one_it_joined() {
     let has: Vec<bool> = written.iter().map(|(_, f)| ids(f).contains(&5)).collect();
     assert_eq!(has, [true, true, false, false, false, false, false]);
     assert!(written.iter().all(|(_, f)| ids(f) == box_ids(f)));
-    // Only the last duplicate_frames frames before the merge.
+    // Only the frames up to duplicate_s before the merge (2 frames at 7 frames/s).
     let written = revise(
         &only(|c| {
-            c.duplicate_frames = 2;
+            c.duplicate_s = 0.3;
             c.duplicate_gate_m = 1.0;
         }),
         &frames,
@@ -265,7 +267,7 @@ fn a_pedestrian_that_ends_as_a_fragment_is_withdrawn_unless_already_written() {
         frames.push(output(&rows, &[]));
     }
     frames.push(output(&[], &[(EventKind::End, 6, None), (EventKind::End, 8, None)]));
-    let written = revise(&only(|c| c.min_track_frames = 15), &frames);
+    let written = revise(&only(|c| c.min_track_s = 2.1), &frames);
     assert!(
         written
             .iter()
@@ -275,8 +277,8 @@ fn a_pedestrian_that_ends_as_a_fragment_is_withdrawn_unless_already_written() {
     // With a lag of 2, two of 6's rows were written before it ended: it stays.
     let written = revise(
         &only(|c| {
-            c.min_track_frames = 15;
-            c.report_lag_frames = 2;
+            c.min_track_s = 2.1;
+            c.report_lag_s = 2.0 / 7.0;
         }),
         &frames,
     );
@@ -309,11 +311,11 @@ fn the_statistics_count_what_changed() {
         frames.push(output(&rows, &events));
     }
     let c = only(|c| {
-        c.backfill_frames = 3;
-        c.fill_gap_frames = 5;
-        c.duplicate_frames = 10;
+        c.backfill_s = 0.5;
+        c.fill_gap_s = 0.9;
+        c.duplicate_s = 1.5;
         c.duplicate_gate_m = 1.0;
-        c.min_track_frames = 15;
+        c.min_track_s = 2.1;
     });
     let (_, s) = revise_counted(&c, &frames);
     assert_eq!(
@@ -343,7 +345,7 @@ fn a_merge_into_a_pedestrian_re_identified_in_the_same_frame_still_withdraws_the
     ));
     let written = revise(
         &only(|c| {
-            c.duplicate_frames = 10;
+            c.duplicate_s = 1.5;
             c.duplicate_gate_m = 1.0;
         }),
         &frames,
@@ -355,28 +357,41 @@ fn a_merge_into_a_pedestrian_re_identified_in_the_same_frame_still_withdraws_the
 
 #[test]
 fn the_default_lag_renames_every_row_of_a_pedestrian_re_identified_at_the_end_of_the_window() {
-    // Born at frame 4 (rows backfilled from 1), re-identified at the last frame the
-    // re-identification window allows.
-    let c = FuserConfig::default();
-    let decided = 4 + c.reid_window_frames;
-    let frames: Vec<FrameOutput> = (1..=decided + 5)
-        .map(|f| {
-            let rows = match f {
-                f if f < 4 => vec![],
-                f if f < decided => vec![(7, 1.0, f as f64)],
-                _ => vec![(3, 1.0, f as f64)],
-            };
-            let events = match f {
-                4 => vec![(EventKind::Birth, 7, None)],
-                f if f == decided => vec![(EventKind::Reidentify, 3, Some(7))],
-                _ => vec![],
-            };
-            output(&rows, &events)
-        })
-        .collect();
-    let written = revise(&c, &frames);
-    assert_eq!(written.len() as u32, decided + 5);
-    assert!(written.iter().all(|(_, f)| ids(f) == [3]), "every row under the old id");
+    // Born at frame 4 (rows backfilled before), re-identified at the last frame the
+    // re-identification window allows: at PETS 2009's rate and at a third of it, the lag (a
+    // time) covers the window and the backfill (times too).
+    for fps in [7.0, 7.0 / 3.0] {
+        let c = FuserConfig {
+            fps,
+            ..FuserConfig::default()
+        };
+        let within = |s: f64| (s * fps + 1e-6).floor() as u32;
+        let decided = 4 + within(c.reid_window_s);
+        let frames: Vec<FrameOutput> = (1..=decided + 5)
+            .map(|f| {
+                let rows = match f {
+                    f if f < 4 => vec![],
+                    f if f < decided => vec![(7, 1.0, f as f64)],
+                    _ => vec![(3, 1.0, f as f64)],
+                };
+                let events = match f {
+                    4 => vec![(EventKind::Birth, 7, None)],
+                    f if f == decided => vec![(EventKind::Reidentify, 3, Some(7))],
+                    _ => vec![],
+                };
+                output(&rows, &events)
+            })
+            .collect();
+        let (written, stats) = revise_counted(&c, &frames);
+        assert_eq!(written.len() as u32, decided + 5);
+        let backfilled = within(c.backfill_s).min(3);
+        for (_, f) in &written {
+            let expected: &[u32] = if f.frame + backfilled >= 4 { &[3] } else { &[] };
+            assert_eq!(ids(f), expected, "{fps} frames/s, frame {}", f.frame);
+        }
+        assert_eq!(stats.backfilled_rows, backfilled as u64, "{fps} frames/s");
+        assert!(backfilled > 0, "{fps} frames/s");
+    }
 }
 
 #[test]
@@ -391,7 +406,7 @@ fn a_row_renamed_onto_one_the_old_id_already_has_is_dropped_and_counted() {
         output(&[(7, 0.3, 0.0)], &[]),
         output(&[(3, 0.3, 0.0)], &[(EventKind::Reidentify, 3, Some(7))]),
     ];
-    let c = only(|c| c.backfill_frames = 3);
+    let c = only(|c| c.backfill_s = 0.5);
     let (written, stats) = revise_counted(&c, &frames);
     for (_, f) in &written {
         assert_eq!(ids(f), [3], "frame {}", f.frame);

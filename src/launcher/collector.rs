@@ -20,7 +20,7 @@ use super::pipeline::StageSpec;
 use super::progress::Progress;
 use super::recording::{Recorder, RecordingIndex};
 use super::setup::Setup;
-use super::shadow::REPORT_MISSED;
+use super::shadow::REPORT_MISSED_S;
 use super::summary::Interrupted;
 
 /// The launcher's inboxes that wake it: timing and tracks, and every view's detections.
@@ -59,6 +59,8 @@ pub(super) struct Collector<'a> {
     pub(super) shadow: Option<ShadowTaps>,
     pub(super) latency: LatencyCollector,
     views: Vec<String>,
+    /// The sequence's frame rate: a view track's missed frames over it are the time it coasted.
+    fps: f64,
 }
 
 impl<'a> Collector<'a> {
@@ -142,6 +144,7 @@ impl<'a> Collector<'a> {
             shadow,
             latency: LatencyCollector::new(info, monotonic_ns()),
             views: views.clone(),
+            fps: setup.manifest.fps,
         })
     }
 
@@ -195,7 +198,7 @@ impl<'a> Collector<'a> {
             }
             for (inboxes, rows) in sh.particles.iter().zip(&mut sh.view_tracks) {
                 for (inbox, rows) in inboxes.iter().zip(rows.iter_mut()) {
-                    collect_view_tracks(inbox, rows)?;
+                    collect_view_tracks(inbox, rows, self.fps)?;
                 }
             }
             if let Some(inbox) = &sh.tracks {
@@ -306,8 +309,9 @@ fn collect_detections(inbox: &Inbox<DetectionsStream>, rows: &mut Vec<TrackRow>)
 
 /// Appends the view tracks of every particle set that arrived on `inbox` to `rows`: each
 /// tracker's weighted mean foot point and box size, for trackers within
-/// [`REPORT_MISSED`] frames of a detection (the frame tracker's own report rule, by default).
-fn collect_view_tracks(inbox: &Inbox<ParticlesStream>, rows: &mut Vec<TrackRow>) -> anyhow::Result<()> {
+/// [`REPORT_MISSED_S`] seconds of a detection (the frame tracker's own report rule, by
+/// default), `fps` turning the trackers' missed frames into seconds.
+fn collect_view_tracks(inbox: &Inbox<ParticlesStream>, rows: &mut Vec<TrackRow>, fps: f64) -> anyhow::Result<()> {
     while let Some(msg) = inbox.receive()? {
         if msg.is_end() {
             continue;
@@ -318,7 +322,7 @@ fn collect_view_tracks(inbox: &Inbox<ParticlesStream>, rows: &mut Vec<TrackRow>)
             continue;
         }
         for chunk in msg.records().chunks_exact(per) {
-            if chunk[0].missed > REPORT_MISSED {
+            if chunk[0].missed as f64 / fps > REPORT_MISSED_S {
                 continue;
             }
             let (x, y) = crowdtrack_shared::messages::weighted_foot(chunk);

@@ -14,9 +14,9 @@ use serde::Serialize;
 use super::latency::{LatencyReport, StageLatency};
 use super::pipeline::{Pipeline, StageSpec};
 
-/// A view track is scored while it has missed at most this many frames (the frame tracker's
-/// default `report_missed`).
-pub const REPORT_MISSED: u32 = 1;
+/// A view track is scored while it has gone at most this many seconds without a detection (the
+/// frame tracker's default `report_missed_s`: one frame at 7 frames/s, none at 2.33).
+pub const REPORT_MISSED_S: f64 = 0.2;
 
 /// Ground distance of a match when scoring, metres (the docs' protocol for detections and tracks).
 pub const MATCH_M: f64 = 1.0;
@@ -280,8 +280,8 @@ pub fn compare(
             ),
             "view tracks",
             format!(
-                "each tracker's weighted mean foot point and box from its particles, while within {} frame(s) of a detection, feet on the ground, matched within {MATCH_M} m to each view's annotations",
-                REPORT_MISSED
+                "each tracker's weighted mean foot point and box from its particles, while within {} s of a detection, feet on the ground, matched within {MATCH_M} m to each view's annotations",
+                REPORT_MISSED_S
             ),
             |s, m| {
                 (s.mota, s.idf1) = (Some(m.mota), Some(m.idf1));

@@ -293,9 +293,17 @@ pub fn twin(out: &Path, frames: u32) -> serde_json::Value {
 
 /// [`twin`] seen by the cameras of `calibrations` (comma-separated calibration files).
 pub fn twin_with(out: &Path, frames: u32, calibrations: &str) -> serde_json::Value {
+    twin_every(out, frames, 1, calibrations)
+}
+
+/// [`twin_with`] from every `step`-th of the motion's first `frames` frames, at 7 / `step`
+/// frames per second.
+pub fn twin_every(out: &Path, frames: u32, step: u32, calibrations: &str) -> serde_json::Value {
     let gt = data_file("pets2009/mot/PETS09-S2L2/gt/gt.txt").unwrap();
     let o = crowdtrack(&[
         "synth",
+        "--frame-step",
+        &step.to_string(),
         "--from-gt",
         gt.to_str().unwrap(),
         "--calibrations",

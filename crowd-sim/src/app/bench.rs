@@ -16,6 +16,9 @@ pub struct SamplingArgs {
     pub frames: usize,
     #[arg(long, default_value_t = 1, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=256))]
     pub threads: usize,
+    /// Frame rate: each frame predicts 1 / fps seconds on, in ORCA steps of at most 0.15 s.
+    #[arg(long, default_value_t = 7.0)]
+    pub fps: f64,
     #[arg(long)]
     pub json: bool,
 }
@@ -35,21 +38,28 @@ pub struct StepArgs {
     pub json: bool,
 }
 
-/// Times the sampler per frame: desired velocities and one ORCA step per joint set.
+/// Times the sampler per frame: desired velocities and ORCA over one frame per joint set.
 pub fn sampling(args: &SamplingArgs) -> anyhow::Result<()> {
     let (pedestrians, samples, frames, threads) = (args.pedestrians, args.samples, args.frames, args.threads);
+    anyhow::ensure!(
+        args.fps.is_finite() && args.fps > 0.0,
+        "--fps {} is not positive",
+        args.fps
+    );
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build()?;
     let config = SamplingConfig {
         samples,
+        fps: args.fps,
         ..SamplingConfig::default()
     };
+    let horizon_s = 1.0 / args.fps;
     let mut sampler = Sampler::new(config, 1);
     let mut out = Prediction::default();
     // Pedestrians on a 10 m x 10 m patch walking with varying velocities.
     let side = (pedestrians as f64).sqrt().ceil() as usize;
     let position = |k: usize, f: usize| {
         let (gx, gy) = ((k % side) as f32 * 1.5, (k / side) as f32 * 1.5);
-        let t = f as f32 / 7.0;
+        let t = (f as f64 / args.fps) as f32;
         Vec2::new(
             gx + 0.8 * t + 0.1 * (t * (1.0 + k as f32 * 0.1)).sin(),
             gy + 0.3 * (t * 0.7 + k as f32).cos(),
@@ -61,7 +71,7 @@ pub fn sampling(args: &SamplingArgs) -> anyhow::Result<()> {
             sampler.observe(f as u32, (0..pedestrians).map(|k| (k as u32, position(k, f))));
             if f >= 6 {
                 let t = Instant::now();
-                sampler.predict(&mut out);
+                sampler.predict(horizon_s, &mut out);
                 total += t.elapsed().as_secs_f64() * 1e3;
             }
         }
@@ -70,7 +80,7 @@ pub fn sampling(args: &SamplingArgs) -> anyhow::Result<()> {
     if args.json {
         println!(
             "{}",
-            serde_json::json!({"pedestrians": pedestrians, "samples": samples, "threads": threads, "ms_per_frame": ms})
+            serde_json::json!({"pedestrians": pedestrians, "samples": samples, "threads": threads, "fps": args.fps, "ms_per_frame": ms})
         );
     } else {
         println!("{pedestrians} pedestrians x {samples} samples, {threads} thread(s): {ms:.3} ms per frame");

@@ -1,4 +1,5 @@
-//! `crowd-sim quality`: how well each model predicts the next position on ground-plane tracks.
+//! `crowd-sim quality`: how well each model predicts the next position on ground-plane tracks,
+//! each prediction over the real interval to the next frame (frames / `--fps`).
 
 use std::path::PathBuf;
 
@@ -12,6 +13,7 @@ pub struct QualityArgs {
     /// Ground-plane tracks: MOT15 gt.txt with metres, or frame,id,x,y CSV.
     #[arg(long)]
     pub tracks: PathBuf,
+    /// Frame rate of the tracks' frame numbers (PETS 2009: 7).
     #[arg(long, default_value_t = 7.0)]
     pub fps: f64,
     #[arg(long, default_value_t = 200, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=10000))]
@@ -23,6 +25,11 @@ pub struct QualityArgs {
 }
 
 pub fn run(args: &QualityArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        args.fps.is_finite() && args.fps > 0.0,
+        "--fps {} is not positive",
+        args.fps
+    );
     let (table, _) = crowdtrack_shared::annotations::read_tracks(&args.tracks)
         .with_context(|| format!("reading {}", args.tracks.display()))?;
     if !table.has_ground() {

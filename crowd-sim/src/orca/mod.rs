@@ -10,5 +10,5 @@ mod vector;
 
 pub use agent::AgentParams;
 pub use linear_program::{Line, RVO_EPSILON};
-pub use simulator::Simulator;
+pub use simulator::{Simulator, sub_steps};
 pub use vector::Vec2;

@@ -78,8 +78,14 @@ impl Simulator {
         self.positions.len()
     }
 
+    /// The time step (seconds) of [`Self::step`] and of ORCA's collision case.
     pub fn time_step(&self) -> f32 {
         self.time_step
+    }
+
+    /// Changes the time step (seconds).
+    pub fn set_time_step(&mut self, time_step: f32) {
+        self.time_step = time_step;
     }
 
     pub fn global_time(&self) -> f32 {
@@ -194,6 +200,38 @@ impl Simulator {
         }
         self.global_time += self.time_step;
     }
+
+    /// Moves every agent on by `duration` seconds in [`sub_steps`]`(duration, max_step)` equal
+    /// steps, the preferred velocities held; the time step is restored after. Returns the
+    /// number of steps.
+    pub fn advance(&mut self, duration: f32, max_step: f32) -> usize {
+        let steps = sub_steps(duration as f64, max_step as f64);
+        let saved = self.time_step;
+        self.time_step = duration / steps.max(1) as f32;
+        for _ in 0..steps {
+            self.step();
+        }
+        self.time_step = saved;
+        steps
+    }
+}
+
+/// Equal steps of at most `max_step` seconds that cover `duration` seconds: ceil(duration /
+/// max_step), none for a duration of zero or less. Durations come from frame numbers over a
+/// frame rate, so a ratio within 0.1 % above a whole number counts as that number (k frames with
+/// a limit of one frame take k steps, not k + 1).
+///
+/// # Panics
+/// If `max_step` is not positive or `duration` is not finite.
+pub fn sub_steps(duration: f64, max_step: f64) -> usize {
+    assert!(
+        max_step > 0.0 && duration.is_finite(),
+        "sub_steps({duration}, {max_step})"
+    );
+    if duration <= 0.0 {
+        return 0;
+    }
+    ((duration / max_step - 1e-3).ceil() as usize).max(1)
 }
 
 #[cfg(test)]
@@ -209,6 +247,63 @@ mod tests {
             radius: 0.5,
             max_speed: 1.5,
         }
+    }
+
+    /// Four agents close enough to push one another, heading across each other's paths.
+    fn crowd(time_step: f32) -> Simulator {
+        let mut sim = Simulator::new(time_step, params());
+        for (p, v) in [
+            (Vec2::new(-1.0, 0.1), Vec2::new(1.2, 0.0)),
+            (Vec2::new(1.0, 0.0), Vec2::new(-1.0, 0.1)),
+            (Vec2::new(0.0, -1.2), Vec2::new(0.0, 1.3)),
+            (Vec2::new(0.3, 1.5), Vec2::new(0.2, -1.1)),
+        ] {
+            let i = sim.add_agent_with(p, params(), v);
+            sim.set_pref_velocity(i, v * 1.1);
+        }
+        sim
+    }
+
+    #[test]
+    fn the_step_for_a_gap_of_k_frames_equals_k_single_steps() {
+        for fps in [7.0f32, 7.0 / 3.0] {
+            let frame = 1.0 / fps;
+            for k in 1..=4usize {
+                let mut single = crowd(frame);
+                for _ in 0..k {
+                    single.step();
+                }
+                let mut gap = crowd(frame);
+                let duration = k as f32 / fps;
+                assert_eq!(gap.advance(duration, frame), k, "fps {fps}, k {k}");
+                assert_eq!(gap.time_step(), frame);
+                for i in 0..single.num_agents() {
+                    let (a, b) = (single.position(i), gap.position(i));
+                    assert!((a - b).abs() < 1e-5, "fps {fps}, k {k}, agent {i}: {a:?} vs {b:?}");
+                    assert!((single.velocity(i) - gap.velocity(i)).abs() < 1e-4);
+                }
+                // The agents did interact: a free walk would have gone elsewhere.
+                let free = Vec2::new(-1.0, 0.1) + Vec2::new(1.32, 0.0) * duration;
+                assert!(k == 1 || (single.position(0) - free).abs() > 1e-3);
+            }
+        }
+        // One call over k frames with a limit above the frame is one longer step: it differs.
+        let mut one = crowd(1.0 / 7.0);
+        assert_eq!(one.advance(3.0 / 7.0, 0.5), 1);
+        let mut three = crowd(1.0 / 7.0);
+        three.advance(3.0 / 7.0, 1.0 / 7.0);
+        assert!((one.position(0) - three.position(0)).abs() > 1e-3);
+    }
+
+    #[test]
+    fn sub_steps_round_frame_gaps_and_stay_within_the_limit() {
+        assert_eq!(sub_steps(1.0 / 7.0, 0.15), 1);
+        assert_eq!(sub_steps(3.0 / 7.0, 0.15), 3);
+        assert_eq!(sub_steps(1.0 / (7.0 / 3.0), 0.15), 3);
+        assert_eq!(sub_steps(0.3, 0.15), 2);
+        assert_eq!(sub_steps(0.31, 0.15), 3);
+        assert_eq!(sub_steps(5.0 * (1.0 / 7.0f32) as f64, (1.0 / 7.0f32) as f64), 5);
+        assert_eq!(sub_steps(0.0, 0.15), 0);
     }
 
     #[test]

@@ -1,8 +1,8 @@
 //! `frame-tracker bench`: time per frame with N people walking across a 768x576 image, one
 //! detection each per frame (a few missing), on one core.
 
-use frame_tracker::FrameTracker;
 use frame_tracker::synthetic::walking_people;
+use frame_tracker::{FrameTracker, TimeBase};
 
 use super::ConfigArgs;
 
@@ -12,6 +12,11 @@ pub struct BenchArgs {
     pub targets: usize,
     #[arg(long, default_value_t = 300)]
     pub frames: u32,
+    /// Frame rate the tracker reads the frames at, frames per second (its parameters are in
+    /// seconds). The generated people move a fixed number of pixels per frame; the default, 7,
+    /// is PETS 2009's rate.
+    #[arg(long, default_value_t = 7.0)]
+    pub fps: f64,
     /// Track with pixels (a generated 768x576 frame): every target's online boosting classifier
     /// scores its detections and particles and learns every associated frame.
     #[arg(long)]
@@ -37,7 +42,8 @@ struct Report {
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let config = args.config.config()?;
     let particles = config.particles;
-    let mut tracker = FrameTracker::new(config, 768, 576);
+    let time = TimeBase::new(args.fps).map_err(|e| anyhow::anyhow!("--fps: {e}"))?;
+    let mut tracker = FrameTracker::new(config, 768, 576, time);
     let mut dets = Vec::new();
     let mut times = Vec::with_capacity(args.frames as usize);
     let mut live = 0usize;

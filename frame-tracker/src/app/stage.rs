@@ -1,6 +1,7 @@
 //! `frame-tracker stage`: the frame-tracker role of the pipeline, one process per view. Each
 //! frame: the view's detections in, every target's particle set and weights out (what the
-//! fuser intersects; Eq. 5 weights as shares of Eq. 5's maximum, beta + gamma + eta), fused
+//! fuser intersects; velocities in pixels per second, at the manifest's frame rate; Eq. 5
+//! weights as shares of Eq. 5's maximum, beta + gamma + eta), fused
 //! positions back as feedback, applied before the next frame is tracked. Without a fuser in the pipeline
 //! (`--publish-tracks`) it publishes its own targets on the ground plane as the run's tracks.
 //! Writes the view's tracks as MOTChallenge results (`--out`).
@@ -24,7 +25,7 @@ use crowdtrack_shared::transport::{
 };
 use frame_tracker::observation::ConfidenceMap;
 use frame_tracker::tracker::Pixels;
-use frame_tracker::{Detection, FrameTracker};
+use frame_tracker::{Detection, FrameTracker, TimeBase};
 
 /// A detector confidence map as it arrived: cells of `cell_px` pixels, row-major.
 struct Map<'a> {
@@ -135,7 +136,9 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
         None
     };
     let per_target = config.particles;
-    let mut tracker = FrameTracker::new(config, camera.width(), camera.height());
+    // The tracker's parameters are in seconds: the manifest's frame rate converts them.
+    let time = TimeBase::new(manifest.fps).context("the manifest's fps")?;
+    let mut tracker = FrameTracker::new(config, camera.width(), camera.height(), time);
     let detections = rt.inbox::<DetectionsStream>(Some(view))?;
     let feedback = rt.inbox::<FeedbackStream>(Some(view))?;
     let (frames, maps) = if args.no_pixels {
@@ -375,10 +378,12 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
                             box_h: t.height,
                             x: p.x,
                             y: p.y,
+                            // Pixels per second.
                             u: p.u,
                             v: p.v,
                             weight: (w / max_weight).clamp(0.0, 1.0),
-                            missed: t.missed,
+                            // Frames since its last detection, skipped frames included.
+                            missed: t.missed_frames,
                         };
                     }
                 }

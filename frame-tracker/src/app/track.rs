@@ -8,7 +8,7 @@ use crowdtrack_shared::annotations::{TrackRow, read_mot_csv, read_tracks, write_
 use crowdtrack_shared::geometry::BBox;
 use crowdtrack_shared::sequence::{FramePattern, decode_frame_into};
 use frame_tracker::tracker::Pixels;
-use frame_tracker::{Detection, FrameTracker};
+use frame_tracker::{Detection, FrameTracker, TimeBase};
 
 use super::ConfigArgs;
 
@@ -16,7 +16,8 @@ pub const EXAMPLES: &str = "\
 Examples:
   frame-tracker track --detections data/pets2009/mot/PETS09-S2L2/det/det.txt --out s2l2.txt
   crowdtrack eval --gt data/pets2009/mot/PETS09-S2L2/gt/gt.txt --hyp s2l2.txt --iou 0.5
-  frame-tracker track --detections det.txt --out tracks.txt --assignment hungarian --min-score 10";
+  frame-tracker track --detections det.txt --out tracks.txt --assignment hungarian --min-score 10
+  frame-tracker track --detections every-third-frame.txt --fps 2.333 --out tracks.txt";
 
 #[derive(Debug, clap::Args)]
 pub struct TrackArgs {
@@ -26,6 +27,12 @@ pub struct TrackArgs {
     /// Where to write MOTChallenge tracks (frame,id,x,y,w,h,1,-1,-1,-1).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
+    /// Frame rate of the detections' sequence, frames per second: the tracker's motion, noise,
+    /// gates and time windows are in seconds. The default, 7, is PETS 2009's (and so
+    /// MOTChallenge's PETS09-S2L2); give the rate of any other sequence (MOTChallenge's
+    /// seqinfo.ini calls it frameRate).
+    #[arg(long, default_value_t = 7.0)]
+    pub fps: f64,
     /// Image size (targets leaving it stop).
     #[arg(long, default_value_t = 768)]
     pub width: u32,
@@ -85,7 +92,8 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     let last = args
         .last_frame
         .unwrap_or_else(|| table.rows().iter().map(|r| r.frame).max().unwrap_or(1));
-    let mut tracker = FrameTracker::new(config, args.width, args.height);
+    let time = TimeBase::new(args.fps).map_err(|e| anyhow::anyhow!("--fps: {e}"))?;
+    let mut tracker = FrameTracker::new(config, args.width, args.height, time);
     let mut rows: Vec<TrackRow> = Vec::new();
     let mut dets: Vec<Detection> = Vec::new();
     let (mut n_det, mut n_assoc) = (0, 0);

@@ -3,13 +3,14 @@
 
 use crowdtrack_shared::annotations::TrackRow;
 
-use super::FrameTracker;
+use super::{FrameTracker, MAX_PREDICTED_S};
 use crate::detection::Detection;
 use crate::target::Target;
 
 /// An unassociated detection chain that may become a target.
 pub(super) struct Candidate {
     last: Detection,
+    last_frame: u32,
     first_foot: [f32; 2],
     first_frame: u32,
     hits: u32,
@@ -37,11 +38,12 @@ impl FrameTracker {
         }
     }
 
-    /// Counts each target's frames spent overlapping an older one, then stops duplicates (the
-    /// younger of two targets overlapping for a while), targets missed too long and targets
-    /// whose foot left the image by more than a box height. Returns how many stopped.
-    pub(super) fn stop_lost_and_duplicates(&mut self) -> usize {
+    /// Notes for each target since when it has overlapped an older one, then stops duplicates
+    /// (the younger of two targets overlapping for `duplicate_s`), targets missed too long and
+    /// targets whose foot left the image by more than a box height. Returns how many stopped.
+    pub(super) fn stop_lost_and_duplicates(&mut self, frame: u32) -> usize {
         let c = &self.config;
+        let time = self.time;
         // Duplicates: the younger of two targets overlapping for a while stops.
         for i in 0..self.targets.len() {
             let mut overlapping = false;
@@ -54,7 +56,11 @@ impl FrameTracker {
                 }
             }
             let t = &mut self.targets[i];
-            t.overlapping = if overlapping { t.overlapping + 1 } else { 0 };
+            t.overlap_since = if overlapping {
+                Some(t.overlap_since.unwrap_or(frame))
+            } else {
+                None
+            };
         }
         let before = self.targets.len();
         let (w, h) = (self.width, self.height);
@@ -64,11 +70,14 @@ impl FrameTracker {
                 t.estimate.x > -margin && t.estimate.x < w + margin && t.estimate.y > 0.0 && t.estimate.y < h + margin;
             // A target the fuser keeps placing (other views see the person) waits longer.
             let patience = if t.fed_back {
-                c.max_missed_fed_back
+                c.max_missed_fed_back_s
             } else {
-                c.max_missed
+                c.max_missed_s
             };
-            t.missed <= patience && t.overlapping < c.duplicate_frames && inside
+            let duplicate = t
+                .overlap_since
+                .is_some_and(|since| time.at_least(frame.saturating_sub(since), c.duplicate_s));
+            time.within(t.missed_frames, patience) && !duplicate && inside
         });
         for t in &mut self.targets {
             t.fed_back = false;
@@ -77,11 +86,13 @@ impl FrameTracker {
     }
 
     /// Initialisation from detection chains of unassociated detections: extends each chain by
-    /// the best overlapping detection of `frame` no target took, starts chains of new ones,
-    /// drops chains not extended, and starts a target for each chain long enough. Returns how
-    /// many started.
+    /// the best overlapping detection of `frame` no target took, or else by the nearest one of
+    /// similar height within the distance a walker covers since the chain's last detection,
+    /// starts chains of new ones, drops chains not extended, and starts a target for each chain
+    /// spanning `init_span_s` with `init_detections`. Returns how many started.
     pub(super) fn start_from_chains(&mut self, frame: u32) -> usize {
         let c = &self.config;
+        let time = self.time;
         let mut started = 0;
         if !c.auto_init {
             self.candidates.clear();
@@ -97,21 +108,42 @@ impl FrameTracker {
             if self.targets.iter().any(|t| t.bbox().iou(d) > 0.5) {
                 continue;
             }
-            let best = self
+            let overlapping = self
                 .candidates
-                .iter_mut()
-                .filter(|cd| !cd.extended)
-                .map(|cd| (cd.last.iou(d), cd))
+                .iter()
+                .enumerate()
+                .filter(|(_, cd)| !cd.extended)
+                .map(|(i, cd)| (cd.last.iou(d), i))
                 .filter(|(iou, _)| *iou >= c.init_iou)
-                .max_by(|a, b| a.0.total_cmp(&b.0));
+                .max_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|(_, i)| i);
+            let best = overlapping.or_else(|| {
+                let foot = d.foot();
+                self.candidates
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, cd)| !cd.extended && (d.h - cd.last.h).abs() <= c.init_link_height * cd.last.h)
+                    .filter_map(|(i, cd)| {
+                        let dt = time.seconds(frame.saturating_sub(cd.last_frame)).min(MAX_PREDICTED_S);
+                        let reach = (c.init_link_radius + c.init_link_speed_per_s * dt) * cd.last.h;
+                        let last = cd.last.foot();
+                        let distance = (foot[0] - last[0]).hypot(foot[1] - last[1]);
+                        (distance <= reach).then_some((distance, i))
+                    })
+                    .min_by(|a, b| a.0.total_cmp(&b.0))
+                    .map(|(_, i)| i)
+            });
             match best {
-                Some((_, cd)) => {
+                Some(i) => {
+                    let cd = &mut self.candidates[i];
                     cd.last = *d;
+                    cd.last_frame = frame;
                     cd.hits += 1;
                     cd.extended = true;
                 }
                 None => self.candidates.push(Candidate {
                     last: *d,
+                    last_frame: frame,
                     first_foot: d.foot(),
                     first_frame: frame,
                     hits: 1,
@@ -122,16 +154,21 @@ impl FrameTracker {
         self.candidates.retain(|cd| cd.extended);
         let mut k = 0;
         while k < self.candidates.len() {
-            if self.candidates[k].hits >= c.init_frames {
+            let span = frame.saturating_sub(self.candidates[k].first_frame);
+            if self.candidates[k].hits >= c.init_detections && time.at_least(span, c.init_span_s) {
                 let cd = self.candidates.swap_remove(k);
                 let f = cd.last.foot();
-                // Per frame, also across skipped frames.
-                let n = frame.saturating_sub(cd.first_frame).max(1) as f32;
-                let v = [(f[0] - cd.first_foot[0]) / n, (f[1] - cd.first_foot[1]) / n];
+                // Pixels per second over the chain's span, skipped frames included.
+                let span_s = time.seconds(span);
+                let v = if span_s > 0.0 {
+                    [(f[0] - cd.first_foot[0]) / span_s, (f[1] - cd.first_foot[1]) / span_s]
+                } else {
+                    [0.0, 0.0]
+                };
                 let id = self.next_id;
                 self.next_id += 1;
                 let mut t = Target::new(id, frame, &cd.last, v, c);
-                t.tracked = cd.hits;
+                t.tracked_frames = span;
                 self.targets.push(t);
                 started += 1;
             } else {
@@ -146,11 +183,11 @@ impl FrameTracker {
 mod tests {
     use crate::config::TrackerConfig;
     use crate::tracker::FrameTracker;
-    use crate::tracker::tests::person;
+    use crate::tracker::tests::{person, pets};
 
     #[test]
     fn a_moving_person_is_started_followed_and_stopped() {
-        let mut tr = FrameTracker::new(TrackerConfig::default(), 768, 576);
+        let mut tr = FrameTracker::new(TrackerConfig::default(), 768, 576, pets());
         let mut first_seen = None;
         for f in 1..=45u32 {
             let (x, y) = (100.0 + 4.0 * f as f32, 300.0 + 1.0 * f as f32);
@@ -169,7 +206,7 @@ mod tests {
                 assert_eq!(Some(out[0].id), first_seen, "one id throughout");
             }
             if f < 4 {
-                assert!(out.is_empty(), "not before {} frames", tr.config().init_frames);
+                assert!(out.is_empty(), "not before {} s", tr.config().init_span_s);
             }
             if f == 31 {
                 // Coasting on its velocity, still reported.
@@ -189,7 +226,7 @@ mod tests {
             auto_init: false,
             ..TrackerConfig::default()
         };
-        let mut tr = FrameTracker::new(c, 768, 576);
+        let mut tr = FrameTracker::new(c, 768, 576, pets());
         tr.add_target(42, 1, &person(200.0, 300.0));
         for f in 1..=10u32 {
             let dets = [person(200.0 + 3.0 * f as f32, 300.0), person(600.0, 300.0)];
@@ -201,7 +238,7 @@ mod tests {
 
     #[test]
     fn lone_false_alarms_never_become_targets() {
-        let mut tr = FrameTracker::new(TrackerConfig::default(), 768, 576);
+        let mut tr = FrameTracker::new(TrackerConfig::default(), 768, 576, pets());
         for f in 1..=20u32 {
             // A detection in a different place every frame.
             let d = person(50.0 + 37.0 * (f % 7) as f32, 200.0 + 53.0 * (f % 5) as f32);
@@ -212,10 +249,10 @@ mod tests {
 
     #[test]
     fn feedback_keeps_an_undetected_target_alive_longer() {
-        let c = TrackerConfig::default();
-        let (short, long) = (c.max_missed, c.max_missed_fed_back);
+        // At 7 frames/s: 1.5 s is 10 frames, 7.2 s is 50.
+        let (short, long) = (10, 50);
         let survives = |fed: bool, frames: u32| {
-            let mut tr = FrameTracker::new(TrackerConfig::default(), 768, 576);
+            let mut tr = FrameTracker::new(TrackerConfig::default(), 768, 576, pets());
             tr.add_target(3, 1, &person(300.0, 300.0));
             tr.step(1, &[person(300.0, 300.0)], None, None);
             for f in 2..2 + frames {
@@ -226,8 +263,10 @@ mod tests {
             }
             !tr.targets().is_empty()
         };
-        assert!(!survives(false, short + 1), "stopped after {short} missed frames");
+        assert!(survives(false, short), "not stopped after {short} missed frames");
+        assert!(!survives(false, short + 1), "stopped after {} missed frames", short + 1);
         assert!(survives(true, short + 5), "fed back, it waits");
+        assert!(survives(true, long), "{long} frames");
         assert!(!survives(true, long + 1), "but not forever");
     }
 }

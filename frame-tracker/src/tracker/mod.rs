@@ -8,6 +8,8 @@
 mod classifiers;
 mod lifecycle;
 mod pixels;
+#[cfg(test)]
+mod rates;
 mod signatures;
 
 use crowdtrack_shared::appearance::Signature;
@@ -17,6 +19,7 @@ use crate::config::TrackerConfig;
 use crate::detection::Detection;
 use crate::observation::{ConfidenceMap, Observation, occlusion_term, weigh};
 use crate::target::Target;
+use crate::time::TimeBase;
 use classifiers::score_particles;
 use lifecycle::Candidate;
 pub use pixels::Pixels;
@@ -30,7 +33,8 @@ pub struct TrackOutput {
     pub id: i64,
     /// Box around the estimate (foot point at its bottom centre).
     pub bbox: Detection,
-    /// Frames since the last associated detection (0: associated this frame).
+    /// Frames since the last associated detection (0: associated this frame; the
+    /// frame-number difference, so skipped frames count).
     pub missed: u32,
 }
 
@@ -50,6 +54,8 @@ pub struct StepStats {
 /// The frame tracker of one view.
 pub struct FrameTracker {
     config: TrackerConfig,
+    /// The sequence's frame rate: frame numbers to seconds.
+    time: TimeBase,
     targets: Vec<Target>,
     candidates: Vec<Candidate>,
     next_id: i64,
@@ -73,20 +79,27 @@ pub struct FrameTracker {
     boxes: Vec<[f32; 4]>,
     signatures: Vec<(i64, Signature)>,
     out: Vec<TrackOutput>,
-    /// The frame of the last step: targets are predicted over the frames since.
+    /// The frame of the last step: targets are predicted over the time since.
     last_frame: Option<u32>,
+    /// This step's frames since the last step (1 on the first step) ...
+    step_frames: u32,
+    /// ... and the seconds its prediction spans (at most [`MAX_PREDICTED_S`]).
+    step_s: f32,
 }
 
-/// The most frames one prediction spans: after a longer gap (frames skipped under overload) a
-/// target is predicted this far and no farther, as constant velocity stops being a guess
-/// worth its spread.
-pub const MAX_PREDICTED_FRAMES: u32 = 10;
+/// The most seconds one prediction spans: after a longer gap (frames skipped under overload,
+/// or missing) a target is predicted this far and no farther, as constant velocity stops being
+/// a guess worth its spread. 1.5 s: as long as an unfed target coasts before it stops
+/// (`max_missed_s`), about the old 10 frames at 7 frames/s.
+pub const MAX_PREDICTED_S: f32 = 1.5;
 
 impl FrameTracker {
-    /// A tracker without targets for a view of `width` x `height` pixels.
-    pub fn new(config: TrackerConfig, width: u32, height: u32) -> FrameTracker {
+    /// A tracker without targets for a view of `width` x `height` pixels of a sequence with
+    /// time base `time` (its frame rate).
+    pub fn new(config: TrackerConfig, width: u32, height: u32, time: TimeBase) -> FrameTracker {
         FrameTracker {
             config,
+            time,
             targets: Vec::new(),
             candidates: Vec::new(),
             next_id: 1,
@@ -108,7 +121,14 @@ impl FrameTracker {
             signatures: Vec::new(),
             out: Vec::new(),
             last_frame: None,
+            step_frames: 1,
+            step_s: 0.0,
         }
+    }
+
+    /// The sequence's time base.
+    pub fn time(&self) -> &TimeBase {
+        &self.time
     }
 
     /// The parameters it tracks with.
@@ -143,7 +163,9 @@ impl FrameTracker {
     }
 
     /// One frame: `detections` of this frame, optionally its pixels (for the targets'
-    /// classifiers) and the detector's confidence map. Returns the reported targets.
+    /// classifiers) and the detector's confidence map. Targets are predicted over the time
+    /// since the last step, `(frame - last_frame) / fps` seconds (one frame period on the first
+    /// step). Returns the reported targets.
     pub fn step(
         &mut self,
         frame: u32,
@@ -164,13 +186,13 @@ impl FrameTracker {
             detections: self.dets.len(),
             ..StepStats::default()
         };
-        // Frames since the last step: 1 unless frames were skipped (a live run under load).
-        let dt = self
-            .last_frame
-            .map_or(1, |last| frame.saturating_sub(last).clamp(1, MAX_PREDICTED_FRAMES)) as f32;
+        // Frames since the last step: 1 unless frames were skipped (a live run under load) or
+        // are missing.
+        self.step_frames = self.last_frame.map_or(1, |last| frame.saturating_sub(last).max(1));
+        self.step_s = self.time.seconds(self.step_frames).min(MAX_PREDICTED_S);
         self.last_frame = Some(frame);
         for t in &mut self.targets {
-            t.predict(c, dt);
+            t.predict(c, &self.time, self.step_s);
         }
         stats.associated = self.associate(pixels);
         self.observe(pixels, confidence);
@@ -188,16 +210,16 @@ impl FrameTracker {
         if let Some(px) = pixels {
             self.train_classifiers(px);
         }
-        stats.stopped = self.stop_lost_and_duplicates();
+        stats.stopped = self.stop_lost_and_duplicates(frame);
         stats.started = self.start_from_chains(frame);
         let c = &self.config;
         self.out.clear();
         for t in &self.targets {
-            if t.missed <= c.report_missed {
+            if self.time.within(t.missed_frames, c.report_missed_s) {
                 self.out.push(TrackOutput {
                     id: t.id,
                     bbox: t.bbox(),
-                    missed: t.missed,
+                    missed: t.missed_frames,
                 });
             }
         }
@@ -217,6 +239,7 @@ impl FrameTracker {
                 velocity: [t.estimate.u, t.estimate.v],
                 height: t.height,
                 particles: &t.particles,
+                elapsed_s: self.step_s,
             };
             for d in &self.dets {
                 let g = gate(&view, d, c);
@@ -250,7 +273,7 @@ impl FrameTracker {
 
     /// Observation (Eqs. 5-6), estimate, resampling: weighs each target's particles by its
     /// associated detection, the occlusion term, the confidence map and its classifier, updates
-    /// its estimate and counts it associated or missed.
+    /// its estimate and counts it associated or missed over this step's frames.
     fn observe(&mut self, pixels: Option<&Pixels>, confidence: Option<&dyn ConfidenceMap>) {
         let c = &self.config;
         for (k, t) in self.targets.iter_mut().enumerate() {
@@ -265,7 +288,7 @@ impl FrameTracker {
             };
             let obs = Observation {
                 detection: det.map(|d| d.foot()),
-                occlusion: occlusion_term(foot, det.is_some(), &self.associated_feet, c.sigma_particle * t.height),
+                occlusion: occlusion_term(foot, det.is_some(), &self.associated_feet, c.sigma_occlusion * t.height),
                 confidence,
                 classifier: scored.then_some(self.particle_scores.as_slice()),
             };
@@ -273,8 +296,8 @@ impl FrameTracker {
             std::mem::swap(&mut t.weights, &mut self.weights);
             t.update();
             match det {
-                Some(d) => t.associated(&d),
-                None => t.missed += 1,
+                Some(d) => t.associated(&d, self.step_frames, c),
+                None => t.not_associated(self.step_frames),
             }
         }
     }
@@ -295,38 +318,56 @@ mod tests {
         }
     }
 
+    /// PETS 2009's frame rate.
+    pub(super) fn pets() -> TimeBase {
+        TimeBase::new(7.0).unwrap()
+    }
+
     #[test]
     fn a_prediction_spans_the_frames_skipped_since_the_last_step() {
-        let mut tr = FrameTracker::new(TrackerConfig::default(), 768, 576);
+        let mut tr = FrameTracker::new(TrackerConfig::default(), 768, 576, pets());
         let at = |f: u32| (100.0 + 8.0 * f as f32, 300.0);
         for f in 1..=9u32 {
             let (x, y) = at(f);
             tr.step(f, &[person(x, y)], None, None);
         }
         // Frames 10 and 11 skipped; frame 12 stepped without a detection: the target coasts
-        // three frames on its velocity, not one (which would leave it 16 px behind).
+        // three frames (3/7 s) on its velocity, not one (which would leave it 16 px behind).
+        // Its last detection is 3 frames old: tracked, not reported.
         let (out, _) = tr.step(12, &[], None, None);
-        assert_eq!(out.len(), 1);
-        let foot = out[0].bbox.foot();
+        assert!(out.is_empty());
+        assert_eq!(tr.targets().len(), 1);
+        assert_eq!(tr.targets()[0].missed_frames, 3);
+        let foot = tr.targets()[0].bbox().foot();
         let (x, y) = at(12);
         // Along the motion within 6 px; across it the filter's own velocity error shows.
         assert!(
             (foot[0] - x).abs() < 6.0 && (foot[1] - y).abs() < 10.0,
             "{foot:?} vs {x},{y}"
         );
-        // Gaps longer than MAX_PREDICTED_FRAMES are predicted that far only.
+        // The velocity is in pixels per second: 8 px per frame at 7 frames/s.
+        let u = tr.targets()[0].estimate.u;
+        assert!((u - 56.0).abs() < 12.0, "{u}");
+        // Gaps longer than MAX_PREDICTED_S are predicted that far only (30 frames: 4.3 s; fed
+        // back where it is, so that it waits for 7.2 s).
         let before = tr.targets()[0].estimate;
-        tr.step(12 + 100, &[], None, None);
+        assert!(tr.feedback(tr.targets()[0].id, [before.x, before.y]));
+        tr.step(12 + 30, &[], None, None);
         let after = tr.targets()[0].estimate;
         assert!(
-            (after.x - before.x).abs() < before.u.abs() * (MAX_PREDICTED_FRAMES as f32 + 3.0),
+            (after.x - before.x).abs() < before.u.abs() * (MAX_PREDICTED_S + 0.4),
             "{before:?} -> {after:?}"
         );
+        assert!((after.x - before.x).abs() > before.u.abs() * (MAX_PREDICTED_S - 0.4));
+        // The missed frames count the gap; unfed, 4.7 s without a detection stop it.
+        assert_eq!(tr.targets()[0].missed_frames, 33);
+        tr.step(43, &[], None, None);
+        assert!(tr.targets().is_empty());
     }
 
     #[test]
     fn feedback_pulls_particles_towards_the_fed_position() {
-        let mut tr = FrameTracker::new(TrackerConfig::default(), 768, 576);
+        let mut tr = FrameTracker::new(TrackerConfig::default(), 768, 576, pets());
         tr.add_target(7, 1, &person(300.0, 300.0));
         tr.step(1, &[person(300.0, 300.0)], None, None);
         let mean_x = |tr: &FrameTracker| {
@@ -346,7 +387,7 @@ mod tests {
     #[test]
     fn the_same_seed_gives_the_same_tracks() {
         let run = || {
-            let mut tr = FrameTracker::new(TrackerConfig::default(), 768, 576);
+            let mut tr = FrameTracker::new(TrackerConfig::default(), 768, 576, pets());
             let mut all = Vec::new();
             for f in 1..=15u32 {
                 let dets = [

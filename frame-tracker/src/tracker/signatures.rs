@@ -53,7 +53,7 @@ fn overlap_area(a: &[f32; 4], b: &[f32; 4]) -> f32 {
 mod tests {
     use super::*;
     use crate::tracker::FrameTracker;
-    use crate::tracker::tests::person;
+    use crate::tracker::tests::{person, pets};
 
     #[test]
     fn signatures_come_from_associated_people_no_one_nearer_covers() {
@@ -76,7 +76,7 @@ mod tests {
             auto_init: false,
             ..TrackerConfig::default()
         };
-        let mut tr = FrameTracker::new(c, w as u32, h as u32);
+        let mut tr = FrameTracker::new(c, w as u32, h as u32, pets());
         for (id, d) in [(1, behind), (2, front), (3, alone)] {
             tr.add_target(id, 1, &d);
         }

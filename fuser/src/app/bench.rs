@@ -1,6 +1,7 @@
 //! `fuser bench`: time per frame of the fuser on one core, with generated views of a walking
 //! crowd: every person seen by every view, N particles per tracker, 2N samples per person; and
-//! apart, the revision of the written tracks (held back `report_lag_frames`).
+//! apart, the revision of the written tracks (held back `report_lag_s`). The frame rate is 7
+//! (PETS 2009) unless `--fps` says otherwise.
 
 use std::time::Instant;
 
@@ -13,7 +14,8 @@ pub const EXAMPLES: &str = "\
 Examples:
   fuser bench
   fuser bench --views 3 --pedestrians 40 --particles 100 --frames 300 --json
-  fuser bench --delta 0        # without the simulator's term (Eq. 11 not evaluated)";
+  fuser bench --delta 0        # without the simulator's term (Eq. 11 not evaluated)
+  fuser bench --fps 2.333      # a third of PETS 2009's frame rate";
 
 #[derive(Debug, clap::Args)]
 pub struct BenchArgs {
@@ -39,6 +41,7 @@ struct Report {
     particles: usize,
     samples_per_pedestrian: usize,
     frames: u32,
+    fps: f64,
     mean_reported: f64,
     mean_by_axes: f64,
     ms_per_frame_mean: f64,
@@ -62,6 +65,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     anyhow::ensure!((1..=10_000).contains(&args.particles), "--particles must be 1 to 10000");
     anyhow::ensure!((1..=100_000).contains(&args.frames), "--frames must be 1 to 100000");
     let config = args.config.config()?;
+    let fps = config.fps;
     let mut revision = Revision::new(&config, args.views);
     let mut fuser = Fuser::new(config, cameras(args.views));
     let (mut revision_s, mut written) = (0.0f64, 0u64);
@@ -117,6 +121,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         particles: args.particles,
         samples_per_pedestrian: 2 * args.particles,
         frames: args.frames,
+        fps,
         mean_reported: reported as f64 / args.frames as f64,
         mean_by_axes: by_axes as f64 / args.frames as f64,
         ms_per_frame_mean: times.iter().sum::<f64>() / times.len() as f64,
@@ -152,7 +157,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         ]);
         println!("{t}");
         println!(
-            "one core, {} frames; the simulator's {} samples per pedestrian in Eq. 11",
+            "one core, {} frames at {fps} frames/s; the simulator's {} samples per pedestrian in Eq. 11",
             args.frames,
             2 * args.particles
         );

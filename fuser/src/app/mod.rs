@@ -30,6 +30,11 @@ pub struct ConfigArgs {
     /// Seed of every random draw.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// The sequence's frame rate, frames per second: every time of the configuration is
+    /// converted with it (the stage's default: the sequence manifest's `fps`; the bench's: 7,
+    /// PETS 2009's).
+    #[arg(long, value_name = "FPS")]
+    pub fps: Option<f64>,
     /// Track everywhere the views see, ignoring the sequence manifest's `area`.
     #[arg(long)]
     pub everywhere: bool,
@@ -59,6 +64,9 @@ impl ConfigArgs {
         }
         if let Some(s) = self.seed {
             c.seed = s;
+        }
+        if let Some(f) = self.fps {
+            c.fps = f;
         }
         c.validate().context("fuser options")?;
         Ok(c)

@@ -24,7 +24,7 @@ Example (in a pipeline file):
   command = \"{bin_dir}/fuser stage {common} --out {out} --correspondence annotations\"
 
 With --out DIR it writes DIR/revised_tracks.csv (frame,id,x,y in metres: the fused tracks as
-revised report_lag_frames later, when later identity decisions have corrected them; the live
+revised report_lag_s (9 s) later, when later identity decisions have corrected them; the live
 tracks the launcher writes to DIR/tracks.csv are not revised), DIR/views/<view>/fused.txt
 (MOTChallenge: the revised tracks' boxes in that view, frame,id,x,y,w,h,1,wx,wy,0 with wx, wy
 in metres), DIR/links.csv (frame,
@@ -53,6 +53,8 @@ struct Summary<'a> {
     area: Option<[f64; 4]>,
     delta: f64,
     sigma_sim_m: f64,
+    /// The frame rate the configuration's times were converted with.
+    fps: f64,
     correspondence: fuser::Correspondence,
     /// Frames fused with the simulator's samples.
     frames_with_samples: u64,
@@ -71,6 +73,11 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
     } else if config.area.is_none() {
         config.area = manifest.area;
     }
+    // Every time of the configuration is converted with the sequence's frame rate.
+    if args.config.fps.is_none() {
+        config.fps = manifest.fps;
+    }
+    config.validate().context("the manifest's fps")?;
     let names = &args.stage.views;
     anyhow::ensure!(!names.is_empty(), "--views names no view");
     let cameras = names
@@ -182,6 +189,7 @@ pub fn run(args: &StageCli) -> anyhow::Result<()> {
             area: c.area,
             delta: c.delta,
             sigma_sim_m: c.sigma_sim_m,
+            fps: c.fps,
             correspondence: c.correspondence,
             frames_with_samples: with_samples,
             stats: &totals,

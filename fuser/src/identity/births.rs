@@ -1,4 +1,4 @@
-//! Automatic correspondence: new pedestrians. A view track no pedestrian takes for a few frames
+//! Automatic correspondence: new pedestrians. A view track no pedestrian takes for a moment
 //! starts one, with the other views' free tracks standing there; someone lost there not long
 //! ago comes back with their id instead.
 
@@ -9,8 +9,8 @@ use crate::placement::Placer;
 use crate::stats::FrameStats;
 
 impl Roster {
-    /// Automatic: tracks no pedestrian took for `birth_frames` frames start pedestrians, with
-    /// the other views' free tracks at the same place.
+    /// Automatic: tracks no pedestrian took for `birth_s` seconds (from their first frame
+    /// unlinked) start pedestrians, with the other views' free tracks at the same place.
     pub fn births(
         &mut self,
         ctx: &FrameContext,
@@ -22,7 +22,7 @@ impl Roster {
         for v in 0..self.links.views() {
             for l in self.links.view_mut(v) {
                 if l.pedestrian.is_none() {
-                    l.unlinked += 1;
+                    l.unlinked_since.get_or_insert(frame);
                 }
             }
         }
@@ -40,7 +40,8 @@ impl Roster {
                 let Some(foot) = ctx.observations[o].foot else {
                     continue;
                 };
-                if l.unlinked < ctx.config.birth_frames.max(1) || !ctx.config.in_area(&foot) {
+                let unlinked_s = l.unlinked_since.map_or(0.0, |since| ctx.since(since));
+                if unlinked_s < ctx.config.birth_s || !ctx.config.in_area(&foot) {
                     continue;
                 }
                 let ob = ctx.observations[o];
@@ -72,7 +73,7 @@ impl Roster {
                     let at = if p.frame == frame {
                         p.position
                     } else {
-                        p.predicted(frame)
+                        p.predicted(frame, ctx.config.fps)
                     };
                     ob.gated_distance(&at, ctx.config.birth_clearance_m)
                         .is_some_and(|d| d < 1.0)
@@ -99,13 +100,12 @@ impl Roster {
                     .lost
                     .iter()
                     .enumerate()
-                    .filter(|(_, q)| frame.saturating_sub(q.frame) <= ctx.config.return_frames)
+                    .filter(|(_, q)| ctx.since(q.frame) <= ctx.config.return_s)
                     .filter(|(_, q)| {
                         !ctx.config.reid || !q.moved || q.appearance.observations < ctx.config.reid_min_observations
                     })
                     .filter_map(|(i, q)| {
-                        let lost_for = frame - q.frame.min(frame) + q.unsupported;
-                        let gate = ctx.config.lost_gate_m(lost_for, ctx.config.return_gate_m);
+                        let gate = ctx.config.lost_gate_m(ctx.since(q.last_seen), ctx.config.return_gate_m);
                         let d = ob.gated_distance(&q.position, gate)?;
                         (d <= 1.0).then_some((d, i))
                     })
@@ -128,7 +128,7 @@ impl Roster {
                 self.placed.insert(k, None);
                 self.links.view_mut(v)[t - 1].pedestrian = Some(id);
                 self.links.view_mut(v)[t - 1].previous = Some(id);
-                self.links.view_mut(v)[t - 1].unlinked = 0;
+                self.links.view_mut(v)[t - 1].unlinked_since = None;
                 events.push(IdentityEvent::new(kind, id, Some(v), Some(l.track_id)));
                 for &(w, i) in &self.pending_links {
                     let m = &mut self.links.view_mut(w)[i];
@@ -137,7 +137,7 @@ impl Roster {
                     }
                     m.pedestrian = Some(id);
                     m.previous = Some(id);
-                    m.unlinked = 0;
+                    m.unlinked_since = None;
                     let track_id = m.track_id;
                     events.push(IdentityEvent::new(EventKind::Link, id, Some(w), Some(track_id)));
                 }

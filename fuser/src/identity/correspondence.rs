@@ -26,7 +26,7 @@ impl Roster {
         for v in 0..self.links.views() {
             for l in self.links.view_mut(v) {
                 l.pedestrian = Some(l.track_id);
-                l.far = 0;
+                l.far_s = None;
             }
         }
         for o in 0..ctx.observations.len() {
@@ -60,23 +60,23 @@ impl Roster {
                     l.previous = l.pedestrian.take();
                     continue;
                 };
-                let predicted = self.pedestrians[k].predicted(frame);
+                let predicted = self.pedestrians[k].predicted(frame, c.fps);
                 // A coasting track keeps its link as it is: it is no evidence either way.
-                let coasting = l
-                    .observation
-                    .is_some_and(|o| ctx.observations[o].missed > c.support_missed);
+                let coasting = l.observation.is_some_and(|o| !ctx.usable(o));
                 let near = l
                     .observation
                     .and_then(|o| ctx.observations[o].gated_distance(&predicted, c.keep_gate_m))
                     .is_some_and(|d| d <= 1.0);
                 if near {
-                    l.far = 0;
+                    l.far_s = None;
                 } else if !coasting {
-                    l.far += 1;
-                    if l.far > c.break_frames {
+                    // Far from the first such frame on: its time counts from there.
+                    let far_s = l.far_s.map_or(0.0, |s| s + ctx.dt_s);
+                    l.far_s = Some(far_s);
+                    if far_s >= c.break_s {
                         l.previous = l.pedestrian.take();
-                        l.far = 0;
-                        l.unlinked = 0;
+                        l.far_s = None;
+                        l.unlinked_since = None;
                         stats.link_breaks += 1;
                         events.push(IdentityEvent::new(EventKind::Break, id, Some(v), Some(l.track_id)));
                         continue;
@@ -89,19 +89,17 @@ impl Roster {
                 if l.pedestrian.is_some() {
                     continue;
                 }
-                let Some(o) = l
-                    .observation
-                    .filter(|&o| ctx.observations[o].missed <= c.support_missed)
-                else {
+                let Some(o) = l.observation.filter(|&o| ctx.usable(o)) else {
                     continue;
                 };
                 for (k, p) in self.pedestrians.iter().enumerate() {
                     if self.linked_in_view[k] {
                         continue;
                     }
-                    // A pedestrian nobody has seen for a while may be farther from its prediction.
-                    let gate = c.lost_gate_m(p.unsupported, c.keep_gate_m);
-                    let d = ctx.observations[o].gated_distance(&p.predicted(frame), gate);
+                    // A prediction further ahead, or of a pedestrian nobody has seen for a
+                    // while, may be farther off.
+                    let gate = c.link_gate_at(c.elapsed_s(p.last_seen, p.frame), c.elapsed_s(p.frame, frame));
+                    let d = ctx.observations[o].gated_distance(&p.predicted(frame, c.fps), gate);
                     if let Some(d) = d.filter(|d| *d <= 1.0) {
                         self.candidates.push((d, t, k));
                     }
@@ -120,8 +118,8 @@ impl Roster {
                 }
                 l.pedestrian = Some(id);
                 l.previous = Some(id);
-                l.far = 0;
-                l.unlinked = 0;
+                l.far_s = None;
+                l.unlinked_since = None;
                 let track_id = l.track_id;
                 self.linked_in_view[k] = true;
                 events.push(IdentityEvent::new(EventKind::Link, id, Some(v), Some(track_id)));

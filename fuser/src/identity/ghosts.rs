@@ -5,7 +5,7 @@
 use crowdtrack_shared::geometry::BBox;
 
 use super::roster::Roster;
-use crate::config::{Correspondence, FuserConfig};
+use crate::config::{Correspondence, FuserConfig, kept_share};
 use crate::frame::FrameContext;
 use crate::projection::Projections;
 
@@ -23,7 +23,7 @@ impl Roster {
     }
 
     /// Marks the pedestrians that have gone farther than `static_radius_m` from where they
-    /// were born (the others may be static clutter, see [`FuserConfig::static_frames`]).
+    /// were born (the others may be static clutter, see [`FuserConfig::static_s`]).
     fn track_movement(&mut self, config: &FuserConfig) {
         let r = config.static_radius_m;
         for p in &mut self.pedestrians {
@@ -38,6 +38,8 @@ impl Roster {
     fn judge_ghosts(&mut self, ctx: &FrameContext, projections: &Projections) {
         let nv = ctx.views.len();
         let c = ctx.config;
+        // The share of the old average this frame keeps, over the time since the last one.
+        let memory = kept_share(ctx.dt_s, c.ghost_memory_s);
         for k in 0..self.pedestrians.len() {
             if self.placed[k].is_none() {
                 continue;
@@ -47,10 +49,11 @@ impl Roster {
             let mut supporting = 0u32;
             let mut unexplained = 0u32;
             for v in 0..nv {
-                let supported =
-                    self.links.view(v).iter().any(|l| {
-                        l.pedestrian == Some(id) && l.far == 0 && l.observation.is_some_and(|o| ctx.usable(o))
-                    });
+                let supported = self
+                    .links
+                    .view(v)
+                    .iter()
+                    .any(|l| l.pedestrian == Some(id) && l.near() && l.observation.is_some_and(|o| ctx.usable(o)));
                 if supported {
                     supporting += 1;
                     continue;
@@ -85,7 +88,7 @@ impl Roster {
             }
             let evidence = unexplained >= 2 && unexplained > supporting;
             let p = &mut self.pedestrians[k];
-            p.ghost = c.ghost_memory * p.ghost + (1.0 - c.ghost_memory) * if evidence { 1.0 } else { 0.0 };
+            p.ghost = memory * p.ghost + (1.0 - memory) * if evidence { 1.0 } else { 0.0 };
         }
     }
 }

@@ -11,10 +11,12 @@ pub struct TrackLink {
     pub pedestrian: Option<u32>,
     /// The pedestrian it was last linked to (a relink to another is an identity switch).
     pub previous: Option<u32>,
-    /// Frames in a row without a link.
-    pub unlinked: u32,
-    /// Frames in a row its feet were beyond the keep gate of its pedestrian.
-    pub far: u32,
+    /// The first frame of its current run of frames without a link (`None`: linked, or not yet
+    /// seen by the births step).
+    pub unlinked_since: Option<u32>,
+    /// How long its feet have been beyond the keep gate of its pedestrian, in a row (seconds
+    /// from the first such frame, frames it coasted adding nothing; `None`: near).
+    pub far_s: Option<f64>,
     /// This frame's observation of it, if the view reported it.
     pub observation: Option<usize>,
     /// What its person looks like in this view, from the signatures its tracker sent.
@@ -27,11 +29,16 @@ impl TrackLink {
             track_id,
             pedestrian: None,
             previous: None,
-            unlinked: 0,
-            far: 0,
+            unlinked_since: None,
+            far_s: None,
             observation: None,
             appearance: SignatureModel::default(),
         }
+    }
+
+    /// Whether its feet are within the keep gate of its pedestrian (or it has none).
+    pub fn near(&self) -> bool {
+        self.far_s.is_none()
     }
 }
 
@@ -105,7 +112,7 @@ impl LinkTable {
         for v in &mut self.views {
             for l in v.iter_mut().filter(|l| l.pedestrian == Some(pedestrian)) {
                 l.previous = l.pedestrian.take();
-                l.far = 0;
+                l.far_s = None;
             }
         }
     }

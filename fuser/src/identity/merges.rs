@@ -9,7 +9,7 @@ use crate::stats::FrameStats;
 
 impl Roster {
     /// Two supported pedestrians whose views do not overlap and who stand within
-    /// `merge_gate_m` of each other for `merge_frames` frames in a row are one person whose
+    /// `merge_gate_m` of each other for `merge_s` seconds in a row are one person whose
     /// tracks were linked apart (born in different frames, or a gate missed): the younger's
     /// tracks join the older, which is placed again from all of them; the younger ends.
     pub fn merge_twins(
@@ -25,7 +25,8 @@ impl Roster {
         self.view_sets.resize(n, 0);
         for v in 0..self.links.views() {
             for l in self.links.view(v) {
-                if let (Some(id), Some(o), 0) = (l.pedestrian, l.observation, l.far)
+                if let (Some(id), Some(o)) = (l.pedestrian, l.observation)
+                    && l.near()
                     && ctx.usable(o)
                     && let Some(k) = self.pedestrian_index(id)
                 {
@@ -45,15 +46,16 @@ impl Roster {
                 .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
             let twin = nearest.map(|(_, b)| self.pedestrians[b].id);
             let p = &mut self.pedestrians[a];
+            // Together from the first frame they are on: its time counts from there.
             p.twin = match (twin, p.twin) {
-                (Some(t), Some((u, frames))) if t == u => Some((t, frames + 1)),
-                (Some(t), _) => Some((t, 1)),
+                (Some(t), Some((u, together_s))) if t == u => Some((t, together_s + ctx.dt_s)),
+                (Some(t), _) => Some((t, 0.0)),
                 (None, _) => None,
             };
         }
         let mut a = 0;
         while a < self.pedestrians.len() {
-            let Some((twin, frames)) = self.pedestrians[a].twin else {
+            let Some((twin, together_s)) = self.pedestrians[a].twin else {
                 a += 1;
                 continue;
             };
@@ -65,7 +67,7 @@ impl Roster {
             let mutual = self.pedestrians[b]
                 .twin
                 .is_some_and(|(t, _)| t == self.pedestrians[a].id);
-            if frames < ctx.config.merge_frames || !mutual {
+            if together_s < ctx.config.merge_s || !mutual {
                 a += 1;
                 continue;
             }
@@ -95,7 +97,8 @@ impl Roster {
             placer.group.clear();
             for v in 0..self.links.views() {
                 for l in self.links.view(v) {
-                    if let (Some(id), Some(o), 0) = (l.pedestrian, l.observation, l.far)
+                    if let (Some(id), Some(o)) = (l.pedestrian, l.observation)
+                        && l.near()
                         && id == keep_id
                         && ctx.usable(o)
                     {

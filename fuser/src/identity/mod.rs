@@ -6,7 +6,7 @@
 //! whose predicted position is nearest its feet on the ground (within a gate, one track per
 //! view per pedestrian, nearest pairs first); a link holds while the track stays near its
 //! pedestrian, so identities follow the view trackers through crossings; a track nobody takes
-//! for a few frames starts a pedestrian (with the other views' free tracks standing there);
+//! for a moment starts a pedestrian (with the other views' free tracks standing there);
 //! a pedestrian no view supports for a while ends.
 //!
 //! The state is a `roster::Roster` (the pedestrians, the ended ones, the links); each step of a

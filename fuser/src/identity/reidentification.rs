@@ -14,13 +14,13 @@ impl Roster {
         let horizon = ctx.config.signature_horizon;
         for v in 0..self.links.views() {
             for l in self.links.view(v) {
-                let (Some(id), Some(o), 0) = (l.pedestrian, l.observation, l.far) else {
+                let (Some(id), Some(o)) = (l.pedestrian, l.observation) else {
                     continue;
                 };
-                let ob = &ctx.observations[o];
-                if ob.missed > ctx.config.support_missed {
+                if !l.near() || !ctx.usable(o) {
                     continue;
                 }
+                let ob = &ctx.observations[o];
                 if let (Some(i), Ok(k)) = (ob.signature, self.pedestrians.binary_search_by_key(&id, |p| p.id)) {
                     self.pedestrians[k]
                         .appearance
@@ -34,13 +34,12 @@ impl Roster {
     /// any other that ended) and was born where that one could have walked to, is that one
     /// back: it takes the old id, birth and history.
     pub fn reidentify(&mut self, ctx: &FrameContext, stats: &mut FrameStats, events: &mut Vec<IdentityEvent>) {
-        let frame = ctx.frame;
         let c = ctx.config;
         let mut k = 0;
         while k < self.pedestrians.len() {
             let p = &self.pedestrians[k];
             if p.recognised
-                || frame.saturating_sub(p.born) > c.reid_window_frames
+                || ctx.since(p.born) > c.reid_window_s
                 || p.appearance.observations < c.reid_min_observations
             {
                 k += 1;
@@ -48,11 +47,11 @@ impl Roster {
             }
             let (mut best, mut second) = (None::<(f64, usize)>, 0.0f64);
             for (i, q) in self.lost.iter().enumerate() {
-                let gone = q.last_seen();
+                let gone = q.last_seen;
                 if gone >= p.born {
                     continue;
                 }
-                let reach = c.return_gate_m + c.reid_speed_m * (p.born - gone) as f64;
+                let reach = c.return_gate_m + c.reid_speed_mps * c.elapsed_s(gone, p.born);
                 if q.position.distance(&p.anchor) > reach {
                     continue;
                 }

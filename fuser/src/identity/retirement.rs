@@ -10,12 +10,13 @@ impl Roster {
     /// Pedestrians no view supported coast on their velocity; those unsupported too long end.
     pub fn retire(&mut self, ctx: &FrameContext, stats: &mut FrameStats, events: &mut Vec<IdentityEvent>) {
         let frame = ctx.frame;
-        let memory = if ctx.config.reid {
-            ctx.config.return_frames.max(ctx.config.reid_memory_frames)
+        let c = ctx.config;
+        let memory_s = if c.reid {
+            c.return_s.max(c.reid_memory_s)
         } else {
-            ctx.config.return_frames
+            c.return_s
         };
-        self.lost.retain(|p| frame.saturating_sub(p.frame) <= memory);
+        self.lost.retain(|p| ctx.since(p.frame) <= memory_s);
         let mut k = 0;
         while k < self.pedestrians.len() {
             if self.placed[k].is_some() {
@@ -23,14 +24,14 @@ impl Roster {
                 continue;
             }
             let p = &mut self.pedestrians[k];
-            p.position = p.predicted(frame);
+            let dt = c.elapsed_s(p.frame, frame);
+            p.position = p.predicted(frame, c.fps);
             p.frame = frame;
-            p.unsupported += 1;
-            p.velocity = p.velocity.map(|v| v * ctx.config.lost_velocity_decay);
-            if p.unsupported > ctx.config.end_frames {
+            p.velocity = p.velocity.map(|v| v * c.lost_velocity_decay_per_s.powf(dt));
+            if ctx.since(p.last_seen) > c.end_s {
                 let id = p.id;
                 let gone = self.pedestrians.remove(k);
-                if memory > 0 {
+                if memory_s > 0.0 {
                     self.lost.push(gone);
                 }
                 self.placed.remove(k);

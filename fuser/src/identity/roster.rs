@@ -64,7 +64,7 @@ impl Roster {
             velocity: [0.0, 0.0],
             frame,
             born: frame,
-            unsupported: 0,
+            last_seen: frame,
             twin: None,
             ghost: 0.0,
             anchor: at,
@@ -100,10 +100,10 @@ impl Roster {
         self.support.clear();
         for v in 0..self.links.views() {
             for l in self.links.view(v) {
-                let (Some(id), Some(o), 0) = (l.pedestrian, l.observation, l.far) else {
+                let (Some(id), Some(o)) = (l.pedestrian, l.observation) else {
                     continue;
                 };
-                if !ctx.usable(o) {
+                if !l.near() || !ctx.usable(o) {
                     continue;
                 }
                 if let Some(k) = self.pedestrian_index(id) {

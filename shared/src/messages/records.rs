@@ -23,7 +23,8 @@ pub struct Detection {
 pub type ConfidenceCell = f32;
 
 /// One particle of one tracker: the tracker's box size and the particle's state in the image
-/// (position of the box's foot point and velocity, pixels and pixels per frame) and weight.
+/// (position of the box's foot point and velocity, pixels and pixels per second: a rate that
+/// means the same at any frame rate) and weight.
 /// The weight is the particle's Eq. 5 weight as a share of Eq. 5's maximum (beta + gamma +
 /// eta), in [0, 1], so a fuser can tell a confident view from an unsure one.
 #[repr(C)]
@@ -40,8 +41,10 @@ pub struct Particle {
     pub u: f32,
     pub v: f32,
     pub weight: f32,
-    /// Frames since the tracker last had a detection associated (0: this frame): a tracker
-    /// coasting on its motion model is not evidence that the person is still there.
+    /// Frames since the tracker last had a detection associated (0: this frame), counted by
+    /// frame number, so frames skipped in between count; divided by the sequence's frame rate
+    /// it is the time the tracker has coasted on its motion model, which is not evidence that
+    /// the person is still there.
     pub missed: u32,
 }
 
@@ -107,7 +110,7 @@ pub struct GroundSample {
     pub y: f64,
 }
 
-/// A pedestrian's fused ground-plane position (metres) and velocity (metres per frame).
+/// A pedestrian's fused ground-plane position (metres) and velocity (metres per second).
 #[repr(C)]
 #[cfg_attr(feature = "transport", derive(ZeroCopySend))]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

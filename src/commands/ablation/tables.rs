@@ -62,7 +62,7 @@ pub(super) fn print_tables(results: &Results, out: &Path) {
         }
     }
     println!(
-        "Scored: the fuser's revised tracks (identity decisions applied to the frames before them, written report_lag_frames late); live: the tracks as fused, frame by frame."
+        "Scored: the fuser's revised tracks (identity decisions applied to the frames before them, written report_lag_s late); live: the tracks as fused, frame by frame."
     );
     let paper: Vec<&Summary> = results.summary.iter().filter(|s| s.protocol == "paper").collect();
     let with = paper.iter().find(|s| s.variant == Variant::Orca);
