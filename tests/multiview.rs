@@ -249,10 +249,12 @@ fn the_demo_tracks_a_twin_it_renders_scores_it_and_draws_pictures() {
 }
 
 #[test]
-fn the_ablation_runs_every_variant_and_the_papers_protocol_on_one_detection() {
+fn the_ablation_runs_every_variant_the_papers_protocol_and_a_peer_on_one_detection() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("ablation");
     let prefix = unique_prefix("ablation");
+    // A "peer" that knows the truth, and keeps what it was given to look at.
+    let peer = "cp {twin}/ground_truth.csv {out} && cp -r {detections} {out}.detections && echo {fps} > {out}.fps";
     let results = crowdtrack_json(&[
         "ablation",
         "--seeds",
@@ -265,6 +267,8 @@ fn the_ablation_runs_every_variant_and_the_papers_protocol_on_one_detection() {
         out.to_str().unwrap(),
         "--prefix",
         &prefix,
+        "--peer-command",
+        peer,
         "--json",
     ]);
     for k in 0..4 {
@@ -275,7 +279,28 @@ fn the_ablation_runs_every_variant_and_the_papers_protocol_on_one_detection() {
         .iter()
         .map(|r| format!("{}-{}", r["protocol"].as_str().unwrap(), r["variant"].as_str().unwrap()))
         .collect();
-    assert_eq!(names, ["automatic-orca", "automatic-none", "paper-orca", "paper-none"]);
+    assert_eq!(names, ["automatic-orca", "automatic-none", "paper-orca", "paper-none", "automatic-peer"]);
+    // The peer was scored like the variants, and paired with them.
+    let peer_run = &runs[4];
+    assert_eq!(peer_run["ground"]["mota"].as_f64(), Some(1.0), "{peer_run}");
+    let paired = results["paired"].as_array().unwrap();
+    let orca_peer = paired.iter().find(|p| p["a"] == "orca" && p["b"] == "peer").expect("orca - peer");
+    assert!(orca_peer["mota"]["mean"].as_f64().unwrap() < 0.0, "{orca_peer}");
+    // It saw the pipelines' detections, every view, as person boxes (0.6 x 64 by 0.75 x 128 of
+    // a window: 0.4 wide per tall), at the twin's frame rate.
+    let tracks = out.join("seed-1/peer/tracks.csv");
+    let fps: f64 = std::fs::read_to_string(tracks.with_extension("csv.fps")).unwrap().trim().parse().unwrap();
+    assert_eq!(fps, 7.0);
+    for view in ["View_001", "View_002", "View_003"] {
+        let windows = std::fs::read_to_string(out.join(format!("seed-1/orca/views/{view}/detections.txt"))).unwrap();
+        let persons = std::fs::read_to_string(out.join(format!("seed-1/peer/tracks.csv.detections/{view}.txt"))).unwrap();
+        assert_eq!(windows.lines().count(), persons.lines().count(), "{view}");
+        assert!(persons.lines().count() > 0, "{view}: no detections");
+        for line in persons.lines() {
+            let c: Vec<f64> = line.split(',').map(|v| v.parse().unwrap()).collect();
+            assert!((c[4] / c[5] - 0.4).abs() < 0.01, "{view}: {line}");
+        }
+    }
     for r in runs.iter().filter(|r| r["protocol"] == "paper") {
         assert_eq!(r["paper"]["feet_area"].as_array().unwrap().len(), 3, "{r}");
         let motp = r["paper"]["motp"].as_f64().unwrap();

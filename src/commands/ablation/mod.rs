@@ -7,6 +7,7 @@
 //! paired differences between variants with their 95% intervals, and the paper's two tables
 //! with ours beside them; writes results.json and charts.
 
+mod peer;
 mod stats;
 mod tables;
 
@@ -30,6 +31,8 @@ Examples:
   crowdtrack ablation --seeds 2 --frames 200 --variants orca,none --out runs/ablation-short
   crowdtrack ablation --seeds 5 --no-paper-protocol --json
   crowdtrack ablation --seeds 10 --frame-steps 1,2,3,4 --out runs/ablation-rates
+  crowdtrack ablation --seeds 10 --first-seed 11 --frame-steps 3 --no-paper-protocol \
+      --peer-command 'scripts/peer-bytetrack.sh {twin} {detections} {out} --fps {fps}'
 
 Per seed s, DIR/seed-s/twin/ holds the twin, DIR/seed-s/<run>/ each run (revised_tracks.csv,
 the tracks scored; tracks.csv, the live ones; per-view fused boxes, latency.json, logs), DIR/seed-s/detector-cache/ the detections every run of that
@@ -37,7 +40,11 @@ twin shares (the detector runs once per seed). DIR/results.json has every score,
 the chart. With --frame-steps K,..., each step k > 1 has its own DIR/every-k/seed-s/ (the twin
 from every k-th frame of the motion, at 7/k frames/s), DIR/ablation-every-k.png its chart and
 DIR/frame-rates.png the scores against the frame rate. A twin already rendered in DIR and the detection cache are reused (the cache is keyed
-by the frames' pixels and the detector's settings); every pipeline runs again.";
+by the frames' pixels and the detector's settings); every pipeline runs again. With
+--peer-command, an outside tracker runs on each twin too (DIR/.../seed-s/peer/) and is scored
+and paired with the variants as `peer`. Its placeholders: {twin} (the twin's folder), {detections}
+(a folder of <view>.txt, the pipelines' HOG detections as person boxes in MOTChallenge rows),
+{fps} (the twin's frame rate), {out} (the frame,id,x,y CSV in metres it must write).";
 
 /// The paper's figures (Jin & Bhanu, Tables I and II).
 const PAPER_FEET_WITH: [f64; 3] = [0.869, 0.871, 0.823];
@@ -55,6 +62,9 @@ pub enum Variant {
     None,
     /// Every sample at the constant-velocity prediction.
     ConstantVelocity,
+    /// Not a crowd-sim variant: the outside tracker of --peer-command.
+    #[value(skip)]
+    Peer,
 }
 
 impl Variant {
@@ -63,14 +73,17 @@ impl Variant {
             Variant::Orca => "orca",
             Variant::None => "none",
             Variant::ConstantVelocity => "constant-velocity",
+            Variant::Peer => "peer",
         }
     }
 
-    fn crowd_sim_args(self) -> &'static str {
+    /// The crowd-sim stage's arguments; none for the peer, which is no pipeline.
+    fn crowd_sim_args(self) -> Option<&'static str> {
         match self {
-            Variant::Orca => "--model orca --samples 200",
-            Variant::None => "--model none",
-            Variant::ConstantVelocity => "--model constant-velocity --samples 200",
+            Variant::Orca => Some("--model orca --samples 200"),
+            Variant::None => Some("--model none"),
+            Variant::ConstantVelocity => Some("--model constant-velocity --samples 200"),
+            Variant::Peer => None,
         }
     }
 }
@@ -101,6 +114,10 @@ pub struct AblationArgs {
     /// at frame step 1 only).
     #[arg(long)]
     pub no_paper_protocol: bool,
+    /// Also run this outside tracker on every twin (through `sh -c`), scored and paired with
+    /// the variants as `peer`. Placeholders: {twin}, {detections}, {fps}, {out} (listed below).
+    #[arg(long, value_name = "COMMAND")]
+    pub peer_command: Option<String>,
     /// Output folder.
     #[arg(long, value_name = "DIR", default_value = "runs/ablation")]
     pub out: PathBuf,
@@ -198,7 +215,10 @@ fn pipeline_text(variant: Variant, cache: &Path, paper: bool) -> anyhow::Result<
         text = text.replace(from, to);
         Ok(())
     };
-    replace("--model orca --samples 200", variant.crowd_sim_args())?;
+    let Some(crowd_sim) = variant.crowd_sim_args() else {
+        bail!("{} is not a pipeline variant", variant.name());
+    };
+    replace("--model orca --samples 200", crowd_sim)?;
     replace(
         "--nms-overlap min-area",
         &format!(
@@ -300,7 +320,11 @@ pub fn run(args: &AblationArgs) -> anyhow::Result<()> {
     let paper_at = |step: u32| !args.no_paper_protocol && step == 1;
     let per_seed: usize = steps
         .iter()
-        .map(|&k| args.variants.len() + if paper_at(k) { paper_variants.len() } else { 0 })
+        .map(|&k| {
+            args.variants.len()
+                + usize::from(args.peer_command.is_some())
+                + if paper_at(k) { paper_variants.len() } else { 0 }
+        })
         .sum();
     let bar = indicatif::ProgressBar::new((seeds.len() * per_seed) as u64).with_style(
         indicatif::ProgressStyle::with_template("{spinner} {msg} [{bar:30}] {pos}/{len} runs, eta {eta}")
@@ -352,15 +376,46 @@ pub fn run(args: &AblationArgs) -> anyhow::Result<()> {
                 });
                 bar.inc(1);
             }
+            if let Some(command) = &args.peer_command {
+                bar.set_message(format!("seed {seed}, every {step}: peer"));
+                let dir = seed_dir.join("peer");
+                let run = peer::PeerRun {
+                    twin_dir: &twin_dir,
+                    manifest: &manifest,
+                    detections_of: &seed_dir.join(args.variants[0].name()),
+                    dir: &dir,
+                };
+                let (tracks, frames_per_s) = peer::run_peer(command, &run)
+                    .with_context(|| format!("seed {seed}, frame step {step}, the peer"))?;
+                let ground = GroundScores::of(&ground_scores(&twin_dir.join("ground_truth.csv"), &tracks)?);
+                runs.push(RunResult {
+                    seed,
+                    frame_step: step,
+                    fps: manifest.fps,
+                    variant: Variant::Peer,
+                    protocol: "automatic",
+                    dir,
+                    frames_per_s,
+                    frames_dropped: 0,
+                    live: ground.clone(),
+                    ground,
+                    paper: None,
+                });
+                bar.inc(1);
+            }
         }
+    }
+    let mut compared = args.variants.clone();
+    if args.peer_command.is_some() {
+        compared.push(Variant::Peer);
     }
     bar.finish_and_clear();
     let results = Results {
         frames: args.frames,
         seeds: seeds.clone(),
         frame_steps: steps.clone(),
-        summary: summarise(&runs, &steps, &args.variants),
-        paired: pair(&runs, &steps, &args.variants),
+        summary: summarise(&runs, &steps, &compared),
+        paired: pair(&runs, &steps, &compared),
         runs,
     };
     std::fs::create_dir_all(&args.out)?;
