@@ -212,6 +212,9 @@ pub struct Sampler {
     scratch: Vec<Vec2>,
     /// Every agent's position and velocity before the sub-steps, restored for each joint set.
     start: Vec<(Vec2, Vec2)>,
+    /// The frame of the latest [`Sampler::observe`]: a pedestrian last seen before it starts
+    /// from where its velocity has taken it since.
+    now: u32,
 }
 
 impl Sampler {
@@ -226,6 +229,7 @@ impl Sampler {
             accel: Vec::new(),
             scratch: Vec::new(),
             start: Vec::new(),
+            now: 0,
         }
     }
 
@@ -238,6 +242,7 @@ impl Sampler {
     /// `forget_after_s` seconds are forgotten (they left).
     pub fn observe(&mut self, frame: u32, tracks: impl IntoIterator<Item = (u32, Vec2)>) {
         let keep = self.config.history + 2;
+        self.now = self.now.max(frame);
         for (id, p) in tracks {
             self.histories.entry(id).or_default().push(frame, p, keep);
         }
@@ -262,8 +267,10 @@ impl Sampler {
         let fps = self.config.fps;
         self.desired.resize_with(self.histories.len(), Vec::new);
         for (j, (id, h)) in self.histories.iter().enumerate() {
-            let (_, p) = h.last().expect("histories are never empty");
+            let (seen, p) = h.last().expect("histories are never empty");
             let v = h.velocity(fps);
+            // Not in the latest tracks (unsupported, or skipped): carried on its velocity to now.
+            let p = p + v * (self.now.saturating_sub(seen) as f64 / fps) as f32;
             h.accelerations(fps, &mut self.accel);
             self.accel.truncate(self.config.history);
             desired_velocities(

@@ -242,3 +242,29 @@ fn the_constant_velocity_model_predicts_over_the_horizon() {
         );
     }
 }
+
+/// A pedestrian missing from the latest tracks (no view supported it) is predicted from where
+/// its velocity has carried it since it was last seen, not from its last position: the horizon
+/// counts from now, and the time it has been missing counts too.
+#[test]
+fn a_pedestrian_missing_from_the_latest_tracks_is_carried_to_now_first() {
+    let mut sampler = Sampler::new(quiet(FAST), 3);
+    let last = 18u32;
+    for f in 0..=last {
+        // Pedestrian 2 far away, so that ORCA leaves pedestrian 1 alone.
+        sampler.observe(f, [(1, steady(f as f64 / FAST)), (2, Vec2::new(40.0, 40.0))]);
+    }
+    // Two frames without pedestrian 1 (within forget_after_s).
+    for f in last + 1..=last + 2 {
+        sampler.observe(f, [(2, Vec2::new(40.0, 40.0))]);
+    }
+    let mut out = Prediction::default();
+    sampler.predict(1.0 / FAST, &mut out);
+    let j = out.ids.iter().position(|&id| id == 1).expect("still known");
+    let n = out.positions.len() / out.ids.len();
+    let expected = steady((last + 3) as f64 / FAST);
+    let stale = steady((last + 1) as f64 / FAST);
+    for p in &out.positions[j * n..(j + 1) * n] {
+        assert!(close(*p, expected, 0.05), "{p:?}, expected {expected:?} (from its last position: {stale:?})");
+    }
+}

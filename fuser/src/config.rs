@@ -136,6 +136,10 @@ pub struct FuserConfig {
     /// Unsupported pedestrians are still reported (at their predicted position) until nobody
     /// has supported them for longer than this (seconds). 0: never (0 frames).
     pub report_unsupported_s: f64,
+    /// A pedestrian no view supports moves to the mean of the simulator's samples for it (the
+    /// simulator as the occlusion prior) instead of coasting on its own velocity; without
+    /// samples for it, it coasts. Off by default: measured in docs/frame-rates.md.
+    pub coast_on_simulator: bool,
     /// Automatic correspondence: do not report a pedestrian that more views should see than
     /// do. A view should see it when its box lies wholly in the image, no pedestrian nearer
     /// the camera covers `ghost_cover` of it, and none of the view's tracks stands there;
@@ -264,6 +268,7 @@ impl Default for FuserConfig {
             return_s: 5.8,
             return_gate_m: 3.0,
             report_unsupported_s: 0.0,
+            coast_on_simulator: false,
             ghost_check: true,
             ghost_cover: 0.4,
             ghost_memory_s: time_constant(0.8, PETS_FPS),

@@ -141,5 +141,5 @@ fn keep_identities(
             roster.reidentify(ctx, stats, events);
         }
     }
-    roster.retire(ctx, stats, events);
+    roster.retire(ctx, placer, stats, events);
 }

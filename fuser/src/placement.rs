@@ -13,6 +13,7 @@ use crate::identity::pedestrian::Pedestrian;
 use crate::intersection::{PairScratch, PairSettings, WeightedPoint, feet_on_ground, intersect_views};
 use crate::simulation::SampleIndex;
 use crate::stats::FrameStats;
+use crowdtrack_shared::geometry::GroundPoint;
 
 /// How a pedestrian was placed this frame.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -50,6 +51,12 @@ impl Placer {
     /// This frame's samples from the simulator: every pedestrian's possible positions Q_k.
     pub fn take_samples(&mut self, samples: FrameSamples) {
         self.samples.fill(samples.samples, samples.per_pedestrian);
+    }
+
+    /// The mean of the simulator's samples for pedestrian `id` this frame, if it gave any.
+    pub fn sample_mean(&self, id: u32) -> Option<GroundPoint> {
+        let (x, y) = self.samples.of(id)?.mean()?;
+        Some(GroundPoint { x, y })
     }
 
     /// Eqs. 10-13 for pedestrian `p` from the observations in `self.group`; updates its state.

@@ -23,6 +23,8 @@ pub struct FrameStats {
     pub parallel_fallback: u64,
     /// Pedestrians reported at their prediction (no view supported them).
     pub coasting: u64,
+    /// Unsupported pedestrians moved to the simulator's prediction (`coast_on_simulator`).
+    pub simulator_coasts: u64,
     /// Pedestrians not reported because views that should see them do not (see
     /// [`FuserConfig::ghost_check`](crate::config::FuserConfig::ghost_check)).
     pub ghosts: u64,
@@ -72,6 +74,7 @@ impl FrameStats {
         self.one_view += o.one_view;
         self.parallel_fallback += o.parallel_fallback;
         self.coasting += o.coasting;
+        self.simulator_coasts += o.simulator_coasts;
         self.ghosts += o.ghosts;
         self.static_clutter += o.static_clutter;
         self.outside_area += o.outside_area;

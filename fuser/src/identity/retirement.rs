@@ -4,11 +4,13 @@
 use super::events::{EventKind, IdentityEvent};
 use super::roster::Roster;
 use crate::frame::FrameContext;
+use crate::placement::Placer;
 use crate::stats::FrameStats;
 
 impl Roster {
     /// Pedestrians no view supported coast on their velocity; those unsupported too long end.
-    pub fn retire(&mut self, ctx: &FrameContext, stats: &mut FrameStats, events: &mut Vec<IdentityEvent>) {
+    /// With `coast_on_simulator`, they move to the simulator's prediction where it has one.
+    pub fn retire(&mut self, ctx: &FrameContext, placer: &Placer, stats: &mut FrameStats, events: &mut Vec<IdentityEvent>) {
         let frame = ctx.frame;
         let c = ctx.config;
         let memory_s = if c.reid {
@@ -25,7 +27,13 @@ impl Roster {
             }
             let p = &mut self.pedestrians[k];
             let dt = c.elapsed_s(p.frame, frame);
-            p.position = p.predicted(frame, c.fps);
+            p.position = match c.coast_on_simulator.then(|| placer.sample_mean(p.id)).flatten() {
+                Some(at) => {
+                    stats.simulator_coasts += 1;
+                    at
+                }
+                None => p.predicted(frame, c.fps),
+            };
             p.frame = frame;
             p.velocity = p.velocity.map(|v| v * c.lost_velocity_decay_per_s.powf(dt));
             if ctx.since(p.last_seen) > c.end_s {
