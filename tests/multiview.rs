@@ -280,6 +280,9 @@ fn the_ablation_runs_every_variant_the_papers_protocol_and_a_peer_on_one_detecti
         .map(|r| format!("{}-{}", r["protocol"].as_str().unwrap(), r["variant"].as_str().unwrap()))
         .collect();
     assert_eq!(names, ["automatic-orca", "automatic-none", "paper-orca", "paper-none", "automatic-peer"]);
+    // Seed 1 is one the defaults were chosen on: marked, and summarised over all seeds only.
+    assert!(runs.iter().all(|r| r["tuned"] == true), "{runs:?}");
+    assert!(results["summary"].as_array().unwrap().iter().all(|s| s["seeds"] == "all"));
     // The peer was scored like the variants, and paired with them.
     let peer_run = &runs[4];
     assert_eq!(peer_run["ground"]["mota"].as_f64(), Some(1.0), "{peer_run}");

@@ -9,6 +9,7 @@
 
 mod peer;
 mod stats;
+mod summary;
 mod tables;
 
 use std::path::{Path, PathBuf};
@@ -23,7 +24,7 @@ use serde::Serialize;
 use super::demo::{GroundScores, check_stage_binaries, final_tracks, ground_scores, run_pipeline};
 use super::synth::{SynthArgs, render};
 use crate::pictures::{ChartSeries, RateSeries, draw_ablation_chart, draw_frame_rate_chart};
-use stats::{PairedDifference, Spread};
+use summary::{Paired, SeedSplit, Summary, pair, summarise};
 
 pub const EXAMPLES: &str = "\
 Examples:
@@ -41,6 +42,8 @@ the chart. With --frame-steps K,..., each step k > 1 has its own DIR/every-k/see
 from every k-th frame of the motion, at 7/k frames/s), DIR/ablation-every-k.png its chart and
 DIR/frame-rates.png the scores against the frame rate. A twin already rendered in DIR and the detection cache are reused (the cache is keyed
 by the frames' pixels and the detector's settings); every pipeline runs again. With
+--tuned-seeds (default 1-10, the seeds the defaults were chosen on) the tables show the tuning
+seeds and the others (report) apart as well as together. With
 --peer-command, an outside tracker runs on each twin too (DIR/.../seed-s/peer/) and is scored
 and paired with the variants as `peer`. Its placeholders: {twin} (the twin's folder), {detections}
 (a folder of <view>.txt, the pipelines' HOG detections as person boxes in MOTChallenge rows),
@@ -118,6 +121,11 @@ pub struct AblationArgs {
     /// the variants as `peer`. Placeholders: {twin}, {detections}, {fps}, {out} (listed below).
     #[arg(long, value_name = "COMMAND")]
     pub peer_command: Option<String>,
+    /// The seeds the defaults were chosen on (comma-separated seeds and ranges); runs of these
+    /// are summarised apart ("tuning") from the others ("report"). 1-10: the S2.L2 twins the
+    /// fuser's and crowd-sim's settings were chosen on.
+    #[arg(long, value_name = "SEEDS", default_value = "1-10", value_parser = parse_seeds)]
+    pub tuned_seeds: SeedList,
     /// Output folder.
     #[arg(long, value_name = "DIR", default_value = "runs/ablation")]
     pub out: PathBuf,
@@ -139,9 +147,38 @@ pub struct PaperScores {
     pub feet_area: Vec<f64>,
 }
 
+/// Seeds, as `--tuned-seeds` lists them.
+#[derive(Clone, Debug, Default)]
+pub struct SeedList(Vec<std::ops::RangeInclusive<u64>>);
+
+impl SeedList {
+    fn contains(&self, seed: u64) -> bool {
+        self.0.iter().any(|r| r.contains(&seed))
+    }
+}
+
+/// `1-10,15`: seeds and inclusive ranges; empty for none.
+fn parse_seeds(text: &str) -> Result<SeedList, String> {
+    let mut out = Vec::new();
+    for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let num = |t: &str| t.trim().parse::<u64>().map_err(|_| format!("{part:?} is not a seed or a range like 1-10"));
+        let (a, b) = match part.split_once('-') {
+            Some((a, b)) => (num(a)?, num(b)?),
+            None => (num(part)?, num(part)?),
+        };
+        if a > b {
+            return Err(format!("{part:?}: the range runs backwards"));
+        }
+        out.push(a..=b);
+    }
+    Ok(SeedList(out))
+}
+
 #[derive(Clone, Debug, Serialize)]
 struct RunResult {
     seed: u64,
+    /// Whether the defaults were chosen on this seed (`--tuned-seeds`).
+    tuned: bool,
     /// The twin shows every `frame_step`-th frame of the motion, at `fps` frames per second.
     frame_step: u32,
     fps: f64,
@@ -169,39 +206,6 @@ struct Results {
     summary: Vec<Summary>,
     /// Per frame step, each pair of automatic-correspondence variants compared seed by seed.
     paired: Vec<Paired>,
-}
-
-#[derive(Serialize)]
-struct Summary {
-    frame_step: u32,
-    fps: f64,
-    protocol: &'static str,
-    variant: Variant,
-    mota: Spread,
-    idf1: Spread,
-    identity_switches: Spread,
-    /// The same of the live tracks (before the fuser's revision).
-    live_mota: Spread,
-    live_idf1: Spread,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    paper_mota: Option<Spread>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    paper_motp: Option<Spread>,
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    feet_area: Vec<Spread>,
-}
-
-/// Variant `a` against variant `b` at one frame step: the paired differences of their scores
-/// (a - b) over the seeds both ran.
-#[derive(Serialize)]
-struct Paired {
-    frame_step: u32,
-    a: Variant,
-    b: Variant,
-    mota: PairedDifference,
-    idf1: PairedDifference,
-    live_mota: PairedDifference,
-    live_idf1: PairedDifference,
 }
 
 /// The multi-view pipeline with `variant` in the crowd-sim role, the detector caching into
@@ -363,6 +367,7 @@ pub fn run(args: &AblationArgs) -> anyhow::Result<()> {
                 };
                 runs.push(RunResult {
                     seed,
+                    tuned: args.tuned_seeds.contains(seed),
                     frame_step: step,
                     fps: manifest.fps,
                     variant,
@@ -390,6 +395,7 @@ pub fn run(args: &AblationArgs) -> anyhow::Result<()> {
                 let ground = GroundScores::of(&ground_scores(&twin_dir.join("ground_truth.csv"), &tracks)?);
                 runs.push(RunResult {
                     seed,
+                    tuned: args.tuned_seeds.contains(seed),
                     frame_step: step,
                     fps: manifest.fps,
                     variant: Variant::Peer,
@@ -431,83 +437,6 @@ pub fn run(args: &AblationArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Mean and spread over seeds per frame step, protocol and variant.
-fn summarise(runs: &[RunResult], steps: &[u32], variants: &[Variant]) -> Vec<Summary> {
-    let mut summary = Vec::new();
-    for &step in steps {
-        for protocol in ["automatic", "paper"] {
-            for &variant in variants {
-                let of: Vec<&RunResult> = runs
-                    .iter()
-                    .filter(|r| r.frame_step == step && r.protocol == protocol && r.variant == variant)
-                    .collect();
-                if of.is_empty() {
-                    continue;
-                }
-                let pick = |f: &dyn Fn(&RunResult) -> f64| Spread::of(&of.iter().map(|r| f(r)).collect::<Vec<_>>());
-                let papers: Vec<&PaperScores> = of.iter().filter_map(|r| r.paper.as_ref()).collect();
-                summary.push(Summary {
-                    frame_step: step,
-                    fps: of[0].fps,
-                    protocol,
-                    variant,
-                    mota: pick(&|r| r.ground.mota),
-                    idf1: pick(&|r| r.ground.idf1),
-                    identity_switches: pick(&|r| r.ground.identity_switches as f64),
-                    live_mota: pick(&|r| r.live.mota),
-                    live_idf1: pick(&|r| r.live.idf1),
-                    paper_mota: (!papers.is_empty())
-                        .then(|| Spread::of(&papers.iter().map(|p| p.mota).collect::<Vec<_>>())),
-                    paper_motp: (!papers.is_empty())
-                        .then(|| Spread::of(&papers.iter().map(|p| p.motp).collect::<Vec<_>>())),
-                    feet_area: (0..papers.first().map_or(0, |p| p.feet_area.len()))
-                        .map(|v| Spread::of(&papers.iter().map(|p| p.feet_area[v]).collect::<Vec<_>>()))
-                        .collect(),
-                });
-            }
-        }
-    }
-    summary
-}
-
-/// Per frame step, every pair of automatic-correspondence variants (in the order given: the
-/// first named minus the later), differences taken seed by seed.
-fn pair(runs: &[RunResult], steps: &[u32], variants: &[Variant]) -> Vec<Paired> {
-    let mut paired = Vec::new();
-    for &step in steps {
-        let scores = |v: Variant| -> Vec<&RunResult> {
-            runs.iter()
-                .filter(|r| r.frame_step == step && r.protocol == "automatic" && r.variant == v)
-                .collect()
-        };
-        for (i, &a) in variants.iter().enumerate() {
-            for &b in &variants[i + 1..] {
-                let (ra, rb) = (scores(a), scores(b));
-                let d = |f: &dyn Fn(&RunResult) -> f64| {
-                    PairedDifference::of(&ra.iter().map(|r| f(r)).collect::<Vec<_>>(), &rb.iter().map(|r| f(r)).collect::<Vec<_>>())
-                };
-                if let (Some(mota), Some(idf1), Some(live_mota), Some(live_idf1)) = (
-                    d(&|r| r.ground.mota),
-                    d(&|r| r.ground.idf1),
-                    d(&|r| r.live.mota),
-                    d(&|r| r.live.idf1),
-                ) {
-                    paired.push(Paired {
-                        frame_step: step,
-                        a,
-                        b,
-                        mota,
-                        idf1,
-                        live_mota,
-                        live_idf1,
-                    });
-                }
-            }
-        }
-    }
-    paired
-}
-
 /// One bar chart per frame step (`ablation.png` at step 1, `ablation-every-k.png` else) and,
 /// with several steps, the scores against the frame rate (`frame-rates.png`).
 fn draw_charts(results: &Results, out: &Path) -> anyhow::Result<()> {
@@ -515,7 +444,7 @@ fn draw_charts(results: &Results, out: &Path) -> anyhow::Result<()> {
         let series: Vec<ChartSeries> = results
             .summary
             .iter()
-            .filter(|s| s.frame_step == step)
+            .filter(|s| s.frame_step == step && s.seeds == SeedSplit::All)
             .map(|s| {
                 let of = results
                     .runs

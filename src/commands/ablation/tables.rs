@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use super::stats::Spread;
+use super::summary::SeedSplit;
 use super::{Results, Summary, Variant, PAPER_FEET_WITH, PAPER_FEET_WITHOUT, PAPER_MOTA, PAPER_MOTP};
 
 fn table(header: &[&str]) -> comfy_table::Table {
@@ -32,7 +33,7 @@ pub(super) fn print_tables(results: &Results, out: &Path) {
         ]);
         for s in of_step.iter().filter(|s| s.protocol == "automatic") {
             t.add_row(vec![
-                s.variant.name().to_string(),
+                format!("{}{}", s.variant.name(), s.seeds.label()),
                 s.mota.percent(),
                 s.idf1.percent(),
                 format!("{:.0} ± {:.0}", s.identity_switches.mean, s.identity_switches.std),
@@ -51,7 +52,11 @@ pub(super) fn print_tables(results: &Results, out: &Path) {
             ]);
             for p in paired {
                 t.add_row(vec![
-                    format!("{} - {} ({} seeds)", p.a.name(), p.b.name(), p.mota.n),
+                    format!("{} - {} ({} {}seeds)", p.a.name(), p.b.name(), p.mota.n, match p.seeds {
+                        SeedSplit::All => "",
+                        SeedSplit::Tuning => "tuning ",
+                        SeedSplit::Report => "report ",
+                    }),
                     p.mota.points(),
                     p.idf1.points(),
                     p.live_mota.points(),
@@ -64,7 +69,12 @@ pub(super) fn print_tables(results: &Results, out: &Path) {
     println!(
         "Scored: the fuser's revised tracks (identity decisions applied to the frames before them, written report_lag_s late); live: the tracks as fused, frame by frame."
     );
-    let paper: Vec<&Summary> = results.summary.iter().filter(|s| s.protocol == "paper").collect();
+    print_split(results);
+    let paper: Vec<&Summary> = results
+        .summary
+        .iter()
+        .filter(|s| s.protocol == "paper" && s.seeds == SeedSplit::All)
+        .collect();
     let with = paper.iter().find(|s| s.variant == Variant::Orca);
     let without = paper.iter().find(|s| s.variant == Variant::None);
     if with.is_some() || without.is_some() {
@@ -75,6 +85,29 @@ pub(super) fn print_tables(results: &Results, out: &Path) {
         out.join("results.json").display(),
         out.join("*.png").display()
     );
+}
+
+/// Which seeds chose the defaults and which report on them.
+fn print_split(results: &Results) {
+    let seeds = |tuned: bool| -> Vec<String> {
+        let mut s: Vec<u64> = results.runs.iter().filter(|r| r.tuned == tuned).map(|r| r.seed).collect();
+        s.sort_unstable();
+        s.dedup();
+        s.iter().map(|s| s.to_string()).collect()
+    };
+    let (tuning, report) = (seeds(true), seeds(false));
+    match (tuning.is_empty(), report.is_empty()) {
+        (false, false) => println!(
+            "Tuning seeds ({}) are those the defaults were chosen on: their figures are fit. Report seeds ({}) chose nothing: theirs are the method's.",
+            tuning.join(", "),
+            report.join(", ")
+        ),
+        (false, true) => println!(
+            "Every seed here ({}) is one the defaults were chosen on (--tuned-seeds): these figures are fit to them. Report on others (e.g. --first-seed 11).",
+            tuning.join(", ")
+        ),
+        _ => println!("No seed here chose a default (--tuned-seeds): these figures report the method."),
+    }
 }
 
 /// Tables I and II of the paper with ours (the paper's protocol, at the full rate).
