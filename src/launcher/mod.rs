@@ -16,6 +16,7 @@ pub mod recording;
 mod restart;
 mod run;
 mod services;
+mod spacing;
 mod setup;
 pub mod shadow;
 mod summary;

@@ -14,6 +14,7 @@ use super::collector::Collector;
 use super::latency::LatencyCollector;
 use super::progress::Progress;
 use super::setup::Setup;
+use super::spacing::LiveSpacing;
 use super::summary::{UnusableFrame, stage_fault};
 use super::supervisor::Supervisor;
 
@@ -112,6 +113,7 @@ impl<'a> Player<'a> {
         );
         progress.started = Instant::now();
         let mut last_progress = Instant::now();
+        let mut spacing = LiveSpacing::default();
         loop {
             collector.drain(progress)?;
             supervisor.check_processes(collector, progress)?;
@@ -122,6 +124,8 @@ impl<'a> Player<'a> {
                 bar.set_position(progress.oldest as u64);
             }
             let oldest = progress.oldest;
+            let now_s = progress.started.elapsed().as_secs_f64();
+            spacing.finished_before(oldest, now_s);
             let restarting = supervisor.restart_due(next - oldest, progress)?;
             // Waiting for a restarted stage to be ready is timed by ready_timeout_s; waiting
             // for the frames in flight before restarting it, by the stall timeout as always.
@@ -133,7 +137,9 @@ impl<'a> Player<'a> {
                 return Ok(());
             }
             let due = fps.is_none_or(|f| progress.started.elapsed().as_secs_f64() * f >= next as f64);
-            let room = next - oldest < self.max_in_flight && !restarting;
+            // Live, a frame also waits until the pipeline's recent time per frame has passed
+            // since the last one, so that the frames played are evenly spaced.
+            let room = next - oldest < self.max_in_flight && !restarting && (!live || spacing.spaced(now_s));
             if next < total && due && live {
                 // A live camera keeps only its newest frame: frames that fell due while the
                 // pipeline was full are skipped when a later one is due.
@@ -147,6 +153,7 @@ impl<'a> Player<'a> {
             }
             if next < total && room && due {
                 self.publish(next, progress.first_frame, &mut collector.latency)?;
+                spacing.admitted(next, now_s);
                 progress.next += 1;
                 continue;
             }
