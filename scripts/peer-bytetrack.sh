@@ -6,14 +6,6 @@
 #   scripts/peer-bytetrack.sh TWIN DETS_DIR OUT.csv [--views V1,V2] [--gate 1.0] [--fps 7]
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
-cache="${CROWDTRACK_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/crowdtrack}"
-venv="$cache/venv-peer"
-pins=("trackers==2.6.1" "supervision==0.34.1" "numpy==2.2.6" "scipy==1.17.1" "opencv-python==5.1.0.95")
-stamp="$venv/.pins"
-if [[ ! -x "$venv/bin/python" || "$(cat "$stamp" 2>/dev/null)" != "${pins[*]}" ]]; then
-    rm -rf "$venv"
-    python3 -m venv "$venv"
-    "$venv/bin/pip" install --quiet --disable-pip-version-check "${pins[@]}" >&2
-    echo "${pins[*]}" > "$stamp"
-fi
-exec "$venv/bin/python" "$here/peers/multiview_baseline.py" "$@"
+source "$here/lib/venv.sh"
+python="$(pinned_venv venv-peer "trackers==2.6.1" "supervision==0.34.1" "numpy==2.2.6" "scipy==1.17.1" "opencv-python==5.1.0.95")"
+exec "$python" "$here/peers/multiview_baseline.py" "$@"

@@ -11,18 +11,7 @@ use common::*;
 use serde_json::Value;
 
 fn scores_of(twin: &Path, tracks: &Path) -> Value {
-    let o = crowdtrack(&[
-        "eval",
-        "--gt",
-        twin.join("ground_truth.csv").to_str().unwrap(),
-        "--hyp",
-        tracks.to_str().unwrap(),
-        "--dist",
-        "1",
-        "--json",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_slice(&o.stdout).unwrap()
+    scores_against(&twin.join("ground_truth.csv"), tracks)
 }
 
 #[test]

@@ -28,28 +28,12 @@ fn run(pipeline: &Path, twin: &Path, out: &Path, prefix: &str) -> Value {
     serde_json::from_slice(&o.stdout).unwrap()
 }
 
-/// Runs a `crowdtrack` subcommand that must succeed; its JSON output.
-fn crowdtrack_json(args: &[&str]) -> Value {
-    let o = crowdtrack(args);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_slice(&o.stdout).unwrap()
-}
-
 fn ground_scores(twin: &Path, out: &Path) -> Value {
     scores_of(twin, &out.join("tracks.csv"))
 }
 
 fn scores_of(twin: &Path, tracks: &Path) -> Value {
-    crowdtrack_json(&[
-        "eval",
-        "--gt",
-        twin.join("ground_truth.csv").to_str().unwrap(),
-        "--hyp",
-        tracks.to_str().unwrap(),
-        "--dist",
-        "1",
-        "--json",
-    ])
+    scores_against(&twin.join("ground_truth.csv"), tracks)
 }
 
 #[test]
@@ -279,24 +263,47 @@ fn the_ablation_runs_every_variant_the_papers_protocol_and_a_peer_on_one_detecti
         .iter()
         .map(|r| format!("{}-{}", r["protocol"].as_str().unwrap(), r["variant"].as_str().unwrap()))
         .collect();
-    assert_eq!(names, ["automatic-orca", "automatic-none", "paper-orca", "paper-none", "automatic-peer"]);
+    assert_eq!(
+        names,
+        [
+            "automatic-orca",
+            "automatic-none",
+            "paper-orca",
+            "paper-none",
+            "automatic-peer"
+        ]
+    );
     // Seed 1 is one the defaults were chosen on: marked, and summarised over all seeds only.
     assert!(runs.iter().all(|r| r["tuned"] == true), "{runs:?}");
-    assert!(results["summary"].as_array().unwrap().iter().all(|s| s["seeds"] == "all"));
+    assert!(
+        results["summary"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|s| s["seeds"] == "all")
+    );
     // The peer was scored like the variants, and paired with them.
     let peer_run = &runs[4];
     assert_eq!(peer_run["ground"]["mota"].as_f64(), Some(1.0), "{peer_run}");
     let paired = results["paired"].as_array().unwrap();
-    let orca_peer = paired.iter().find(|p| p["a"] == "orca" && p["b"] == "peer").expect("orca - peer");
+    let orca_peer = paired
+        .iter()
+        .find(|p| p["a"] == "orca" && p["b"] == "peer")
+        .expect("orca - peer");
     assert!(orca_peer["mota"]["mean"].as_f64().unwrap() < 0.0, "{orca_peer}");
     // It saw the pipelines' detections, every view, as person boxes (0.6 x 64 by 0.75 x 128 of
     // a window: 0.4 wide per tall), at the twin's frame rate.
     let tracks = out.join("seed-1/peer/tracks.csv");
-    let fps: f64 = std::fs::read_to_string(tracks.with_extension("csv.fps")).unwrap().trim().parse().unwrap();
+    let fps: f64 = std::fs::read_to_string(tracks.with_extension("csv.fps"))
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
     assert_eq!(fps, 7.0);
     for view in ["View_001", "View_002", "View_003"] {
         let windows = std::fs::read_to_string(out.join(format!("seed-1/orca/views/{view}/detections.txt"))).unwrap();
-        let persons = std::fs::read_to_string(out.join(format!("seed-1/peer/tracks.csv.detections/{view}.txt"))).unwrap();
+        let persons =
+            std::fs::read_to_string(out.join(format!("seed-1/peer/tracks.csv.detections/{view}.txt"))).unwrap();
         assert_eq!(windows.lines().count(), persons.lines().count(), "{view}");
         assert!(persons.lines().count() > 0, "{view}: no detections");
         for line in persons.lines() {

@@ -86,18 +86,7 @@ fn scores(dir: &Path, tracks: &Path, last: u32) -> Value {
         .map(|l| format!("{l}\n"))
         .collect();
     std::fs::write(&truth, kept).unwrap();
-    let o = crowdtrack(&[
-        "eval",
-        "--gt",
-        truth.to_str().unwrap(),
-        "--hyp",
-        tracks.to_str().unwrap(),
-        "--dist",
-        "1",
-        "--json",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_slice(&o.stdout).unwrap()
+    scores_against(&truth, tracks)
 }
 
 fn boxes(path: &Path) -> Vec<(u32, [f64; 4])> {

@@ -265,6 +265,9 @@ fn a_pedestrian_missing_from_the_latest_tracks_is_carried_to_now_first() {
     let expected = steady((last + 3) as f64 / FAST);
     let stale = steady((last + 1) as f64 / FAST);
     for p in &out.positions[j * n..(j + 1) * n] {
-        assert!(close(*p, expected, 0.05), "{p:?}, expected {expected:?} (from its last position: {stale:?})");
+        assert!(
+            close(*p, expected, 0.05),
+            "{p:?}, expected {expected:?} (from its last position: {stale:?})"
+        );
     }
 }

@@ -77,7 +77,12 @@ fn walk_then_occluded(coast_on_simulator: bool, sample: Option<GroundPoint>) -> 
         })
         .unwrap_or_default();
     step(&mut f, 29, None, &samples, if samples.is_empty() { 0 } else { 4 });
-    let now = f.pedestrians().iter().find(|q| q.id == p.id).expect("still remembered").position;
+    let now = f
+        .pedestrians()
+        .iter()
+        .find(|q| q.id == p.id)
+        .expect("still remembered")
+        .position;
     (now, predicted, f.last_output().stats.simulator_coasts)
 }
 
@@ -85,8 +90,14 @@ fn walk_then_occluded(coast_on_simulator: bool, sample: Option<GroundPoint>) -> 
 fn an_unsupported_pedestrian_moves_to_the_simulators_prediction_when_asked() {
     let q = GroundPoint::new(0.5, 1.5);
     let (now, predicted, moved) = walk_then_occluded(true, Some(q));
-    assert!((now.x - q.x).abs() < 1e-6 && (now.y - q.y).abs() < 1e-6, "{now:?} is not {q:?}");
-    assert!((predicted.x - q.x).hypot(predicted.y - q.y) > 0.5, "the test needs a distinct prediction");
+    assert!(
+        (now.x - q.x).abs() < 1e-6 && (now.y - q.y).abs() < 1e-6,
+        "{now:?} is not {q:?}"
+    );
+    assert!(
+        (predicted.x - q.x).hypot(predicted.y - q.y) > 0.5,
+        "the test needs a distinct prediction"
+    );
     assert_eq!(moved, 1);
 }
 

@@ -16,9 +16,9 @@ pub mod recording;
 mod restart;
 mod run;
 mod services;
-mod spacing;
 mod setup;
 pub mod shadow;
+mod spacing;
 mod summary;
 mod supervisor;
 

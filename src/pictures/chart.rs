@@ -165,11 +165,19 @@ pub fn draw_frame_rate_chart(series: &[RateSeries], title: &str, out: &Path) -> 
                 let dashes = DashedLineSeries::new(means.iter().copied(), 8, 5, style);
                 drawing("a line", chart.draw_series(dashes))?
                     .label(label)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 8, y), (x + 12, y), (x + 20, y)], colour.stroke_width(1)));
+                    .legend(move |(x, y)| {
+                        PathElement::new(
+                            vec![(x, y), (x + 8, y), (x + 12, y), (x + 20, y)],
+                            colour.stroke_width(1),
+                        )
+                    });
             } else {
-                drawing("a line", chart.draw_series(LineSeries::new(means.iter().copied(), style)))?
-                    .label(label)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+                drawing(
+                    "a line",
+                    chart.draw_series(LineSeries::new(means.iter().copied(), style)),
+                )?
+                .label(label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
             }
             drawing(
                 "the seeds",

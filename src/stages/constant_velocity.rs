@@ -27,7 +27,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let fps = match args.fps {
         Some(fps) => fps,
         None => {
-            let path = args.stage.manifest.as_ref().context("--fps or --manifest is required")?;
+            let path = args
+                .stage
+                .manifest
+                .as_ref()
+                .context("--fps or --manifest is required")?;
             SequenceManifest::load(path)?.fps
         }
     };

@@ -319,3 +319,24 @@ pub fn twin_every(out: &Path, frames: u32, step: u32, calibrations: &str) -> ser
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     serde_json::from_slice(&o.stdout).unwrap()
 }
+
+/// Runs a `crowdtrack` subcommand that must succeed; its JSON output.
+pub fn crowdtrack_json(args: &[&str]) -> serde_json::Value {
+    let o = crowdtrack(args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+/// `crowdtrack eval` of ground-plane `tracks` against `truth`, matched within 1 m; its JSON.
+pub fn scores_against(truth: &Path, tracks: &Path) -> serde_json::Value {
+    crowdtrack_json(&[
+        "eval",
+        "--gt",
+        truth.to_str().unwrap(),
+        "--hyp",
+        tracks.to_str().unwrap(),
+        "--dist",
+        "1",
+        "--json",
+    ])
+}

@@ -10,7 +10,13 @@ use crate::stats::FrameStats;
 impl Roster {
     /// Pedestrians no view supported coast on their velocity; those unsupported too long end.
     /// With `coast_on_simulator`, they move to the simulator's prediction where it has one.
-    pub fn retire(&mut self, ctx: &FrameContext, placer: &Placer, stats: &mut FrameStats, events: &mut Vec<IdentityEvent>) {
+    pub fn retire(
+        &mut self,
+        ctx: &FrameContext,
+        placer: &Placer,
+        stats: &mut FrameStats,
+        events: &mut Vec<IdentityEvent>,
+    ) {
         let frame = ctx.frame;
         let c = ctx.config;
         let memory_s = if c.reid {

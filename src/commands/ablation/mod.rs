@@ -161,7 +161,11 @@ impl SeedList {
 fn parse_seeds(text: &str) -> Result<SeedList, String> {
     let mut out = Vec::new();
     for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
-        let num = |t: &str| t.trim().parse::<u64>().map_err(|_| format!("{part:?} is not a seed or a range like 1-10"));
+        let num = |t: &str| {
+            t.trim()
+                .parse::<u64>()
+                .map_err(|_| format!("{part:?} is not a seed or a range like 1-10"))
+        };
         let (a, b) = match part.split_once('-') {
             Some((a, b)) => (num(a)?, num(b)?),
             None => (num(part)?, num(part)?),
@@ -278,7 +282,13 @@ fn paper_scores(manifest: &SequenceManifest, tracks: &Path) -> anyhow::Result<Pa
 
 /// The S2.L2 twin of `seed` from every `step`-th of the motion's first `frames` frames, rendered
 /// into `dir` unless it is there already; returns its manifest.
-fn twin_every(dir: &Path, frames: u32, seed: u64, step: u32, bar: &indicatif::ProgressBar) -> anyhow::Result<SequenceManifest> {
+fn twin_every(
+    dir: &Path,
+    frames: u32,
+    seed: u64,
+    step: u32,
+    bar: &indicatif::ProgressBar,
+) -> anyhow::Result<SequenceManifest> {
     let manifest_path = dir.join("sequence.toml");
     let expected = frames.div_ceil(step);
     if let Ok(m) = SequenceManifest::load(&manifest_path)
@@ -311,7 +321,10 @@ pub fn run(args: &AblationArgs) -> anyhow::Result<()> {
     steps.sort_unstable();
     steps.dedup();
     if let Some(&k) = steps.iter().find(|&&k| args.frames / k < 8) {
-        bail!("--frame-steps {k}: {} frames of motion leave fewer than 8 frames", args.frames);
+        bail!(
+            "--frame-steps {k}: {} frames of motion leave fewer than 8 frames",
+            args.frames
+        );
     }
     let seeds: Vec<u64> = (args.first_seed..args.first_seed + args.seeds).collect();
     let mut runs = Vec::new();
@@ -451,13 +464,21 @@ fn draw_charts(results: &Results, out: &Path) -> anyhow::Result<()> {
                     .iter()
                     .filter(|r| r.frame_step == step && r.protocol == s.protocol && r.variant == s.variant);
                 ChartSeries {
-                    variant: format!("{}{}", if s.protocol == "paper" { "paper: " } else { "" }, s.variant.name()),
+                    variant: format!(
+                        "{}{}",
+                        if s.protocol == "paper" { "paper: " } else { "" },
+                        s.variant.name()
+                    ),
                     mota: of.clone().map(|r| r.ground.mota).collect(),
                     idf1: of.map(|r| r.ground.idf1).collect(),
                 }
             })
             .collect();
-        let fps = results.summary.iter().find(|s| s.frame_step == step).map_or(0.0, |s| s.fps);
+        let fps = results
+            .summary
+            .iter()
+            .find(|s| s.frame_step == step)
+            .map_or(0.0, |s| s.fps);
         let name = if step == 1 {
             "ablation.png".to_string()
         } else {

@@ -84,7 +84,12 @@ pub fn run_peer(command: &str, run: &PeerRun) -> anyhow::Result<(PathBuf, f64)> 
     );
     let line = expand(
         command,
-        &[("twin", twin.as_ref()), ("detections", dets.as_ref()), ("fps", fps.as_str()), ("out", out_s.as_ref())],
+        &[
+            ("twin", twin.as_ref()),
+            ("detections", dets.as_ref()),
+            ("fps", fps.as_str()),
+            ("out", out_s.as_ref()),
+        ],
     )?;
     let log = run.dir.join("peer.log");
     let log_file = std::fs::File::create(&log).with_context(|| format!("creating {}", log.display()))?;
@@ -109,10 +114,17 @@ pub fn run_peer(command: &str, run: &PeerRun) -> anyhow::Result<(PathBuf, f64)> 
             .rev()
             .collect::<Vec<_>>()
             .join("\n");
-        bail!("the peer failed ({status}): {line}\n{tail}\n(whole log: {})", log.display());
+        bail!(
+            "the peer failed ({status}): {line}\n{tail}\n(whole log: {})",
+            log.display()
+        );
     }
     if !out.exists() {
-        bail!("the peer exited without writing {} ({line}; log: {})", out.display(), log.display());
+        bail!(
+            "the peer exited without writing {} ({line}; log: {})",
+            out.display(),
+            log.display()
+        );
     }
     Ok((out, run.manifest.last_frame as f64 / wall.max(1e-9)))
 }

@@ -90,7 +90,11 @@ mod tests {
     fn a_paired_difference_sees_a_shift_the_spread_between_seeds_hides() {
         // Scores spread over 20 points between seeds, one variant 2 points above on each.
         let b = [0.60, 0.70, 0.80, 0.65, 0.75, 0.72, 0.68, 0.78, 0.62, 0.74];
-        let a: Vec<f64> = b.iter().enumerate().map(|(i, x)| x + 0.02 + 0.002 * (i % 3) as f64).collect();
+        let a: Vec<f64> = b
+            .iter()
+            .enumerate()
+            .map(|(i, x)| x + 0.02 + 0.002 * (i % 3) as f64)
+            .collect();
         let d = PairedDifference::of(&a, &b).unwrap();
         assert!((d.mean - 0.022).abs() < 1e-3, "{d:?}");
         assert!(d.low > 0.0 && d.high < 0.03, "{d:?}");

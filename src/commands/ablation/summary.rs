@@ -217,7 +217,13 @@ mod tests {
             runs.push(run(seed, t, Variant::None, if t { 0.8 } else { 0.5 }));
         }
         let s = summarise(&runs, &[1], &[Variant::Orca, Variant::None]);
-        let orca = |split| s.iter().find(|x| x.variant == Variant::Orca && x.seeds == split).unwrap().mota.mean;
+        let orca = |split| {
+            s.iter()
+                .find(|x| x.variant == Variant::Orca && x.seeds == split)
+                .unwrap()
+                .mota
+                .mean
+        };
         assert!((orca(SeedSplit::All) - 0.7).abs() < 1e-12);
         assert!((orca(SeedSplit::Tuning) - 0.9).abs() < 1e-12);
         assert!((orca(SeedSplit::Report) - 0.5).abs() < 1e-12);

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use super::stats::Spread;
 use super::summary::SeedSplit;
-use super::{Results, Summary, Variant, PAPER_FEET_WITH, PAPER_FEET_WITHOUT, PAPER_MOTA, PAPER_MOTP};
+use super::{PAPER_FEET_WITH, PAPER_FEET_WITHOUT, PAPER_MOTA, PAPER_MOTP, Results, Summary, Variant};
 
 fn table(header: &[&str]) -> comfy_table::Table {
     let mut t = comfy_table::Table::new();
@@ -52,11 +52,17 @@ pub(super) fn print_tables(results: &Results, out: &Path) {
             ]);
             for p in paired {
                 t.add_row(vec![
-                    format!("{} - {} ({} {}seeds)", p.a.name(), p.b.name(), p.mota.n, match p.seeds {
-                        SeedSplit::All => "",
-                        SeedSplit::Tuning => "tuning ",
-                        SeedSplit::Report => "report ",
-                    }),
+                    format!(
+                        "{} - {} ({} {}seeds)",
+                        p.a.name(),
+                        p.b.name(),
+                        p.mota.n,
+                        match p.seeds {
+                            SeedSplit::All => "",
+                            SeedSplit::Tuning => "tuning ",
+                            SeedSplit::Report => "report ",
+                        }
+                    ),
                     p.mota.points(),
                     p.idf1.points(),
                     p.live_mota.points(),
@@ -90,7 +96,12 @@ pub(super) fn print_tables(results: &Results, out: &Path) {
 /// Which seeds chose the defaults and which report on them.
 fn print_split(results: &Results) {
     let seeds = |tuned: bool| -> Vec<String> {
-        let mut s: Vec<u64> = results.runs.iter().filter(|r| r.tuned == tuned).map(|r| r.seed).collect();
+        let mut s: Vec<u64> = results
+            .runs
+            .iter()
+            .filter(|r| r.tuned == tuned)
+            .map(|r| r.seed)
+            .collect();
         s.sort_unstable();
         s.dedup();
         s.iter().map(|s| s.to_string()).collect()
