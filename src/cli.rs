@@ -156,6 +156,9 @@ Examples:
   crowdtrack eval --gt-folder MOT17/train --hyp-folder results/ --iou 0.5 --json
   # 3D ground truth (box -1, world x,y in columns 8-9) against ground-plane tracks
   crowdtrack eval --gt PETS09-S2L1/gt/gt.txt --hyp tracks.csv --dist 1.0
+  # Where a fused run's errors come from: rows by supporting views, misses by what stood near
+  crowdtrack eval --gt twin/ground_truth.csv --hyp runs/multiview/tracks.csv \\
+                  --links runs/multiview/links.csv --dist 1.0
 
 Files: PETS 2009 XML, MOTChallenge (frame,id,x,y,w,h,conf[,wx,wy,wz], or frame,id,-1,-1,-1,
 -1,conf,x,y,z in the 3D layout) or ground-plane tracks (frame,id,x,y in metres), detected from
@@ -223,6 +226,11 @@ pub struct EvalArgs {
     /// Ground-truth rows with a confidence below this are ignored (py-motmetrics uses 1).
     #[arg(long, value_name = "C", default_value_t = 1.0)]
     pub min_gt_confidence: f64,
+    /// A fused run's links.csv (with its live tracks.csv as --hyp, on the ground with --dist):
+    /// also break the errors down by how many views supported each row, and each miss by what
+    /// stood near it (a false positive: placed too far off; another's match: covered; nothing).
+    #[arg(long, value_name = "CSV", conflicts_with = "gt_folder")]
+    pub links: Option<PathBuf>,
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,

@@ -12,6 +12,14 @@ pub fn two_columns(rows: &[(&str, String)]) -> Table {
     table
 }
 
+/// An empty table in the house style with these column headers.
+pub fn table(header: &[&str]) -> Table {
+    let mut table = Table::new();
+    table.load_preset(UTF8_FULL_CONDENSED);
+    table.set_header(header.to_vec());
+    table
+}
+
 /// A ratio as a percentage with one decimal, or `n/a` when undefined.
 pub fn percent(ratio: f64) -> String {
     if ratio.is_finite() {

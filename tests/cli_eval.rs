@@ -321,3 +321,49 @@ fn ground_truth_in_the_3d_layout_scores_as_the_same_points_in_metres() {
     let out = crowdtrack(&["eval", "--gt", s(&gt3d), "--hyp", s(&hyp), "--iou", "0.5"]);
     assert!(!out.status.success());
 }
+
+#[test]
+fn links_break_a_fused_runs_errors_down_by_supporting_views() {
+    let dir = std::env::temp_dir().join(format!("ct-eval-links-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (gt, hyp, links) = (dir.join("gt.csv"), dir.join("tracks.csv"), dir.join("links.csv"));
+    // Frame 1: object 1 tracked by 10 (three views); object 2 missed, 20 (one view) 1.5 m off.
+    // Frame 2: 10 (two views) covers objects 1 and 2, 0.6 m apart; object 3 has nothing near.
+    std::fs::write(&gt, "frame,id,x,y\n1,1,0,0\n1,2,5,0\n2,1,0,0\n2,2,0.6,0\n2,3,9,9\n").unwrap();
+    std::fs::write(&hyp, "frame,id,x,y\n1,10,0.1,0\n1,20,5,1.5\n2,10,0.1,0\n").unwrap();
+    std::fs::write(
+        &links,
+        "frame,pedestrian,view,track\n1,10,View_001,1\n1,10,View_002,1\n1,10,View_003,1\n1,20,View_001,2\n2,10,View_001,1\n2,10,View_002,1\n",
+    )
+    .unwrap();
+    let args = ["eval", "--gt", s(&gt), "--hyp", s(&hyp), "--links", s(&links)];
+    let v = json_of(&crowdtrack(&[&args[..], &["--json"]].concat()));
+    let rows: Vec<(u64, u64, u64)> = v["support"]["by_views"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            (
+                r["views"].as_u64().unwrap(),
+                r["rows"].as_u64().unwrap(),
+                r["false_positives"].as_u64().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(rows, vec![(0, 0, 0), (1, 1, 1), (2, 1, 0), (3, 1, 0)], "{v}");
+    let m = &v["support"]["misses"];
+    assert_eq!(
+        (m["misplaced"].as_u64(), m["covered"].as_u64(), m["untracked"].as_u64()),
+        (Some(1), Some(1), Some(1))
+    );
+    assert_eq!(v["num_misses"], 3);
+    // The table says the same; --links needs ground matching.
+    let table = String::from_utf8(crowdtrack(&args).stdout).unwrap();
+    assert!(
+        table.contains("views supporting the row") && table.contains("1 placed too far off"),
+        "{table}"
+    );
+    let e = crowdtrack(&[&args[..], &["--paper-radius", "0.5"]].concat());
+    assert!(!e.status.success() && String::from_utf8_lossy(&e.stderr).contains("--links"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -340,15 +340,7 @@ pub fn render(args: &SynthArgs, progress: bool) -> anyhow::Result<Report> {
 
 /// The per-view table and a summary line.
 pub fn print_report(report: &Report) {
-    let mut t = comfy_table::Table::new();
-    t.load_preset(comfy_table::presets::UTF8_FULL_CONDENSED);
-    t.set_header(vec![
-        "view",
-        "boxes",
-        "visibility >= 0.5",
-        "fully hidden",
-        "mean visibility",
-    ]);
+    let mut t = crate::report::table(&["view", "boxes", "visibility >= 0.5", "fully hidden", "mean visibility"]);
     for v in &report.views {
         t.add_row(vec![
             v.name.clone(),

@@ -2,10 +2,13 @@
 //! every sequence of a MOTChallenge folder layout ([`folders`]).
 
 mod folders;
+mod support;
 
 use anyhow::{Context, bail};
 use crowdtrack_shared::annotations::{TrackFormat, TrackTable, feet_on_ground, read_tracks};
-use crowdtrack_shared::eval::{EvalOptions, FeetAccuracy, Measure, MotMetrics, evaluate, feet_accuracy};
+use crowdtrack_shared::eval::{
+    EvalOptions, FeetAccuracy, Measure, MotMetrics, evaluate, evaluate_events, feet_accuracy,
+};
 use crowdtrack_shared::geometry::TsaiCamera;
 use serde::Serialize;
 
@@ -27,6 +30,9 @@ struct EvalReport<'a> {
     metrics: MotMetrics,
     #[serde(skip_serializing_if = "Option::is_none")]
     feet_area: Option<FeetAccuracy>,
+    /// With --links: the errors by supporting views and the misses by what stood near.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    support: Option<support::SupportBreakdown>,
 }
 
 pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
@@ -45,7 +51,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         .transpose()?;
     let (gt, gt_format) = read_tracks(gt_path).context("ground truth (--gt)")?;
     let (hyp, _) = read_tracks(hyp_path).context("hypothesis (--hyp)")?;
-    let warnings = check_inputs(&gt, &hyp, gt_path, hyp_path, args.min_gt_confidence)?;
+    let mut warnings = check_inputs(&gt, &hyp, gt_path, hyp_path, args.min_gt_confidence)?;
     warn(&warnings);
     if gt_format == TrackFormat::GroundCsv && measure.uses_boxes() {
         bail!(
@@ -65,8 +71,37 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let options = EvalOptions {
         gt_min_confidence: args.min_gt_confidence,
     };
-    let metrics = evaluate(&gt_eval, &hyp_eval, &measure, &options)
-        .with_context(|| format!("evaluating {} against {}", hyp_path.display(), gt_path.display()))?;
+    let links = match (&args.links, &measure) {
+        (None, _) => None,
+        (Some(p), Measure::Euclidean { max_m }) => Some((support::read_links(p)?, *max_m)),
+        (Some(_), _) => bail!("--links breaks down ground-plane matching: give --dist (not --iou or --paper-radius)"),
+    };
+    let scored = || format!("evaluating {} against {}", hyp_path.display(), gt_path.display());
+    let (metrics, support) = match &links {
+        None => (
+            evaluate(&gt_eval, &hyp_eval, &measure, &options).with_context(scored)?,
+            None,
+        ),
+        Some((links, max_m)) => {
+            let (metrics, events) = evaluate_events(&gt_eval, &hyp_eval, &measure, &options).with_context(scored)?;
+            let unlinked = hyp_eval
+                .rows()
+                .iter()
+                .filter(|r| !links.contains_key(&(r.frame, r.id)))
+                .count();
+            if unlinked * 2 > hyp_eval.len() {
+                warnings.push(format!(
+                    "{unlinked} of {} rows of {} have no link in {}: give the run's live tracks.csv (the revision renames ids)",
+                    hyp_eval.len(),
+                    hyp_path.display(),
+                    args.links.as_ref().map_or(String::new(), |p| p.display().to_string())
+                ));
+                warn(&warnings[warnings.len() - 1..]);
+            }
+            let b = support::breakdown(&gt_eval, &hyp_eval, &events, links, *max_m);
+            (metrics, Some(b))
+        }
+    };
     let feet_area = match (&camera, args.feet_area) {
         (Some(cam), true) => {
             if !gt.has_boxes() {
@@ -88,6 +123,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         dropped_rows,
         metrics,
         feet_area,
+        support,
     };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -214,4 +250,21 @@ fn print_table(r: &EvalReport) {
     }
     println!("{} vs {} ({})", r.hyp, r.gt, r.measure);
     println!("{}", report::two_columns(&rows));
+    if let Some(s) = &r.support {
+        let mut t = report::table(&["views supporting the row", "rows", "false positives", "of its rows"]);
+        for v in &s.by_views {
+            t.add_row(vec![
+                v.views.to_string(),
+                v.rows.to_string(),
+                v.false_positives.to_string(),
+                report::percent(v.false_positives as f64 / v.rows as f64),
+            ]);
+        }
+        println!("{t}");
+        let m = &s.misses;
+        println!(
+            "misses: {} placed too far off (a false positive within twice the distance), {} covered by another's match, {} with nothing near",
+            m.misplaced, m.covered, m.untracked
+        );
+    }
 }
