@@ -2,8 +2,8 @@
 //! issue's budget: well under 5 ms on one core), with and without the simulator's term.
 use criterion::{Criterion, criterion_group, criterion_main};
 use crowdtrack_shared::messages::{GroundSample, Particle};
-use fuser::synthetic::{cameras, crowd_frame, rng};
-use fuser::{FrameSamples, Fuser, FuserConfig, ViewParticles};
+use fuser::synthetic::{cameras, crowd_frame, inputs, rng};
+use fuser::{FrameSamples, Fuser, FuserConfig};
 
 fn scene(frame: u32, fuser: &Fuser, particles: &mut [Vec<Particle>], samples: &mut Vec<GroundSample>) {
     crowd_frame(fuser, 40, 100, frame, &mut rng(frame as u64), particles, samples);
@@ -19,17 +19,9 @@ fn bench(c: &mut Criterion) {
         let (mut particles, mut samples) = (vec![Vec::new(); 3], Vec::new());
         for f in 1..=10 {
             scene(f, &fuser, &mut particles, &mut samples);
-            let inputs: Vec<_> = particles
-                .iter()
-                .map(|p| ViewParticles {
-                    particles: p,
-                    per_tracker: 100,
-                    signatures: &[],
-                })
-                .collect();
             fuser.step(
                 f,
-                &inputs,
+                &inputs(&particles, 100),
                 FrameSamples {
                     samples: &samples,
                     per_pedestrian: 200,
@@ -42,18 +34,10 @@ fn bench(c: &mut Criterion) {
         c.bench_function(&format!("fuse one frame, 3 views x 40 x 100, {name}"), |b| {
             b.iter(|| {
                 frame += 1;
-                let inputs: Vec<_> = particles
-                    .iter()
-                    .map(|p| ViewParticles {
-                        particles: p,
-                        per_tracker: 100,
-                        signatures: &[],
-                    })
-                    .collect();
                 fuser
                     .step(
                         frame,
-                        &inputs,
+                        &inputs(&particles, 100),
                         FrameSamples {
                             samples: &samples,
                             per_pedestrian: 200,

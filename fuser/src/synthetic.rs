@@ -9,6 +9,7 @@ use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, StandardNormal};
 
+use crate::frame::ViewParticles;
 use crate::view::ViewGeometry;
 
 /// `n` distortion-free 768x576 cameras 8 m up around a 20 m square centred on the origin,
@@ -79,6 +80,19 @@ pub fn person_particles(
         });
     }
     true
+}
+
+/// The fuser's inputs from every view's particles (trackers of `per_tracker` consecutive
+/// particles), without colour signatures.
+pub fn inputs(particles: &[Vec<Particle>], per_tracker: usize) -> Vec<ViewParticles<'_>> {
+    particles
+        .iter()
+        .map(|p| ViewParticles {
+            particles: p,
+            per_tracker,
+            signatures: &[],
+        })
+        .collect()
 }
 
 /// Appends `count` samples of pedestrian `id` spread `spread_m` (Gaussian) around `at`.

@@ -4,22 +4,11 @@
 use crowdtrack_shared::geometry::{GroundPoint, TsaiCamera};
 use crowdtrack_shared::messages::{Appearance, GroundSample, Particle};
 use fuser::intersection::{AxisSet, PairScratch, PairSettings, intersect_views};
-use fuser::synthetic::{Cloud, cameras, person_particles, plain_signature, rng, samples_around};
+use fuser::synthetic::{Cloud, cameras, inputs, person_particles, plain_signature, rng, samples_around};
 use fuser::view::ViewGeometry;
 use fuser::{Correspondence, FrameSamples, Fuser, FuserConfig, ViewParticles};
 use nalgebra::Vector3;
 use rand::SeedableRng;
-
-fn inputs<'a>(particles: &'a [Vec<Particle>], per: usize) -> Vec<ViewParticles<'a>> {
-    particles
-        .iter()
-        .map(|p| ViewParticles {
-            particles: p,
-            per_tracker: per,
-            signatures: &[],
-        })
-        .collect()
-}
 
 /// Particles of `people` (id, position) in every view where their feet are in the image; view
 /// v's track of person i has id `100 * v + i` (view-local ids, as automatic correspondence

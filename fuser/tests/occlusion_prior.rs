@@ -4,8 +4,8 @@
 
 use crowdtrack_shared::geometry::GroundPoint;
 use crowdtrack_shared::messages::{GroundSample, Particle};
-use fuser::synthetic::{Cloud, cameras, person_particles, rng};
-use fuser::{FrameSamples, Fuser, FuserConfig, ViewParticles};
+use fuser::synthetic::{Cloud, cameras, inputs, person_particles, rng};
+use fuser::{FrameSamples, Fuser, FuserConfig};
 
 /// Three views' particles of one person at `g` (none when `g` is `None`).
 fn particles(f: &Fuser, g: Option<GroundPoint>, seed: u64) -> Vec<Vec<Particle>> {
@@ -30,17 +30,9 @@ fn particles(f: &Fuser, g: Option<GroundPoint>, seed: u64) -> Vec<Vec<Particle>>
 
 fn step(f: &mut Fuser, frame: u32, g: Option<GroundPoint>, samples: &[GroundSample], per: usize) {
     let ps = particles(f, g, frame as u64);
-    let inputs: Vec<ViewParticles> = ps
-        .iter()
-        .map(|p| ViewParticles {
-            particles: p,
-            per_tracker: 50,
-            signatures: &[],
-        })
-        .collect();
     f.step(
         frame,
-        &inputs,
+        &inputs(&ps, 50),
         FrameSamples {
             samples,
             per_pedestrian: per,

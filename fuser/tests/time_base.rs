@@ -7,9 +7,9 @@
 use crowdtrack_shared::geometry::GroundPoint;
 use crowdtrack_shared::messages::Particle;
 use fuser::config::kept_share;
-use fuser::synthetic::{Cloud, cameras, person_particles, rng};
+use fuser::synthetic::{Cloud, cameras, inputs, person_particles, rng};
 use fuser::view::ViewGeometry;
-use fuser::{FrameOutput, FrameSamples, Fuser, FuserConfig, Revision, ViewParticles};
+use fuser::{FrameOutput, FrameSamples, Fuser, FuserConfig, Revision};
 
 /// The two frame rates: PETS 2009's and a third of it (times on the slower one's grid, k 3/7 s,
 /// are on both).
@@ -53,15 +53,7 @@ fn scene(
 }
 
 fn step<'a>(f: &'a mut Fuser, frame: u32, particles: &[Vec<Particle>]) -> &'a FrameOutput {
-    let inputs: Vec<ViewParticles> = particles
-        .iter()
-        .map(|p| ViewParticles {
-            particles: p,
-            per_tracker: 50,
-            signatures: &[],
-        })
-        .collect();
-    f.step(frame, &inputs, FrameSamples::NONE)
+    f.step(frame, &inputs(particles, 50), FrameSamples::NONE)
 }
 
 /// What one walk showed, in seconds and metres per second.

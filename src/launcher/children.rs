@@ -150,10 +150,15 @@ impl StageProcess {
 
     /// The last `lines` lines of the stage's log, for error reports.
     pub fn log_tail(&self, lines: usize) -> String {
-        let text = std::fs::read_to_string(&self.log).unwrap_or_default();
-        let all: Vec<&str> = text.lines().collect();
-        all[all.len().saturating_sub(lines)..].join("\n")
+        file_tail(&self.log, lines)
     }
+}
+
+/// The last `lines` lines of a log file (empty if it cannot be read), for error reports.
+pub fn file_tail(path: &std::path::Path, lines: usize) -> String {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let all: Vec<&str> = text.lines().collect();
+    all[all.len().saturating_sub(lines)..].join("\n")
 }
 
 /// Describes an exit status: `exit code 3` or `killed by signal 9 (SIGKILL)`.

@@ -22,6 +22,7 @@ mod spacing;
 mod summary;
 mod supervisor;
 
+pub(crate) use children::{describe_exit, file_tail};
 pub use run::run;
 pub use setup::RunOptions;
 pub use summary::RunSummary;

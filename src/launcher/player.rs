@@ -136,7 +136,7 @@ impl<'a> Player<'a> {
                 bar.finish_and_clear();
                 return Ok(());
             }
-            let due = fps.is_none_or(|f| progress.started.elapsed().as_secs_f64() * f >= next as f64);
+            let due = fps.is_none_or(|f| now_s * f >= next as f64);
             // Live, a frame also waits until the pipeline's recent time per frame has passed
             // since the last one, so that the frames played are evenly spaced.
             let room = next - oldest < self.max_in_flight && !restarting && (!live || spacing.spaced(now_s));

@@ -300,7 +300,7 @@ pub fn twin_with(out: &Path, frames: u32, calibrations: &str) -> serde_json::Val
 /// frames per second.
 pub fn twin_every(out: &Path, frames: u32, step: u32, calibrations: &str) -> serde_json::Value {
     let gt = data_file("pets2009/mot/PETS09-S2L2/gt/gt.txt").unwrap();
-    let o = crowdtrack(&[
+    crowdtrack_json(&[
         "synth",
         "--frame-step",
         &step.to_string(),
@@ -315,9 +315,7 @@ pub fn twin_every(out: &Path, frames: u32, step: u32, calibrations: &str) -> ser
         "--out",
         out.to_str().unwrap(),
         "--json",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_slice(&o.stdout).unwrap()
+    ])
 }
 
 /// Runs a `crowdtrack` subcommand that must succeed; its JSON output.

@@ -5,8 +5,8 @@
 
 use std::time::Instant;
 
-use fuser::synthetic::{cameras, crowd_frame, rng};
-use fuser::{FrameSamples, Fuser, Revision, ViewParticles};
+use fuser::synthetic::{cameras, crowd_frame, inputs, rng};
+use fuser::{FrameSamples, Fuser, Revision};
 
 use super::ConfigArgs;
 
@@ -83,14 +83,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             &mut particles,
             &mut samples,
         );
-        let inputs: Vec<ViewParticles> = particles
-            .iter()
-            .map(|p| ViewParticles {
-                particles: p,
-                per_tracker: args.particles,
-                signatures: &[],
-            })
-            .collect();
+        let inputs = inputs(&particles, args.particles);
         let start = Instant::now();
         let out = fuser.step(
             f,

@@ -11,6 +11,8 @@ use anyhow::{Context, bail};
 use crowdtrack_shared::annotations::{TrackRow, read_tracks, write_mot_csv};
 use crowdtrack_shared::sequence::SequenceManifest;
 
+use crate::launcher::{describe_exit, file_tail};
+
 /// What `{...}` in a peer command stands for.
 pub const PLACEHOLDERS: &str = "{twin} (the twin's folder: sequence.toml, <view>/calibration.xml), \
 {detections} (a folder of <view>.txt: the pipelines' HOG detections as person boxes, MOTChallenge \
@@ -104,18 +106,10 @@ pub fn run_peer(command: &str, run: &PeerRun) -> anyhow::Result<(PathBuf, f64)> 
         .with_context(|| format!("starting the peer: sh -c {line:?}"))?;
     let wall = start.elapsed().as_secs_f64();
     if !status.success() {
-        let tail: String = std::fs::read_to_string(&log)
-            .unwrap_or_default()
-            .lines()
-            .rev()
-            .take(5)
-            .collect::<Vec<_>>()
-            .into_iter()
-            .rev()
-            .collect::<Vec<_>>()
-            .join("\n");
         bail!(
-            "the peer failed ({status}): {line}\n{tail}\n(whole log: {})",
+            "the peer failed ({}): {line}\n{}\n(whole log: {})",
+            describe_exit(&status),
+            file_tail(&log, 5),
             log.display()
         );
     }

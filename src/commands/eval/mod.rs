@@ -90,13 +90,14 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
                 .filter(|r| !links.contains_key(&(r.frame, r.id)))
                 .count();
             if unlinked * 2 > hyp_eval.len() {
-                warnings.push(format!(
+                let w = format!(
                     "{unlinked} of {} rows of {} have no link in {}: give the run's live tracks.csv (the revision renames ids)",
                     hyp_eval.len(),
                     hyp_path.display(),
                     args.links.as_ref().map_or(String::new(), |p| p.display().to_string())
-                ));
-                warn(&warnings[warnings.len() - 1..]);
+                );
+                warn(std::slice::from_ref(&w));
+                warnings.push(w);
             }
             let b = support::breakdown(&gt_eval, &hyp_eval, &events, links, *max_m);
             (metrics, Some(b))
